@@ -1,0 +1,72 @@
+"""Alphabets and DFAs: the automata core of nmrl.
+
+Examples
+--------
+>>> from nmrl.automata import Alphabet, DFA
+>>> ab = Alphabet.events(["a", "b"])
+>>> ends_a = DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1])
+>>> has_b = DFA(alphabet=ab, delta=[[0, 1], [1, 1]], accepting=[1])
+>>> both = ends_a & has_b
+>>> both.accepts(("b", "a")), both.accepts(("a",))
+(True, False)
+>>> (~(ends_a | has_b)).equivalent(~ends_a & ~has_b)
+True
+"""
+
+from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet, Symbol
+from nmrl.automata.dfa import DFA, Word
+from nmrl.automata.io import (
+    dfa_from_dot,
+    dfa_from_json,
+    dfa_to_dot,
+    dfa_to_json,
+    dfa_to_networkx,
+)
+from nmrl.automata.operations import (
+    complement,
+    concatenate,
+    counterexample,
+    difference,
+    equivalent,
+    intersection,
+    is_empty,
+    minimize,
+    plus,
+    power,
+    reverse,
+    star,
+    symmetric_difference,
+    union,
+    without_empty_word,
+)
+from nmrl.automata.random import Seed, random_dfa
+
+__all__ = [
+    "MAX_PROPOSITIONS",
+    "Alphabet",
+    "DFA",
+    "Seed",
+    "Symbol",
+    "Word",
+    "complement",
+    "concatenate",
+    "counterexample",
+    "dfa_from_dot",
+    "dfa_from_json",
+    "dfa_to_dot",
+    "dfa_to_json",
+    "dfa_to_networkx",
+    "difference",
+    "equivalent",
+    "intersection",
+    "is_empty",
+    "minimize",
+    "plus",
+    "power",
+    "random_dfa",
+    "reverse",
+    "star",
+    "symmetric_difference",
+    "union",
+    "without_empty_word",
+]

@@ -1,0 +1,352 @@
+"""Array-level automata algorithms: the engines behind :mod:`nmrl.automata`.
+
+Everything here works on plain numpy tables (``delta[q, c]`` is the successor of
+state ``q`` on symbol class ``c``) so that the public objects stay thin. Large
+alphabets are handled by *symbol classes*: symbols whose columns are equal in
+every table involved behave identically, so algorithms run on one
+representative column per class and expand at the end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "IntArray",
+    "BoolArray",
+    "symbol_classes",
+    "bfs_order",
+    "canonical_tables",
+    "hopcroft",
+    "minimal_tables",
+    "explore",
+    "explore_subsets",
+    "shortest_path",
+]
+
+IntArray = npt.NDArray[np.int64]
+Int32Array = npt.NDArray[np.int32]
+BoolArray = npt.NDArray[np.bool_]
+
+# Dense lookup tables for explored state codes are used up to this many codes.
+_DENSE_CODES = 1 << 25
+# Boolean cells materialised at once by the subset construction.
+_SUBSET_BATCH_CELLS = 1 << 24
+
+
+def symbol_classes(*deltas: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray]:
+    """Group symbols whose columns agree in every table.
+
+    Returns ``(class_of, representatives)``: ``class_of[a]`` is the class of
+    symbol ``a`` and ``representatives[c]`` the smallest symbol of class ``c``.
+    Classes are numbered in the order of their smallest symbol, so a scan of
+    classes in order meets symbols in alphabet order.
+    """
+    k = deltas[0].shape[1]
+    if k == 1:
+        return np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
+    stacked = np.concatenate([np.asarray(d, dtype=np.int64) for d in deltas], axis=0)
+    _, first, inverse = np.unique(stacked, axis=1, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    order = np.argsort(first, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    return rank[inverse].astype(np.int64), first[order].astype(np.int64)
+
+
+def bfs_order(delta: npt.NDArray[np.integer], initial: int) -> tuple[IntArray, int]:
+    """Breadth-first numbering from ``initial``, successors in column order.
+
+    Returns ``(number, count)``: ``number[q]`` is the new number of state ``q``
+    (``-1`` if unreachable) and ``count`` the number of reachable states.
+    """
+    n = delta.shape[0]
+    number = np.full(n, -1, dtype=np.int64)
+    number[initial] = 0
+    count = 1
+    frontier = np.array([initial], dtype=np.int64)
+    while frontier.size:
+        successors = np.asarray(delta[frontier], dtype=np.int64).ravel()
+        fresh = successors[number[successors] < 0]
+        if not fresh.size:
+            break
+        unique, first = np.unique(fresh, return_index=True)
+        frontier = unique[np.argsort(first, kind="stable")]
+        number[frontier] = np.arange(count, count + frontier.size)
+        count += frontier.size
+    return number, count
+
+
+def canonical_tables(
+    delta: npt.NDArray[np.integer], accepting: BoolArray, initial: int
+) -> tuple[Int32Array, BoolArray]:
+    """Keep the reachable part and renumber it breadth-first (initial state 0)."""
+    number, count = bfs_order(delta, initial)
+    keep = np.flatnonzero(number >= 0)
+    order = keep[np.argsort(number[keep])]
+    new_delta = number[np.asarray(delta[order], dtype=np.int64)].astype(np.int32)
+    return new_delta, np.asarray(accepting[order], dtype=bool)
+
+
+def hopcroft(delta: npt.NDArray[np.integer], accepting: BoolArray) -> tuple[IntArray, int]:
+    """Hopcroft's partition refinement: the coarsest partition compatible with ``delta``.
+
+    Runs in O(m n log n) for n states and m symbol classes: each splitter is
+    processed through the inverse transitions of the block, and of the two
+    halves of a split only the smaller is added to the worklist.
+
+    Returns ``(block_of, n_blocks)``.
+    """
+    n, m = delta.shape
+    delta64 = np.asarray(delta, dtype=np.int64)
+    # Inverse transitions per class, as CSR lists: preds of q under c are
+    # inv_list[c][inv_start[c][q]:inv_start[c][q + 1]].
+    inv_start: list[list[int]] = []
+    inv_list: list[list[int]] = []
+    for c in range(m):
+        column = delta64[:, c]
+        order = np.argsort(column, kind="stable")
+        counts = np.bincount(column, minlength=n)
+        start = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(counts, out=start[1:])
+        inv_start.append(start.tolist())
+        inv_list.append(order.tolist())
+
+    acc = np.asarray(accepting, dtype=bool)
+    first_group = np.flatnonzero(acc).tolist()
+    second_group = np.flatnonzero(~acc).tolist()
+    groups = [g for g in (first_group, second_group) if g]
+    elems: list[int] = [q for g in groups for q in g]
+    loc = [0] * n
+    for i, q in enumerate(elems):
+        loc[q] = i
+    block_of = [0] * n
+    b_first: list[int] = []
+    b_end: list[int] = []
+    pos = 0
+    for b, g in enumerate(groups):
+        b_first.append(pos)
+        pos += len(g)
+        b_end.append(pos)
+        for q in g:
+            block_of[q] = b
+    b_mid = list(b_first)
+    worklist: list[tuple[int, int]] = []
+    if len(groups) == 2:
+        smaller = 0 if len(groups[0]) <= len(groups[1]) else 1
+        worklist = [(smaller, c) for c in range(m)]
+
+    while worklist:
+        b, c = worklist.pop()
+        start = inv_start[c]
+        preds = inv_list[c]
+        touched: list[int] = []
+        for s in elems[b_first[b] : b_end[b]]:
+            for j in range(start[s], start[s + 1]):
+                p = preds[j]
+                pb = block_of[p]
+                i = loc[p]
+                mid = b_mid[pb]
+                if i >= mid:
+                    if mid == b_first[pb]:
+                        touched.append(pb)
+                    other = elems[mid]
+                    elems[mid] = p
+                    elems[i] = other
+                    loc[p] = mid
+                    loc[other] = i
+                    b_mid[pb] = mid + 1
+        for pb in touched:
+            first, mid, end = b_first[pb], b_mid[pb], b_end[pb]
+            if mid == end:
+                b_mid[pb] = first
+                continue
+            nb = len(b_first)
+            if mid - first <= end - mid:
+                b_first.append(first)
+                b_end.append(mid)
+                b_first[pb] = mid
+            else:
+                b_first.append(mid)
+                b_end.append(end)
+                b_end[pb] = mid
+            b_mid[pb] = b_first[pb]
+            b_mid.append(b_first[nb])
+            for i in range(b_first[nb], b_end[nb]):
+                block_of[elems[i]] = nb
+            # The new block is the smaller half: it joins the worklist for every
+            # class (if (pb, a) was pending, pb now names the larger half).
+            worklist.extend((nb, a) for a in range(m))
+    return np.asarray(block_of, dtype=np.int64), len(b_first)
+
+
+def minimal_tables(
+    delta: npt.NDArray[np.integer], accepting: BoolArray, initial: int
+) -> tuple[Int32Array, BoolArray]:
+    """The minimal DFA's tables, canonically numbered (class-compressed input allowed)."""
+    delta, accepting = canonical_tables(delta, accepting, initial)
+    if delta.shape[0] > 1:
+        block_of, n_blocks = hopcroft(delta, accepting)
+        if n_blocks < delta.shape[0]:
+            representative = np.zeros(n_blocks, dtype=np.int64)
+            representative[block_of[::-1]] = np.arange(delta.shape[0])[::-1]
+            quotient = block_of[np.asarray(delta[representative], dtype=np.int64)]
+            delta, accepting = canonical_tables(
+                quotient, accepting[representative], int(block_of[0])
+            )
+    return delta, accepting
+
+
+def explore(
+    initial: int,
+    successors: Callable[[IntArray], IntArray],
+    n_classes: int,
+    code_space: int,
+) -> tuple[IntArray, Int32Array, IntArray, IntArray]:
+    """Breadth-first exploration of a deterministic automaton given by codes.
+
+    States are non-negative integer codes below ``code_space``;
+    ``successors(codes)`` returns the ``(len(codes), n_classes)`` array of
+    successor codes. States are numbered in discovery order (initial state 0,
+    successors in class order), which is the canonical order.
+
+    Returns ``(codes, delta, parent, parent_class)``: the code of each state,
+    the transition table over state numbers, and for each state the state and
+    class it was first reached from (``-1`` for the initial state).
+    """
+    dense = code_space <= _DENSE_CODES
+    lookup_dense = np.full(code_space if dense else 1, -1, dtype=np.int64)
+    lookup_dict: dict[int, int] = {}
+    if dense:
+        lookup_dense[initial] = 0
+    else:
+        lookup_dict[initial] = 0
+    codes_parts = [np.array([initial], dtype=np.int64)]
+    parent_parts = [np.array([-1], dtype=np.int64)]
+    pclass_parts = [np.array([-1], dtype=np.int64)]
+    rows: list[IntArray] = []
+    frontier = codes_parts[0]
+    frontier_start = 0
+    count = 1
+    while frontier.size:
+        succ = np.asarray(successors(frontier), dtype=np.int64).reshape(frontier.size, n_classes)
+        flat = succ.ravel()
+        if dense:
+            ids = lookup_dense[flat]
+        else:
+            uniq_all, inv_all = np.unique(flat, return_inverse=True)
+            ids = np.array([lookup_dict.get(int(u), -1) for u in uniq_all], dtype=np.int64)[
+                inv_all.reshape(-1)
+            ]
+        positions = np.flatnonzero(ids < 0)
+        new_codes = np.empty(0, dtype=np.int64)
+        if positions.size:
+            unique, first = np.unique(flat[positions], return_index=True)
+            order = np.argsort(first, kind="stable")
+            new_codes = unique[order]
+            first_pos = positions[first[order]]
+            new_ids = np.arange(count, count + new_codes.size, dtype=np.int64)
+            if dense:
+                lookup_dense[new_codes] = new_ids
+                ids = lookup_dense[flat]
+            else:
+                for code, i in zip(new_codes.tolist(), new_ids.tolist()):
+                    lookup_dict[code] = i
+                ids = ids.copy()
+                missing = ids < 0
+                ids[missing] = np.array(
+                    [lookup_dict[int(c)] for c in flat[missing]], dtype=np.int64
+                )
+            codes_parts.append(new_codes)
+            parent_parts.append(frontier_start + first_pos // n_classes)
+            pclass_parts.append(first_pos % n_classes)
+            count += new_codes.size
+        rows.append(ids.reshape(frontier.size, n_classes))
+        frontier_start += frontier.size
+        frontier = new_codes
+    delta = np.concatenate(rows, axis=0).astype(np.int32)
+    return (
+        np.concatenate(codes_parts),
+        delta,
+        np.concatenate(parent_parts),
+        np.concatenate(pclass_parts),
+    )
+
+
+def explore_subsets(
+    initial: BoolArray,
+    successors: Callable[[BoolArray], BoolArray],
+    n_classes: int,
+) -> tuple[Int32Array, list[BoolArray]]:
+    """Subset construction: explore the sets of states reachable from ``initial``.
+
+    ``successors(sets)`` maps an ``(f, N)`` boolean array of sets to the
+    ``(f, n_classes, N)`` array of their successor sets. Returns the transition
+    table over discovered sets (in discovery order, deterministic) and the sets.
+    """
+    width = initial.size
+    batch = max(1, _SUBSET_BATCH_CELLS // max(1, width * n_classes))
+    nbytes = (width + 7) // 8
+    void = np.dtype((np.void, max(1, nbytes)))
+    table: dict[bytes, int] = {np.packbits(initial).tobytes(): 0}
+    sets: list[BoolArray] = [initial.copy()]
+    rows: list[Int32Array] = []
+    done = 0
+    while done < len(sets):
+        stop = min(len(sets), done + batch)
+        current = np.stack(sets[done:stop])
+        succ = successors(current).reshape(-1, width)
+        packed = np.ascontiguousarray(np.packbits(succ, axis=1))
+        keys = packed.view(void).reshape(-1)
+        unique, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        ids = np.empty(unique.size, dtype=np.int64)
+        for j in np.argsort(first, kind="stable").tolist():
+            key = unique[j].tobytes()
+            found = table.get(key)
+            if found is None:
+                found = len(sets)
+                table[key] = found
+                sets.append(succ[first[j]].copy())
+            ids[j] = found
+        rows.append(ids[inverse.reshape(-1)].reshape(stop - done, n_classes).astype(np.int32))
+        done = stop
+    return np.concatenate(rows, axis=0), sets
+
+
+def shortest_path(parent: IntArray, parent_class: IntArray, state: int) -> list[int]:
+    """The classes read along the breadth-first tree from the initial state to ``state``."""
+    path: list[int] = []
+    while parent[state] >= 0:
+        path.append(int(parent_class[state]))
+        state = int(parent[state])
+    path.reverse()
+    return path
+
+
+def product_successors(
+    tables: Sequence[npt.NDArray[np.integer]],
+) -> tuple[Callable[[IntArray], IntArray], int]:
+    """Successor function and code space of the product of several tables.
+
+    Codes are mixed-radix: the first table's state is the most significant digit.
+    """
+    sizes = [int(t.shape[0]) for t in tables]
+    radices = []
+    r = 1
+    for size in reversed(sizes):
+        radices.append(r)
+        r *= size
+    radices.reverse()
+    code_space = r
+    tables64 = [np.asarray(t, dtype=np.int64) for t in tables]
+
+    def successors(codes: IntArray) -> IntArray:
+        out = np.zeros((codes.size, tables64[0].shape[1]), dtype=np.int64)
+        for table, size, radix in zip(tables64, sizes, radices):
+            out += table[(codes // radix) % size] * radix
+        return out
+
+    return successors, code_space

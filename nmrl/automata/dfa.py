@@ -1,0 +1,504 @@
+"""The immutable deterministic finite automaton of nmrl."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from nmrl.automata import _engine
+from nmrl.automata.alphabet import Alphabet, Symbol
+from nmrl.errors import AutomatonError
+
+__all__ = ["DFA", "Word"]
+
+#: A word: a tuple of symbols (event names, or sets of propositions).
+Word = tuple[Symbol, ...]
+
+
+def _readonly(array: npt.NDArray[Any]) -> npt.NDArray[Any]:
+    array.setflags(write=False)
+    return array
+
+
+class DFA:
+    """A complete deterministic finite automaton over an :class:`Alphabet`.
+
+    The automaton is immutable: its tables are read-only numpy arrays.
+    ``delta[q, i]`` is the successor of state ``q`` on the ``i``-th symbol.
+    Operations that build automata (``&``, ``|``, ``^``, ``-``, ``~``,
+    :meth:`minimize`) return new ones; those that combine languages return the
+    minimal DFA in canonical numbering.
+
+    Parameters
+    ----------
+    alphabet : Alphabet
+        The symbols, in column order.
+    delta : array_like of int, shape (n_states, len(alphabet))
+        The transition table.
+    initial : int
+        The initial state.
+    accepting : iterable of int, or array_like of bool with shape (n_states,)
+        The accepting states, as indices or as a mask.
+
+    Raises
+    ------
+    AutomatonError
+        If the table has the wrong shape or entries out of range, or a state
+        index is out of range.
+
+    Examples
+    --------
+    >>> ab = Alphabet.events(["a", "b"])
+    >>> ends_in_a = DFA(alphabet=ab, delta=[[1, 0], [1, 0]], initial=0, accepting=[1])
+    >>> ends_in_a.accepts(("b", "a")), ends_in_a.accepts(("a", "b"))
+    (True, False)
+    >>> (~ends_in_a).accepts(("a", "b"))
+    True
+    >>> ends_in_a.counterexample(DFA.universal(ab))
+    ()
+    """
+
+    __slots__ = ("_alphabet", "_delta", "_initial", "_accepting", "_hash")
+
+    def __init__(
+        self,
+        *,
+        alphabet: Alphabet,
+        delta: npt.ArrayLike,
+        initial: int = 0,
+        accepting: Iterable[int] | npt.ArrayLike,
+    ) -> None:
+        if not isinstance(alphabet, Alphabet):
+            raise AutomatonError(f"alphabet must be an Alphabet, not {type(alphabet).__name__}")
+        try:
+            table = np.array(delta, dtype=np.int64)
+        except (TypeError, ValueError, OverflowError):
+            raise AutomatonError("delta must be a rectangular table of integers") from None
+        if table.ndim != 2 or table.shape[0] < 1:
+            raise AutomatonError(
+                f"delta must have shape (n_states >= 1, {len(alphabet)}), not {table.shape}"
+            )
+        n, k = table.shape
+        if k != len(alphabet):
+            raise AutomatonError(
+                f"delta has {k} columns but the alphabet has {len(alphabet)} symbols"
+            )
+        if table.min() < 0 or table.max() >= n:
+            raise AutomatonError(f"delta entries must be states in 0..{n - 1}")
+        if isinstance(initial, (bool, np.bool_)) or not isinstance(initial, (int, np.integer)):
+            raise AutomatonError(f"initial must be a state index, not {initial!r}")
+        if not 0 <= int(initial) < n:
+            raise AutomatonError(f"initial state {initial} is not in 0..{n - 1}")
+        mask = self._accepting_mask(accepting, n)
+        self._alphabet = alphabet
+        self._delta = _readonly(table.astype(np.int32))
+        self._initial = int(initial)
+        self._accepting = _readonly(mask)
+        self._hash: int | None = None
+
+    @staticmethod
+    def _accepting_mask(accepting: Iterable[int] | npt.ArrayLike, n: int) -> npt.NDArray[np.bool_]:
+        array = np.asarray(list(accepting) if not isinstance(accepting, np.ndarray) else accepting)
+        if array.dtype == np.bool_:
+            if array.shape != (n,):
+                raise AutomatonError(f"an accepting mask must have shape ({n},), not {array.shape}")
+            return array.copy()
+        if array.size == 0:
+            return np.zeros(n, dtype=bool)
+        if array.ndim != 1 or not np.issubdtype(array.dtype, np.integer):
+            raise AutomatonError("accepting must be state indices or a boolean mask")
+        if array.min() < 0 or array.max() >= n:
+            raise AutomatonError(f"accepting states must be in 0..{n - 1}")
+        mask = np.zeros(n, dtype=bool)
+        mask[array] = True
+        return mask
+
+    @classmethod
+    def _make(
+        cls,
+        alphabet: Alphabet,
+        delta: npt.NDArray[np.integer],
+        initial: int,
+        accepting: npt.NDArray[np.bool_],
+    ) -> DFA:
+        """Build without validation (for tables produced by nmrl's own algorithms)."""
+        self = object.__new__(cls)
+        self._alphabet = alphabet
+        self._delta = _readonly(np.ascontiguousarray(delta, dtype=np.int32))
+        self._initial = int(initial)
+        self._accepting = _readonly(np.ascontiguousarray(accepting, dtype=bool))
+        self._hash = None
+        return self
+
+    @classmethod
+    def _from_classes(
+        cls,
+        alphabet: Alphabet,
+        delta: npt.NDArray[np.integer],
+        accepting: npt.NDArray[np.bool_],
+        class_of: npt.NDArray[np.integer],
+        *,
+        initial: int = 0,
+        minimize: bool = True,
+    ) -> DFA:
+        """Build from a class-compressed table, minimising by default."""
+        if minimize:
+            delta, accepting = _engine.minimal_tables(delta, accepting, initial)
+            initial = 0
+        return cls._make(alphabet, np.asarray(delta)[:, class_of], initial, accepting)
+
+    # -- constructors of simple languages ------------------------------------
+
+    @classmethod
+    def empty(cls, alphabet: Alphabet) -> DFA:
+        """The DFA of the empty language.
+
+        Examples
+        --------
+        >>> DFA.empty(Alphabet.events("ab")).is_empty()
+        True
+        """
+        k = len(alphabet)
+        return cls._make(alphabet, np.zeros((1, k), np.int32), 0, np.zeros(1, bool))
+
+    @classmethod
+    def universal(cls, alphabet: Alphabet) -> DFA:
+        """The DFA of all words, the empty word included."""
+        k = len(alphabet)
+        return cls._make(alphabet, np.zeros((1, k), np.int32), 0, np.ones(1, bool))
+
+    @classmethod
+    def epsilon(cls, alphabet: Alphabet) -> DFA:
+        """The DFA of the language holding only the empty word."""
+        k = len(alphabet)
+        delta = np.ones((2, k), np.int32)
+        return cls._make(alphabet, delta, 0, np.array([True, False]))
+
+    @classmethod
+    def symbols(cls, alphabet: Alphabet, mask: npt.ArrayLike) -> DFA:
+        """The DFA of the one-symbol words whose symbol is selected by ``mask``.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("abc")
+        >>> one = DFA.symbols(ab, [True, False, True])
+        >>> one.accepts(("c",)), one.accepts(("b",)), one.accepts(("a", "a"))
+        (True, False, False)
+        """
+        selected = np.asarray(mask, dtype=bool)
+        if selected.shape != (len(alphabet),):
+            raise AutomatonError(f"mask must have shape ({len(alphabet)},)")
+        k = len(alphabet)
+        if not selected.any():
+            return cls.empty(alphabet)
+        delta = np.full((3, k), 2, np.int32)
+        delta[0, selected] = 1
+        return cls._make(alphabet, delta, 0, np.array([False, True, False]))
+
+    # -- accessors -----------------------------------------------------------
+
+    @property
+    def alphabet(self) -> Alphabet:
+        """The alphabet; column ``i`` of :attr:`delta` is its ``i``-th symbol."""
+        return self._alphabet
+
+    @property
+    def delta(self) -> npt.NDArray[np.int32]:
+        """The read-only transition table, shape ``(n_states, n_symbols)``."""
+        return self._delta
+
+    @property
+    def initial(self) -> int:
+        """The initial state."""
+        return self._initial
+
+    @property
+    def accepting(self) -> npt.NDArray[np.bool_]:
+        """The read-only mask of accepting states."""
+        return self._accepting
+
+    @property
+    def accepting_states(self) -> tuple[int, ...]:
+        """The accepting states, in increasing order."""
+        return tuple(np.flatnonzero(self._accepting).tolist())
+
+    @property
+    def n_states(self) -> int:
+        """The number of states."""
+        return int(self._delta.shape[0])
+
+    @property
+    def n_symbols(self) -> int:
+        """The number of symbols of the alphabet."""
+        return int(self._delta.shape[1])
+
+    def __len__(self) -> int:
+        return self.n_states
+
+    # -- running -------------------------------------------------------------
+
+    def step(self, state: int, symbol: Symbol | Iterable[str]) -> int:
+        """The successor of ``state`` on ``symbol``."""
+        return int(self._delta[state, self._alphabet.index(symbol)])
+
+    def run(self, word: Iterable[Symbol | Iterable[str]], state: int | None = None) -> int:
+        """The state reached after reading ``word`` from ``state`` (default: initial)."""
+        q = self._initial if state is None else int(state)
+        delta = self._delta
+        index = self._alphabet.index
+        for symbol in word:
+            q = int(delta[q, index(symbol)])
+        return q
+
+    def run_indices(self, indices: npt.ArrayLike, state: int | None = None) -> int:
+        """Like :meth:`run`, for a word given by symbol indices."""
+        q = self._initial if state is None else int(state)
+        delta = self._delta
+        for i in np.asarray(indices, dtype=np.int64).tolist():
+            q = int(delta[q, i])
+        return q
+
+    def trace(self, word: Iterable[Symbol | Iterable[str]]) -> tuple[int, ...]:
+        """The states visited while reading ``word``, the initial state first.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1]).trace("aab")
+        (0, 1, 1, 0)
+        """
+        q = self._initial
+        states = [q]
+        for symbol in word:
+            q = int(self._delta[q, self._alphabet.index(symbol)])
+            states.append(q)
+        return tuple(states)
+
+    def accepts(self, word: Iterable[Symbol | Iterable[str]]) -> bool:
+        """Whether the DFA accepts ``word`` (a tuple of symbols)."""
+        return bool(self._accepting[self.run(word)])
+
+    def accepts_indices(self, indices: npt.ArrayLike) -> bool:
+        """Whether the DFA accepts the word given by symbol indices."""
+        return bool(self._accepting[self.run_indices(indices)])
+
+    # -- structure -----------------------------------------------------------
+
+    def _classes(self, *others: DFA) -> tuple[_engine.IntArray, _engine.IntArray]:
+        for other in others:
+            if other._alphabet != self._alphabet:
+                raise AutomatonError(
+                    f"cannot combine DFAs over different alphabets: "
+                    f"{self._alphabet!r} and {other._alphabet!r}"
+                )
+        return _engine.symbol_classes(self._delta, *(o._delta for o in others))
+
+    def minimize(self) -> DFA:
+        """The minimal complete DFA of the same language, canonically numbered.
+
+        Unreachable states are removed and equivalent states merged with
+        Hopcroft's algorithm (O(n k log n)); states are then numbered
+        breadth-first from the initial state, successors in alphabet order. Two
+        DFAs have the same language iff their minimised forms are equal.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> dfa = DFA(alphabet=ab, delta=[[1, 2], [1, 2], [1, 2]], accepting=[1])
+        >>> dfa.minimize().n_states
+        2
+        """
+        class_of, reps = self._classes()
+        return DFA._from_classes(
+            self._alphabet, self._delta[:, reps], self._accepting, class_of, initial=self._initial
+        )
+
+    def canonical(self) -> DFA:
+        """The reachable part, numbered breadth-first (not merged: see :meth:`minimize`)."""
+        delta, accepting = _engine.canonical_tables(self._delta, self._accepting, self._initial)
+        return DFA._make(self._alphabet, delta, 0, accepting)
+
+    def is_minimal(self) -> bool:
+        """Whether this DFA is already minimal and canonically numbered."""
+        return self == self.minimize()
+
+    # -- language algebra ----------------------------------------------------
+
+    def _product(self, other: DFA, op: str) -> DFA:
+        class_of, reps = self._classes(other)
+        a = self._delta[:, reps]
+        b = other._delta[:, reps]
+        successors, space = _engine.product_successors([a, b])
+        start = self._initial * other.n_states + other._initial
+        codes, delta, _, _ = _engine.explore(start, successors, reps.size, space)
+        fa = self._accepting[codes // other.n_states]
+        fb = other._accepting[codes % other.n_states]
+        if op == "and":
+            acc = fa & fb
+        elif op == "or":
+            acc = fa | fb
+        elif op == "xor":
+            acc = fa ^ fb
+        else:
+            acc = fa & ~fb
+        return DFA._from_classes(self._alphabet, delta, acc, class_of)
+
+    def __and__(self, other: DFA) -> DFA:
+        """Intersection."""
+        return self._product(other, "and")
+
+    def __or__(self, other: DFA) -> DFA:
+        """Union."""
+        return self._product(other, "or")
+
+    def __xor__(self, other: DFA) -> DFA:
+        """Symmetric difference."""
+        return self._product(other, "xor")
+
+    def __sub__(self, other: DFA) -> DFA:
+        """Difference: the words of ``self`` that ``other`` rejects."""
+        return self._product(other, "sub")
+
+    def __invert__(self) -> DFA:
+        """Complement with respect to all words (the empty word included)."""
+        class_of, reps = self._classes()
+        return DFA._from_classes(
+            self._alphabet,
+            self._delta[:, reps],
+            ~self._accepting,
+            class_of,
+            initial=self._initial,
+        )
+
+    def shortest_word(self) -> Word | None:
+        """The shortest accepted word (the first in alphabet order), or None if empty.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1]).shortest_word()
+        ('a',)
+        """
+        _, reps = self._classes()
+        successors = self._delta[:, reps]
+        codes, _, parent, pclass = _engine.explore(
+            self._initial,
+            lambda c: successors[c],
+            reps.size,
+            self.n_states,
+        )
+        hits = np.flatnonzero(self._accepting[codes])
+        if not hits.size:
+            return None
+        path = _engine.shortest_path(parent, pclass, int(hits[0]))
+        return self._alphabet.decode(reps[path])
+
+    def is_empty(self) -> bool:
+        """Whether the language is empty."""
+        number, _ = _engine.bfs_order(self._delta, self._initial)
+        return not bool(self._accepting[number >= 0].any())
+
+    def counterexample(self, other: DFA) -> Word | None:
+        """A shortest word on which the two DFAs disagree, or None if equivalent.
+
+        Among the shortest such words, the first in alphabet order is returned.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> a_first = DFA(alphabet=ab, delta=[[1, 2], [1, 1], [2, 2]], accepting=[1])
+        >>> a_first.counterexample(DFA.symbols(ab, [True, False]))
+        ('a', 'a')
+        """
+        class_of, reps = self._classes(other)
+        a = self._delta[:, reps]
+        b = other._delta[:, reps]
+        successors, space = _engine.product_successors([a, b])
+        start = self._initial * other.n_states + other._initial
+        codes, _, parent, pclass = _engine.explore(start, successors, reps.size, space)
+        differ = self._accepting[codes // other.n_states] != other._accepting[
+            codes % other.n_states
+        ]
+        hits = np.flatnonzero(differ)
+        if not hits.size:
+            return None
+        path = _engine.shortest_path(parent, pclass, int(hits[0]))
+        return self._alphabet.decode(reps[path])
+
+    def equivalent(self, other: DFA) -> bool:
+        """Whether the two DFAs accept the same language."""
+        return self.counterexample(other) is None
+
+    # -- comparison and display ----------------------------------------------
+
+    def __eq__(self, other: object) -> bool:
+        """Structural equality: same alphabet, initial state and tables.
+
+        For minimised DFAs this is language equality; use :meth:`equivalent`
+        for DFAs in any form.
+        """
+        if not isinstance(other, DFA):
+            return NotImplemented
+        return (
+            self._alphabet == other._alphabet
+            and self._initial == other._initial
+            and self._delta.shape == other._delta.shape
+            and bool(np.array_equal(self._accepting, other._accepting))
+            and bool(np.array_equal(self._delta, other._delta))
+        )
+
+    def __hash__(self) -> int:
+        if self._hash is None:
+            self._hash = hash(
+                (self._alphabet, self._initial, self._delta.tobytes(), self._accepting.tobytes())
+            )
+        return self._hash
+
+    def __repr__(self) -> str:
+        return (
+            f"<DFA {self.n_states} states over {len(self._alphabet)} symbols, "
+            f"{int(self._accepting.sum())} accepting>"
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON-ready dict: ``alphabet``, ``states``, ``initial``, ``accepting``, ``delta``.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1]).to_json()
+        {'alphabet': ['a', 'b'], 'states': 2, 'initial': 0, 'accepting': [1], 'delta': [[1, 0], [1, 0]]}
+        """
+        from nmrl.automata.io import dfa_to_json
+
+        return dfa_to_json(self)
+
+    @classmethod
+    def from_json(cls, data: str | dict[str, Any]) -> DFA:
+        """Rebuild a DFA from :meth:`to_json`'s dict, or its JSON text."""
+        from nmrl.automata.io import dfa_from_json
+
+        return dfa_from_json(data)
+
+    def to_dot(self, *, name: str = "dfa") -> str:
+        """Graphviz DOT text of the DFA (see :func:`nmrl.automata.io.dfa_to_dot`)."""
+        from nmrl.automata.io import dfa_to_dot
+
+        return dfa_to_dot(self, name=name)
+
+    @classmethod
+    def from_dot(cls, text: str, *, alphabet: Alphabet) -> DFA:
+        """Read DOT text written by :meth:`to_dot` back."""
+        from nmrl.automata.io import dfa_from_dot
+
+        return dfa_from_dot(text, alphabet=alphabet)
+
+    def to_networkx(self) -> Any:
+        """A ``networkx.MultiDiGraph``: one edge per (state, symbol)."""
+        from nmrl.automata.io import dfa_to_networkx
+
+        return dfa_to_networkx(self)
+

@@ -1,0 +1,240 @@
+"""Operations on regular languages given by DFAs.
+
+Every function returns the minimal DFA of its result in canonical numbering,
+so results can be compared with ``==``.
+
+Examples
+--------
+>>> from nmrl.automata import Alphabet, DFA
+>>> ab = Alphabet.events("ab")
+>>> a = DFA.symbols(ab, [True, False])
+>>> b = DFA.symbols(ab, [False, True])
+>>> ab_star = star(concatenate(a, b))
+>>> ab_star.accepts(()), ab_star.accepts("abab"), ab_star.accepts("aba")
+(True, True, False)
+>>> reverse(concatenate(a, b)).accepts("ba")
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import reduce
+
+import numpy as np
+
+from nmrl.automata import _engine
+from nmrl.automata.dfa import DFA, Word
+
+__all__ = [
+    "minimize",
+    "complement",
+    "intersection",
+    "union",
+    "difference",
+    "symmetric_difference",
+    "is_empty",
+    "equivalent",
+    "counterexample",
+    "concatenate",
+    "star",
+    "plus",
+    "power",
+    "reverse",
+    "without_empty_word",
+]
+
+
+def minimize(dfa: DFA) -> DFA:
+    """The minimal canonical DFA of ``dfa``'s language (see :meth:`DFA.minimize`)."""
+    return dfa.minimize()
+
+
+def complement(dfa: DFA) -> DFA:
+    """The complement with respect to all words."""
+    return ~dfa
+
+
+def intersection(first: DFA, *others: DFA) -> DFA:
+    """The intersection of one or more languages."""
+    return reduce(lambda x, y: x & y, others, first.minimize())
+
+
+def union(first: DFA, *others: DFA) -> DFA:
+    """The union of one or more languages."""
+    return reduce(lambda x, y: x | y, others, first.minimize())
+
+
+def difference(first: DFA, second: DFA) -> DFA:
+    """The words of ``first`` that ``second`` rejects."""
+    return first - second
+
+
+def symmetric_difference(first: DFA, second: DFA) -> DFA:
+    """The words accepted by exactly one of the two."""
+    return first ^ second
+
+
+def is_empty(dfa: DFA) -> bool:
+    """Whether the language is empty."""
+    return dfa.is_empty()
+
+
+def equivalent(first: DFA, second: DFA) -> bool:
+    """Whether the two DFAs accept the same language."""
+    return first.counterexample(second) is None
+
+
+def counterexample(first: DFA, second: DFA) -> Word | None:
+    """A shortest word in the symmetric difference, or None (see :meth:`DFA.counterexample`)."""
+    return first.counterexample(second)
+
+
+def _closure_successors(
+    nfa: np.ndarray, rules: list[tuple[np.ndarray, int]]
+) -> Callable[[np.ndarray], np.ndarray]:
+    """Successors of state sets of a union of deterministic tables, closed under rules.
+
+    A rule ``(mask, target)`` adds ``target`` to every set meeting ``mask``.
+    """
+    n_classes = nfa.shape[1]
+    columns = np.arange(n_classes)[None, :]
+
+    def successors(sets: np.ndarray) -> np.ndarray:
+        rows, states = np.nonzero(sets)
+        out = np.zeros((sets.shape[0], n_classes, sets.shape[1]), dtype=bool)
+        out[rows[:, None], columns, nfa[states]] = True
+        _close(out, rules)
+        return out
+
+    return successors
+
+
+def _close(sets: np.ndarray, rules: list[tuple[np.ndarray, int]]) -> None:
+    changed = True
+    while changed:
+        changed = False
+        for mask, target in rules:
+            hit = (sets & mask).any(axis=-1) & ~sets[..., target]
+            if hit.any():
+                sets[..., target] |= hit
+                changed = True
+
+
+def _union_tables(*dfas: DFA) -> tuple[np.ndarray, list[int], np.ndarray, np.ndarray]:
+    """Block-diagonal union of the DFAs' class-compressed tables, with offsets."""
+    class_of, reps = dfas[0]._classes(*dfas[1:])
+    offsets = np.cumsum([0] + [d.n_states for d in dfas[:-1]]).tolist()
+    table = np.concatenate(
+        [np.asarray(d.delta[:, reps], dtype=np.int64) + off for d, off in zip(dfas, offsets)]
+    )
+    return table, offsets, class_of, reps
+
+
+def concatenate(first: DFA, second: DFA) -> DFA:
+    """The concatenation ``L(first) · L(second)``, by subset construction.
+
+    Examples
+    --------
+    >>> from nmrl.automata import Alphabet, DFA
+    >>> ab = Alphabet.events("ab")
+    >>> anything = DFA.universal(ab)
+    >>> ends_ab = concatenate(anything, concatenate(DFA.symbols(ab, [1, 0]),
+    ...                                              DFA.symbols(ab, [0, 1])))
+    >>> ends_ab.accepts("bbab"), ends_ab.accepts("aba"), ends_ab.n_states
+    (True, False, 3)
+    """
+    table, (_, off_b), class_of, reps = _union_tables(first, second)
+    width = table.shape[0]
+    in_first = np.zeros(width, dtype=bool)
+    in_first[: first.n_states] = first.accepting
+    in_second = np.zeros(width, dtype=bool)
+    in_second[off_b:] = second.accepting
+    rules = [(in_first, off_b + second.initial)]
+    initial = np.zeros(width, dtype=bool)
+    initial[first.initial] = True
+    _close(initial[None, :], rules)
+    delta, sets = _engine.explore_subsets(initial, _closure_successors(table, rules), reps.size)
+    accepting = np.array([bool((s & in_second).any()) for s in sets])
+    return DFA._from_classes(first.alphabet, delta, accepting, class_of)
+
+
+def plus(dfa: DFA) -> DFA:
+    """The concatenations of one or more words of the language (``L+``)."""
+    table, _, class_of, reps = _union_tables(dfa)
+    final = np.asarray(dfa.accepting, dtype=bool)
+    rules = [(final, dfa.initial)]
+    initial = np.zeros(dfa.n_states, dtype=bool)
+    initial[dfa.initial] = True
+    delta, sets = _engine.explore_subsets(initial, _closure_successors(table, rules), reps.size)
+    accepting = np.array([bool((s & final).any()) for s in sets])
+    return DFA._from_classes(dfa.alphabet, delta, accepting, class_of)
+
+
+def star(dfa: DFA) -> DFA:
+    """The Kleene star ``L*``: the empty word and all of ``L+``."""
+    return plus(dfa) | DFA.epsilon(dfa.alphabet)
+
+
+def power(dfa: DFA, low: int, high: int | None) -> DFA:
+    """The concatenations of ``low`` to ``high`` words of the language (``high=None``: unbounded).
+
+    Examples
+    --------
+    >>> from nmrl.automata import Alphabet, DFA
+    >>> ab = Alphabet.events("ab")
+    >>> two_or_three = power(DFA.symbols(ab, [True, True]), 2, 3)
+    >>> [two_or_three.accepts("a" * n) for n in range(5)]
+    [False, False, True, True, False]
+    """
+    if low < 0 or (high is not None and high < low):
+        raise ValueError(f"invalid repetition bounds {{{low},{high}}}")
+    result = DFA.epsilon(dfa.alphabet)
+    base = dfa.minimize()
+    # Square-and-multiply keeps the number of concatenations logarithmic in low.
+    exponent, square = low, base
+    while exponent:
+        if exponent & 1:
+            result = concatenate(result, square)
+        exponent >>= 1
+        if exponent:
+            square = concatenate(square, square)
+    if high is None:
+        return concatenate(result, star(base))
+    optional = base | DFA.epsilon(dfa.alphabet)
+    tail = DFA.epsilon(dfa.alphabet)
+    exponent, square = high - low, optional
+    while exponent:
+        if exponent & 1:
+            tail = concatenate(tail, square)
+        exponent >>= 1
+        if exponent:
+            square = concatenate(square, square)
+    return concatenate(result, tail)
+
+
+def reverse(dfa: DFA) -> DFA:
+    """The DFA of the reversed language, by determinising the reversed automaton.
+
+    The reachable part of the input is reversed and determinised; by
+    Brzozowski's theorem the result is already minimal, and it is returned in
+    canonical numbering.
+    """
+    class_of, reps = dfa._classes()
+    delta, accepting = _engine.canonical_tables(dfa.delta[:, reps], dfa.accepting, dfa.initial)
+    delta64 = np.asarray(delta, dtype=np.int64)
+
+    def predecessors(sets: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(sets[:, delta64].transpose(0, 2, 1))
+
+    table, sets = _engine.explore_subsets(np.asarray(accepting), predecessors, reps.size)
+    final = np.array([bool(s[0]) for s in sets])
+    canon, canon_final = _engine.canonical_tables(table, final, 0)
+    return DFA._make(dfa.alphabet, canon[:, class_of], 0, canon_final)
+
+
+def without_empty_word(dfa: DFA) -> DFA:
+    """The same language without the empty word."""
+    if not dfa.accepting[dfa.initial]:
+        return dfa.minimize()
+    return dfa - DFA.epsilon(dfa.alphabet)

@@ -1,0 +1,128 @@
+"""The exception hierarchy of nmrl.
+
+Every error that nmrl raises on bad input derives from :class:`NmrlError`, so a
+caller (and the ``nmrl`` command) can catch one type. Errors in spec text carry
+the file name, the line and column, and render an excerpt with a caret.
+
+Examples
+--------
+>>> err = SpecError("unknown atom 'q'", source="reward r = 1 regex { q }",
+...                 filename="r.nmr", line=1, column=22)
+>>> print(err)
+r.nmr:1:22: error: unknown atom 'q'
+  reward r = 1 regex { q }
+                       ^
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "NmrlError",
+    "AlphabetError",
+    "AutomatonError",
+    "FormatError",
+    "SpecError",
+    "SpecSyntaxError",
+    "SpecSemanticError",
+    "SpecFileError",
+]
+
+
+class NmrlError(Exception):
+    """Base class of every error nmrl raises on bad input."""
+
+
+class AlphabetError(NmrlError, ValueError):
+    """An alphabet is malformed, or a symbol is not in it."""
+
+
+class AutomatonError(NmrlError, ValueError):
+    """A DFA is malformed, or two DFAs cannot be combined."""
+
+
+class FormatError(NmrlError, ValueError):
+    """A serialised object (JSON, DOT, a trace) cannot be read.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong.
+    where : str, optional
+        Where it is wrong: a file name, a JSON key path, a line number.
+    """
+
+    def __init__(self, message: str, *, where: str | None = None) -> None:
+        self.message = message
+        self.where = where
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+class SpecError(NmrlError, ValueError):
+    """An error in a spec text, located by file, line and column.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in one sentence.
+    source : str, optional
+        The whole text the position refers to (used for the excerpt).
+    filename : str, optional
+        The file the text came from; ``"<string>"`` when parsed from a string.
+    line, column : int, optional
+        1-based position of the offending character.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        source: str | None = None,
+        filename: str | None = None,
+        line: int | None = None,
+        column: int | None = None,
+    ) -> None:
+        self.message = message
+        self.source = source
+        self.filename = filename if filename is not None else "<string>"
+        self.line = line
+        self.column = column
+        super().__init__(self._render())
+
+    @property
+    def source_line(self) -> str | None:
+        """The offending line of the source, or None if unknown."""
+        if self.source is None or self.line is None:
+            return None
+        lines = self.source.splitlines()
+        if 1 <= self.line <= len(lines):
+            return lines[self.line - 1]
+        return ""
+
+    def _render(self) -> str:
+        where = self.filename
+        if self.line is not None:
+            where += f":{self.line}"
+            if self.column is not None:
+                where += f":{self.column}"
+        text = f"{where}: error: {self.message}"
+        excerpt = self.source_line
+        if excerpt is not None:
+            text += f"\n  {excerpt.expandtabs(1)}"
+            if self.column is not None:
+                text += "\n  " + " " * (self.column - 1) + "^"
+        return text
+
+    def __str__(self) -> str:
+        return self._render()
+
+
+class SpecSyntaxError(SpecError):
+    """The spec text does not follow the grammar."""
+
+
+class SpecSemanticError(SpecError):
+    """The spec text parses but means nothing (an undeclared atom, a duplicate name...)."""
+
+
+class SpecFileError(SpecError):
+    """A spec file cannot be read (missing, unreadable, not UTF-8)."""
