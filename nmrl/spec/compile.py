@@ -1,0 +1,391 @@
+"""Compilers from reward bodies to minimal canonical DFAs.
+
+All three compilers work compositionally: each sub-expression is compiled to
+its minimal DFA, and operators combine minimal DFAs and minimise the result,
+so intermediate automata never grow past the minimal automaton of some
+sub-expression.
+
+* **Regular expressions** use products (``&``, ``|``, ``~``) and subset
+  constructions (concatenation, star, repetition).
+* **PPLTL** is deterministic by nature: the DFA of ``O φ``, ``Y φ``, ``φ S ψ``...
+  is the product of its arguments' DFAs with one bit that tracks the
+  operator's truth value.
+* **LTLf** formulas are future-time. A language is kept in two orientations,
+  forward and reversed (the reversed language of ``φ U ψ`` is the past
+  language of ``φ' S ψ'`` over the reversed word), and each operator is
+  applied where it is deterministic: ``X`` and ``WX`` forward, ``U``, ``R``,
+  ``W``, ``F``, ``G`` reversed, booleans in either. Switching orientation
+  determinises the reversed automaton, which by Brzozowski's theorem yields
+  the minimal DFA directly. A formula built only of temporal operators and
+  booleans is therefore compiled entirely in the past and reversed once.
+
+The DFA of a reward never accepts the empty word (a reward is paid at steps
+t ≥ 1); :func:`compile_body` removes it from a regex's language.
+
+Examples
+--------
+>>> from nmrl.automata import Alphabet
+>>> from nmrl.spec.parser import parse_body
+>>> ab = Alphabet.events(["a1", "a2", "a3", "a4"])
+>>> compile_body(parse_body("any* a1{4} a3", "regex"), "regex", ab).n_states
+6
+>>> pq = Alphabet.propositions(["p", "q"])
+>>> f = compile_body(parse_body("p U q", "ltlf"), "ltlf", pq)
+>>> f.accepts([{"p"}, {"p"}, {"q"}]), f.accepts([{"p"}, set()])
+(True, False)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import numpy.typing as npt
+
+from nmrl.automata import DFA, Alphabet
+from nmrl.automata import _engine
+from nmrl.automata.operations import concatenate, power, reverse, without_empty_word
+from nmrl.errors import SpecSemanticError
+from nmrl.spec import ast
+
+__all__ = ["symbol_mask", "compile_regex", "compile_ltlf", "compile_ppltl", "compile_body"]
+
+BoolArray = npt.NDArray[np.bool_]
+
+
+def symbol_mask(formula: ast.Node, alphabet: Alphabet) -> BoolArray:
+    """The symbols of ``alphabet`` that satisfy a propositional formula.
+
+    Raises
+    ------
+    SpecSemanticError
+        If the formula uses an atom the alphabet does not declare.
+
+    Examples
+    --------
+    >>> from nmrl.automata import Alphabet
+    >>> symbol_mask(ast.Or(ast.Atom("p"), ast.Not(ast.Atom("q"))),
+    ...             Alphabet.propositions(["p", "q"])).tolist()
+    [True, True, False, True]
+    """
+    if isinstance(formula, ast.Atom):
+        if formula.name not in alphabet.names:
+            raise _undeclared(formula, alphabet)
+        return alphabet.holds(formula.name)
+    if isinstance(formula, ast.Truth):
+        return np.full(len(alphabet), formula.value, dtype=bool)
+    if isinstance(formula, ast.Not):
+        return ~symbol_mask(formula.arg, alphabet)
+    if isinstance(formula, (ast.And, ast.Or, ast.Implies, ast.Equiv)):
+        left = symbol_mask(formula.left, alphabet)
+        right = symbol_mask(formula.right, alphabet)
+        if isinstance(formula, ast.And):
+            return left & right
+        if isinstance(formula, ast.Or):
+            return left | right
+        if isinstance(formula, ast.Implies):
+            return ~left | right
+        return left == right
+    raise TypeError(f"{type(formula).__name__} is not a propositional formula")
+
+
+def _undeclared(atom: ast.Atom, alphabet: Alphabet) -> SpecSemanticError:
+    hint = ""
+    if len(atom.name) > 1 and atom.name[0] in "XFGYOH" and atom.name[1:] in alphabet.names:
+        hint = f" (did you mean '{atom.name[0]} {atom.name[1:]}'?)"
+    message = (
+        f"atom {atom.name!r} is not declared in the alphabet "
+        f"{{{' '.join(alphabet.names)}}}{hint}"
+    )
+    pos = atom.pos
+    return SpecSemanticError(
+        message, line=pos.line if pos else None, column=pos.column if pos else None
+    )
+
+
+# -- regular expressions -------------------------------------------------------
+
+
+class _RegexCompiler:
+    def __init__(self, alphabet: Alphabet) -> None:
+        self.alphabet = alphabet
+        self.cache: dict[ast.Node, DFA] = {}
+
+    def __call__(self, node: ast.Node) -> DFA:
+        cached = self.cache.get(node)
+        if cached is None:
+            cached = self.cache[node] = self._compile(node)
+        return cached
+
+    def _compile(self, node: ast.Node) -> DFA:
+        ab = self.alphabet
+        if isinstance(node, ast.Step):
+            return DFA.symbols(ab, symbol_mask(node.formula, ab))
+        if isinstance(node, ast.Epsilon):
+            return DFA.epsilon(ab)
+        if isinstance(node, ast.Empty):
+            return DFA.empty(ab)
+        if isinstance(node, ast.Concat):
+            return concatenate(self(node.left), self(node.right))
+        if isinstance(node, ast.Union_):
+            return self(node.left) | self(node.right)
+        if isinstance(node, ast.Intersection):
+            return self(node.left) & self(node.right)
+        if isinstance(node, ast.Complement):
+            return ~self(node.arg)
+        if isinstance(node, ast.Repeat):
+            return power(self(node.arg), node.low, node.high)
+        raise TypeError(f"{type(node).__name__} is not a regex node")
+
+
+def compile_regex(regex: ast.Node, alphabet: Alphabet) -> DFA:
+    """The minimal DFA of a regex's language (which may contain the empty word)."""
+    return _RegexCompiler(alphabet)(regex)
+
+
+# -- past-time constructions -----------------------------------------------------
+
+# The state of an operator automaton is (states of the argument DFAs, t) where
+# t = 0 / 1 is the operator's truth value at the current prefix and t = 2 marks
+# the empty prefix.
+_FALSE, _TRUE, _START = 0, 1, 2
+
+Update = Callable[[list[_engine.IntArray], list[_engine.IntArray], _engine.IntArray], BoolArray]
+
+
+def _with_bit(alphabet: Alphabet, args: list[DFA], update: Update) -> DFA:
+    """The DFA that runs ``args`` in parallel and tracks one truth bit.
+
+    ``update(old_states, new_states, old_t)`` gives the new bit for every
+    (state, class) pair; a state accepts iff its bit is true.
+    """
+    class_of, reps = args[0]._classes(*args[1:])
+    tables = [np.asarray(d.delta[:, reps], dtype=np.int64) for d in args]
+    sizes = [d.n_states for d in args]
+    radices = [int(np.prod(sizes[i + 1 :], dtype=np.int64)) for i in range(len(sizes))]
+    n_classes = reps.size
+
+    def successors(codes: _engine.IntArray) -> _engine.IntArray:
+        t_old = codes % 3
+        joint = codes // 3
+        old = [(joint // r) % s for r, s in zip(radices, sizes)]
+        new = [table[q] for table, q in zip(tables, old)]
+        bit = update(old, new, t_old[:, None])
+        out = np.zeros((codes.size, n_classes), dtype=np.int64)
+        for q, r in zip(new, radices):
+            out += q * r
+        return out * 3 + bit.astype(np.int64)
+
+    start = sum(d.initial * r for d, r in zip(args, radices)) * 3 + _START
+    space = int(np.prod(sizes, dtype=np.int64)) * 3
+    codes, delta, _, _ = _engine.explore(start, successors, n_classes, space)
+    return DFA._from_classes(alphabet, delta, codes % 3 == _TRUE, class_of)
+
+
+def _last_symbol(alphabet: Alphabet, mask: BoolArray) -> DFA:
+    """Non-empty words whose last symbol is selected by ``mask``."""
+    delta = np.where(mask, 1, 0)[None, :].repeat(2, axis=0)
+    return DFA._make(alphabet, delta, 0, np.array([False, True])).minimize()
+
+
+def _first_symbol(alphabet: Alphabet, mask: BoolArray) -> DFA:
+    """Non-empty words whose first symbol is selected by ``mask``."""
+    delta = np.empty((3, len(alphabet)), dtype=np.int64)
+    delta[0] = np.where(mask, 1, 2)
+    delta[1] = 1
+    delta[2] = 2
+    return DFA._make(alphabet, delta, 0, np.array([False, True, False])).minimize()
+
+
+def _nonempty(alphabet: Alphabet) -> DFA:
+    return DFA._make(
+        alphabet, np.ones((2, len(alphabet)), np.int32), 0, np.array([False, True])
+    )
+
+
+def _single_step(alphabet: Alphabet) -> DFA:
+    return DFA.symbols(alphabet, np.ones(len(alphabet), dtype=bool))
+
+
+def _past(alphabet: Alphabet, node: ast.Node, args: list[DFA]) -> DFA:
+    """The past operator of ``node`` applied to argument DFAs (prefix languages)."""
+    finals = [np.asarray(d.accepting) for d in args]
+    if isinstance(node, ast.Yesterday):
+        return _with_bit(alphabet, args, lambda old, new, t: np.broadcast_to(
+            finals[0][old[0]][:, None], new[0].shape))  # fmt: skip
+    if isinstance(node, ast.WeakYesterday):
+        return _with_bit(alphabet, args, lambda old, new, t: np.broadcast_to(
+            (finals[0][old[0]][:, None] | (t == _START)), new[0].shape))  # fmt: skip
+    if isinstance(node, ast.Once):
+        return _with_bit(alphabet, args, lambda old, new, t: (t == _TRUE) | finals[0][new[0]])
+    if isinstance(node, ast.Historically):
+        return _with_bit(alphabet, args, lambda old, new, t: (t != _FALSE) & finals[0][new[0]])
+    if isinstance(node, ast.Since):
+        return _with_bit(
+            alphabet,
+            args,
+            lambda old, new, t: finals[1][new[1]] | (finals[0][new[0]] & (t == _TRUE)),
+        )
+    raise TypeError(f"{type(node).__name__} is not a past operator")
+
+
+def _boolean(alphabet: Alphabet, node: ast.Node, args: list[DFA]) -> DFA:
+    """Boolean connectives on languages of non-empty words."""
+    if isinstance(node, ast.Not):
+        return ~args[0] - DFA.epsilon(alphabet)
+    left, right = args
+    if isinstance(node, ast.And):
+        return left & right
+    if isinstance(node, ast.Or):
+        return left | right
+    if isinstance(node, ast.Implies):
+        return (~left | right) - DFA.epsilon(alphabet)
+    if isinstance(node, ast.Equiv):
+        return ~(left ^ right) - DFA.epsilon(alphabet)
+    raise TypeError(f"{type(node).__name__} is not a boolean connective")
+
+
+_BOOLEAN = (ast.Not, ast.And, ast.Or, ast.Implies, ast.Equiv)
+_PAST = (ast.Yesterday, ast.WeakYesterday, ast.Once, ast.Historically, ast.Since)
+
+
+class _PpltlCompiler:
+    def __init__(self, alphabet: Alphabet) -> None:
+        self.alphabet = alphabet
+        self.cache: dict[ast.Node, DFA] = {}
+
+    def __call__(self, node: ast.Node) -> DFA:
+        cached = self.cache.get(node)
+        if cached is None:
+            cached = self.cache[node] = self._compile(node)
+        return cached
+
+    def _compile(self, node: ast.Node) -> DFA:
+        ab = self.alphabet
+        if isinstance(node, ast.Atom):
+            return _last_symbol(ab, symbol_mask(node, ab))
+        if isinstance(node, ast.Truth):
+            return _nonempty(ab) if node.value else DFA.empty(ab)
+        if isinstance(node, ast.First):
+            return _single_step(ab)
+        if isinstance(node, _BOOLEAN):
+            return _boolean(ab, node, [self(c) for c in ast.children(node)])
+        if isinstance(node, _PAST):
+            return _past(ab, node, [self(c) for c in ast.children(node)])
+        raise SpecSemanticError(
+            f"{type(node).__name__} is not a PPLTL operator", **_where(node)
+        )
+
+
+def compile_ppltl(formula: ast.Node, alphabet: Alphabet) -> DFA:
+    """The minimal DFA of the non-empty words at whose last position ``formula`` holds."""
+    return _PpltlCompiler(alphabet)(formula)
+
+
+def _where(node: ast.Node) -> dict[str, int | None]:
+    pos = getattr(node, "pos", None)
+    return {"line": pos.line if pos else None, "column": pos.column if pos else None}
+
+
+# -- LTLf ----------------------------------------------------------------------
+
+
+class _Oriented:
+    """A language held forward, reversed, or both; each side computed once."""
+
+    __slots__ = ("forward_dfa", "reversed_dfa")
+
+    def __init__(self, forward: DFA | None = None, reversed_: DFA | None = None) -> None:
+        self.forward_dfa = forward
+        self.reversed_dfa = reversed_
+
+    def forward(self) -> DFA:
+        if self.forward_dfa is None:
+            assert self.reversed_dfa is not None
+            self.forward_dfa = reverse(self.reversed_dfa)
+        return self.forward_dfa
+
+    def reversed(self) -> DFA:
+        if self.reversed_dfa is None:
+            assert self.forward_dfa is not None
+            self.reversed_dfa = reverse(self.forward_dfa)
+        return self.reversed_dfa
+
+    def cost(self, side: str) -> int:
+        """States to build before this side is available (0 if it already is)."""
+        if side == "forward":
+            return 0 if self.forward_dfa is not None else self.reversed().n_states
+        return 0 if self.reversed_dfa is not None else self.forward().n_states
+
+
+class _LtlfCompiler:
+    def __init__(self, alphabet: Alphabet) -> None:
+        self.alphabet = alphabet
+        self.cache: dict[ast.Node, _Oriented] = {}
+
+    def __call__(self, node: ast.Node) -> _Oriented:
+        cached = self.cache.get(node)
+        if cached is None:
+            cached = self.cache[node] = self._compile(node)
+        return cached
+
+    def _compile(self, node: ast.Node) -> _Oriented:
+        ab = self.alphabet
+        if isinstance(node, ast.Atom):
+            mask = symbol_mask(node, ab)
+            return _Oriented(_first_symbol(ab, mask), _last_symbol(ab, mask))
+        if isinstance(node, ast.Truth):
+            dfa = _nonempty(ab) if node.value else DFA.empty(ab)
+            return _Oriented(dfa, dfa)
+        if isinstance(node, ast.Last):
+            dfa = _single_step(ab)
+            return _Oriented(dfa, dfa)
+        if isinstance(node, _BOOLEAN):
+            parts = [self(c) for c in ast.children(node)]
+            forward_cost = sum(p.cost("forward") for p in parts)
+            reversed_cost = sum(p.cost("reversed") for p in parts)
+            if forward_cost <= reversed_cost:
+                return _Oriented(forward=_boolean(ab, node, [p.forward() for p in parts]))
+            return _Oriented(reversed_=_boolean(ab, node, [p.reversed() for p in parts]))
+        if isinstance(node, (ast.Next, ast.WeakNext)):
+            arg = self(node.arg).forward()
+            if isinstance(node, ast.WeakNext):
+                arg = arg | DFA.epsilon(ab)
+            return _Oriented(forward=concatenate(_single_step(ab), arg))
+        if isinstance(node, ast.Until):
+            return self._past_of(ast.Since(node.left, node.right), [node.left, node.right])
+        if isinstance(node, ast.Eventually):
+            return self._past_of(ast.Once(node.arg), [node.arg])
+        if isinstance(node, ast.Always):
+            return self._past_of(ast.Historically(node.arg), [node.arg])
+        if isinstance(node, ast.Release):
+            return self(ast.Not(ast.Until(ast.Not(node.left), ast.Not(node.right))))
+        if isinstance(node, ast.WeakUntil):
+            return self(ast.Or(ast.Until(node.left, node.right), ast.Always(node.left)))
+        raise SpecSemanticError(f"{type(node).__name__} is not an LTLf operator", **_where(node))
+
+    def _past_of(self, past: ast.Node, args: list[ast.Node]) -> _Oriented:
+        reversed_args = [self(a).reversed() for a in args]
+        return _Oriented(reversed_=_past(self.alphabet, past, reversed_args))
+
+
+def compile_ltlf(formula: ast.Node, alphabet: Alphabet) -> DFA:
+    """The minimal DFA of the non-empty words at whose first position ``formula`` holds."""
+    return _LtlfCompiler(alphabet)(formula).forward()
+
+
+def compile_body(body: ast.Node, language: ast.Language, alphabet: Alphabet) -> DFA:
+    """The DFA of a reward body: its language's non-empty words, minimal and canonical.
+
+    Raises
+    ------
+    SpecSemanticError
+        If the body uses an undeclared atom.
+    """
+    if language == "regex":
+        return without_empty_word(compile_regex(body, alphabet))
+    if language == "ltlf":
+        return compile_ltlf(body, alphabet)
+    if language == "ppltl":
+        return compile_ppltl(body, alphabet)
+    raise ValueError(f"unknown language {language!r}")

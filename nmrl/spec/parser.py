@@ -1,0 +1,415 @@
+"""Parsing spec texts and reward bodies with lark.
+
+The grammars live in ``grammars/*.lark`` (one per language, plus ``spec.lark``
+for whole files). Parse trees become the frozen dataclasses of
+:mod:`nmrl.spec.ast`; every syntax error becomes a :class:`SpecSyntaxError`
+carrying file, line, column and a caret excerpt.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache
+from typing import Any
+
+import lark
+from lark import Token, Transformer
+
+from nmrl._resources import grammar_path
+from nmrl.errors import SpecSemanticError, SpecSyntaxError
+from nmrl.spec import ast
+
+__all__ = ["KEYWORDS", "ParsedSpec", "ParsedReward", "parse_body", "parse_spec_tree"]
+
+#: Words that cannot name an event, a proposition or a reward.
+KEYWORDS = frozenset(
+    {
+        "alphabet", "events", "propositions", "reward", "regex", "ltlf", "ppltl",
+        "any", "eps", "none", "true", "false", "last", "first",
+        "X", "WX", "F", "G", "U", "R", "W", "Y", "WY", "O", "H", "S",
+    }
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ParsedReward:
+    """A reward declaration as written: name, value, language and body."""
+
+    name: str
+    value: float
+    language: ast.Language
+    body: ast.Node
+    name_pos: ast.Position
+    body_pos: ast.Position
+
+
+@dataclass(frozen=True)
+class ParsedSpec:
+    """A spec file as written (before semantic checks and compilation)."""
+
+    alphabet_kind: str
+    alphabet_names: tuple[str, ...]
+    name_positions: tuple[ast.Position, ...]
+    alphabet_pos: ast.Position
+    rewards: tuple[ParsedReward, ...]
+
+
+@cache
+def _parser(start: str) -> lark.Lark:
+    if start == "spec":
+        return lark.Lark.open(
+            str(grammar_path("spec")), parser="lalr", propagate_positions=True, start="start"
+        )
+    return lark.Lark.open(
+        str(grammar_path(start)), parser="lalr", propagate_positions=True, start=start
+    )
+
+
+def _position(item: Any) -> ast.Position:
+    line = getattr(item, "line", None)
+    column = getattr(item, "column", None)
+    return ast.Position(int(line or 1), int(column or 1))
+
+
+class _ToAst(Transformer[Token, Any]):
+    """Parse tree to AST; rule names may carry a ``regex__``-style namespace."""
+
+    def __init__(self, source: str, filename: str) -> None:
+        super().__init__()
+        self._source = source
+        self._filename = filename
+
+    def _error(self, message: str, pos: ast.Position) -> SpecSemanticError:
+        return SpecSemanticError(
+            message, source=self._source, filename=self._filename, line=pos.line, column=pos.column
+        )
+
+    def _name(self, token: Token, what: str) -> str:
+        name = str(token)
+        if name in KEYWORDS:
+            raise self._error(f"{name!r} is a keyword and cannot name {what}", _position(token))
+        return name
+
+    def __default__(self, data: Any, children: list[Any], meta: Any) -> Any:
+        rule = str(data).rsplit("__", 1)[-1]
+        method = getattr(self, f"rule_{rule.rstrip('_')}", None)
+        if method is None:  # pragma: no cover - every grammar rule has a method
+            raise AssertionError(f"no AST rule for {rule}")
+        return method(children, ast.Position(meta.line, meta.column) if not meta.empty else None)
+
+    # -- spec file --------------------------------------------------------
+
+    def rule_start(self, c: list[Any], pos: ast.Position | None) -> ParsedSpec:
+        kind, names, name_positions, alphabet_pos = c[0]
+        return ParsedSpec(kind, names, name_positions, alphabet_pos, tuple(c[1:]))
+
+    def rule_alphabet(self, c: list[Any], pos: ast.Position | None) -> Any:
+        kind_token = c[0]
+        tokens = c[1:]
+        names = tuple(self._name(t, "an alphabet symbol") for t in tokens)
+        return str(kind_token), names, tuple(_position(t) for t in tokens), _position(kind_token)
+
+    def _reward(self, c: list[Any], language: ast.Language, pos: ast.Position | None) -> Any:
+        name_token, number, body = c
+        try:
+            value = float(str(number))
+        except ValueError:  # pragma: no cover - the NUMBER terminal is always a float
+            raise self._error(f"{number!s} is not a number", _position(number)) from None
+        if not math.isfinite(value):
+            raise self._error(
+                f"the reward value {number!s} is not a finite number", _position(number)
+            )
+        body_pos = getattr(body, "pos", None) or _position(number)
+        return ParsedReward(
+            self._name(name_token, "a reward"), value, language, body, _position(name_token),
+            body_pos,
+        )  # fmt: skip
+
+    def rule_regex_reward(self, c: list[Any], pos: ast.Position | None) -> Any:
+        return self._reward(c, "regex", pos)
+
+    def rule_ltlf_reward(self, c: list[Any], pos: ast.Position | None) -> Any:
+        return self._reward(c, "ltlf", pos)
+
+    def rule_ppltl_reward(self, c: list[Any], pos: ast.Position | None) -> Any:
+        return self._reward(c, "ppltl", pos)
+
+    # -- shared propositional / logic --------------------------------------
+
+    def rule_atom(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Atom(self._name(c[0], "an atom"), pos=_position(c[0]))
+
+    def rule_true(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Truth(True, pos=pos)
+
+    def rule_false(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Truth(False, pos=pos)
+
+    def rule_last(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Last(pos=pos)
+
+    def rule_first(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.First(pos=pos)
+
+    def rule_not(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Not(c[0], pos=pos)
+
+    def rule_and(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.And(c[0], c[1], pos=pos)
+
+    def rule_or(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Or(c[0], c[1], pos=pos)
+
+    def rule_implies(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Implies(c[0], c[1], pos=pos)
+
+    def rule_equiv(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Equiv(c[0], c[1], pos=pos)
+
+    # -- LTLf ------------------------------------------------------------------
+
+    def rule_next(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Next(c[0], pos=pos)
+
+    def rule_weak_next(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.WeakNext(c[0], pos=pos)
+
+    def rule_eventually(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Eventually(c[0], pos=pos)
+
+    def rule_always(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Always(c[0], pos=pos)
+
+    def rule_until(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Until(c[0], c[1], pos=pos)
+
+    def rule_release(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Release(c[0], c[1], pos=pos)
+
+    def rule_weak_until(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.WeakUntil(c[0], c[1], pos=pos)
+
+    # -- PPLTL -----------------------------------------------------------------
+
+    def rule_yesterday(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Yesterday(c[0], pos=pos)
+
+    def rule_weak_yesterday(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.WeakYesterday(c[0], pos=pos)
+
+    def rule_once(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Once(c[0], pos=pos)
+
+    def rule_historically(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Historically(c[0], pos=pos)
+
+    def rule_since(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Since(c[0], c[1], pos=pos)
+
+    # -- regex -----------------------------------------------------------------
+
+    def rule_step_atom(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        p = _position(c[0])
+        return ast.Step(ast.Atom(self._name(c[0], "an atom"), pos=p), pos=p)
+
+    def rule_step_any(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Step(ast.Truth(True, pos=pos), pos=pos)
+
+    def rule_step_formula(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Step(c[0], pos=pos)
+
+    def rule_epsilon(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Epsilon(pos=pos)
+
+    def rule_nothing(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Empty(pos=pos)
+
+    def rule_concat(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Concat(c[0], c[1], pos=pos)
+
+    def rule_union(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Union_(c[0], c[1], pos=pos)
+
+    def rule_intersection(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Intersection(c[0], c[1], pos=pos)
+
+    def rule_complement(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Complement(c[0], pos=pos)
+
+    def rule_star(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Repeat(c[0], 0, None, pos=pos)
+
+    def rule_plus(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Repeat(c[0], 1, None, pos=pos)
+
+    def rule_optional(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Repeat(c[0], 0, 1, pos=pos)
+
+    def _count(self, token: Token) -> int:
+        value = int(str(token))
+        if value > _MAX_REPEAT:
+            raise self._error(
+                f"repetition count {value} is larger than the limit {_MAX_REPEAT}",
+                _position(token),
+            )
+        return value
+
+    def rule_repeat_exact(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        n = self._count(c[1])
+        return ast.Repeat(c[0], n, n, pos=pos)
+
+    def rule_repeat_at_least(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        return ast.Repeat(c[0], self._count(c[1]), None, pos=pos)
+
+    def rule_repeat_between(self, c: list[Any], pos: ast.Position | None) -> ast.Node:
+        low, high = self._count(c[1]), self._count(c[2])
+        if high < low:
+            raise self._error(
+                f"repetition {{{low},{high}}} has its upper bound below its lower bound",
+                _position(c[2]),
+            )
+        return ast.Repeat(c[0], low, high, pos=pos)
+
+
+#: The largest repetition count accepted in ``{n}``, ``{n,}`` and ``{n,m}``.
+_MAX_REPEAT = 10_000
+
+_TERMINAL_NAMES = {
+    "NAME": "a name",
+    "INT": "a whole number",
+    "NUMBER": "a number",
+    "ALPHABET_KIND": "'events' or 'propositions'",
+    "$END": "the end of the text",
+}
+
+# Common mistakes, recognised by the parser state they leave it in.
+_EXAMPLES: dict[str, list[str]] = {
+    "a spec file starts with 'alphabet events { ... }' or 'alphabet propositions { ... }'": [
+        "reward r = 1 regex { a }",
+        "alphabet { a }",
+        "alphabet a b",
+    ],
+    "a spec file has exactly one alphabet declaration": [
+        "alphabet events { a } alphabet events { b }",
+    ],
+    "expected '=' and the reward value after the reward name": [
+        "alphabet events { a } reward r 1 regex { a }",
+        "alphabet events { a } reward r regex { a }",
+    ],
+    "expected the reward value (a number) after '='": [
+        "alphabet events { a } reward r = regex { a }",
+        "alphabet events { a } reward r = x regex { a }",
+    ],
+    "expected the body's language after the value: 'regex', 'ltlf' or 'ppltl'": [
+        "alphabet events { a } reward r = 1 { a }",
+        "alphabet events { a } reward r = 1 ltl { a }",
+        "alphabet events { a } reward r = 1 LTLf { a }",
+    ],
+    "expected '{' to open the reward body": [
+        "alphabet events { a } reward r = 1 regex a",
+        "alphabet events { a } reward r = 1 ltlf a",
+        "alphabet events { a } reward r = 1 ppltl a",
+    ],
+    "the reward body is empty": [
+        "alphabet events { a } reward r = 1 regex { }",
+        "alphabet events { a } reward r = 1 ltlf { }",
+        "alphabet events { a } reward r = 1 ppltl { }",
+    ],
+}
+
+
+def _describe_expected(parser: lark.Lark, expected: set[str]) -> str:
+    items: list[str] = []
+    for name in sorted(expected):
+        base = name.rsplit("__", 1)[-1]
+        if base in _TERMINAL_NAMES:
+            items.append(_TERMINAL_NAMES[base])
+            continue
+        try:
+            pattern = parser.get_terminal(name).pattern
+        except KeyError:
+            items.append(base)
+            continue
+        if isinstance(pattern, lark.lexer.PatternStr):
+            items.append(repr(pattern.value))
+        else:
+            items.append(base)
+    unique = sorted(set(items))
+    if len(unique) > 8:
+        unique = [*unique[:8], "..."]
+    return ", ".join(unique)
+
+
+def _syntax_error(
+    exc: lark.exceptions.UnexpectedInput, parser: lark.Lark, start: str, source: str, filename: str
+) -> SpecSyntaxError:
+    line, column = exc.line, exc.column
+    if isinstance(exc, lark.exceptions.UnexpectedCharacters):
+        char = source[exc.pos_in_stream] if exc.pos_in_stream < len(source) else ""
+        message = f"unexpected character {char!r}"
+        if exc.allowed:
+            message += f"; expected {_describe_expected(parser, set(exc.allowed))}"
+    elif isinstance(exc, lark.exceptions.UnexpectedToken):
+        token = exc.token
+        if token.type == "$END":
+            message = "unexpected end of text"
+            lines = source.splitlines() or [""]
+            line, column = len(lines), len(lines[-1]) + 1
+        else:
+            message = f"unexpected {str(token)!r}"
+        message += f"; expected {_describe_expected(parser, set(exc.expected))}"
+        if start == "spec":
+            label = exc.match_examples(_parser("spec").parse, _EXAMPLES, use_accepts=True)
+            if label is not None:
+                message = f"{label} ({message})"
+    else:  # pragma: no cover - lark raises only the two kinds above with LALR
+        message = str(exc)
+    if line is None or line < 1:
+        line, column = 1, 1
+    return SpecSyntaxError(message, source=source, filename=filename, line=line, column=column)
+
+
+def _parse(text: str, start: str, filename: str) -> Any:
+    parser = _parser(start)
+    try:
+        tree = parser.parse(text)
+    except lark.exceptions.UnexpectedInput as exc:
+        raise _syntax_error(exc, parser, start, text, filename) from None
+    try:
+        return _ToAst(text, filename).transform(tree)
+    except lark.exceptions.VisitError as exc:
+        if isinstance(exc.orig_exc, SpecSemanticError):
+            raise exc.orig_exc from None
+        raise
+
+
+def parse_spec_tree(text: str, *, filename: str = "<string>") -> ParsedSpec:
+    """Parse a whole spec file into its declarations (no semantic checks).
+
+    Raises
+    ------
+    SpecSyntaxError
+        If the text does not follow the grammar.
+    """
+    return _parse(text, "spec", filename)  # type: ignore[no-any-return]
+
+
+def parse_body(text: str, language: ast.Language, *, filename: str = "<string>") -> ast.Node:
+    """Parse one reward body (the text between the braces) of the given language.
+
+    Examples
+    --------
+    >>> parse_body("p U X q", "ltlf")
+    Until(left=Atom(name='p'), right=Next(arg=Atom(name='q')))
+    >>> parse_body("a{2,}", "regex")
+    Repeat(arg=Step(formula=Atom(name='a')), low=2, high=None)
+
+    Raises
+    ------
+    SpecSyntaxError
+        If the text is not a body of that language.
+    """
+    if language not in ast.LANGUAGES:
+        raise ValueError(f"language must be one of {ast.LANGUAGES}, not {language!r}")
+    return _parse(text, language, filename)  # type: ignore[no-any-return]

@@ -1,0 +1,264 @@
+"""Spec files: one alphabet and several named rewards, each compiled to a DFA."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from nmrl._resources import data_dir
+from nmrl.automata import DFA, Alphabet, Symbol
+from nmrl.errors import AlphabetError, SpecError, SpecFileError, SpecSemanticError
+from nmrl.spec import ast
+from nmrl.spec.compile import compile_body
+from nmrl.spec.parser import parse_spec_tree
+from nmrl.spec.semantics import in_language
+
+__all__ = ["Reward", "Spec", "parse_spec", "load_spec", "resolve_spec", "builtin_specs"]
+
+
+@dataclass(frozen=True)
+class Reward:
+    """One reward of a spec: paid ``value`` at step t iff σ1…σt is in ``dfa``'s language.
+
+    Attributes
+    ----------
+    name : str
+        The reward's name, unique in its spec.
+    value : float
+        The amount paid.
+    language : {"regex", "ltlf", "ppltl"}
+        The language the body is written in.
+    body : nmrl.spec.ast.Node
+        The parsed body.
+    dfa : DFA
+        The minimal canonical DFA; it never accepts the empty word.
+    """
+
+    name: str
+    value: float
+    language: ast.Language
+    body: ast.Node = field(repr=False)
+    dfa: DFA = field(repr=False)
+
+    def paid(self, trace: Sequence[Symbol | Iterable[str]]) -> bool:
+        """Whether the reward is paid at the last step of ``trace``."""
+        return len(trace) > 0 and self.dfa.accepts(trace)
+
+    def paid_steps(self, trace: Sequence[Symbol | Iterable[str]]) -> list[int]:
+        """The steps t ≥ 1 of ``trace`` at which the reward is paid (by the DFA)."""
+        states = self.dfa.trace(trace)
+        return [t for t in range(1, len(states)) if self.dfa.accepting[states[t]]]
+
+    def holds_by_definition(self, trace: Sequence[Symbol | Iterable[str]]) -> bool:
+        """Whether the reward is paid at the last step, decided from the semantics alone."""
+        alphabet = self.dfa.alphabet
+        word = [alphabet.propositions_of(alphabet.index(s)) for s in trace]
+        return len(word) > 0 and in_language(self.body, self.language, word)
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A parsed and compiled spec file.
+
+    Attributes
+    ----------
+    alphabet : Alphabet
+        The declared alphabet.
+    rewards : Mapping[str, Reward]
+        The rewards, in declaration order.
+    source : str
+        The spec text.
+    filename : str
+        Where the text came from (``"<string>"`` if parsed from a string).
+
+    Examples
+    --------
+    >>> spec = parse_spec('''
+    ... alphabet events { a1 a2 a3 a4 }
+    ... reward four_then_three = 1.0 regex { any* a1{4} a3 }
+    ... ''')
+    >>> spec.rewards["four_then_three"].dfa.accepts(("a1", "a1", "a1", "a1", "a3"))
+    True
+    >>> spec.paid(("a1", "a1", "a1", "a1", "a3", "a2"))
+    [(5, 'four_then_three', 1.0)]
+    """
+
+    alphabet: Alphabet
+    rewards: Mapping[str, Reward]
+    source: str = field(repr=False)
+    filename: str = "<string>"
+
+    def paid(self, trace: Sequence[Symbol | Iterable[str]]) -> list[tuple[int, str, float]]:
+        """Every (step, reward name, value) paid along ``trace``, by step then declaration."""
+        out: list[tuple[int, str, float]] = []
+        per_reward = {name: set(r.paid_steps(trace)) for name, r in self.rewards.items()}
+        for t in range(1, len(trace) + 1):
+            for name, reward in self.rewards.items():
+                if t in per_reward[name]:
+                    out.append((t, name, reward.value))
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON form: the alphabet and each reward with its DFA."""
+        rewards = []
+        for reward in self.rewards.values():
+            dfa = reward.dfa.to_json()
+            del dfa["alphabet"]
+            rewards.append(
+                {
+                    "name": reward.name,
+                    "value": reward.value,
+                    "language": reward.language,
+                    "dfa": dfa,
+                }
+            )
+        return {"alphabet": self.alphabet.to_json(), "rewards": rewards}
+
+    def to_json_text(self) -> str:
+        """:meth:`to_json` as indented JSON text."""
+        return json.dumps(self.to_json(), indent=2)
+
+
+def _located(exc: SpecError, source: str, filename: str) -> SpecError:
+    """The same error, with the source text and file name filled in."""
+    return type(exc)(
+        exc.message, source=source, filename=filename, line=exc.line, column=exc.column
+    )
+
+
+def parse_spec(text: str, *, filename: str = "<string>") -> Spec:
+    """Parse, check and compile a spec text.
+
+    Raises
+    ------
+    SpecSyntaxError
+        If the text does not follow the grammar.
+    SpecSemanticError
+        If it uses an undeclared atom, repeats a reward name, declares an empty
+        alphabet or no reward, or gives a non-finite value.
+    """
+    parsed = parse_spec_tree(text, filename=filename)
+
+    def error(message: str, pos: ast.Position) -> SpecSemanticError:
+        return SpecSemanticError(
+            message, source=text, filename=filename, line=pos.line, column=pos.column
+        )
+
+    if not parsed.alphabet_names:
+        raise error("the alphabet declares no symbols", parsed.alphabet_pos)
+    seen_names: dict[str, ast.Position] = {}
+    for name, pos in zip(parsed.alphabet_names, parsed.name_positions):
+        if name in seen_names:
+            first = seen_names[name]
+            raise error(
+                f"{name!r} is declared twice in the alphabet (first at line {first.line}, "
+                f"column {first.column})",
+                pos,
+            )
+        seen_names[name] = pos
+    try:
+        alphabet = Alphabet(kind=parsed.alphabet_kind, names=parsed.alphabet_names)  # type: ignore[arg-type]
+    except AlphabetError as exc:
+        raise error(str(exc), parsed.alphabet_pos) from None
+    if not parsed.rewards:
+        lines = text.splitlines() or [""]
+        raise error(
+            "the spec declares no reward", ast.Position(len(lines), len(lines[-1]) + 1)
+        )
+    rewards: dict[str, Reward] = {}
+    positions: dict[str, ast.Position] = {}
+    for declared in parsed.rewards:
+        if declared.name in rewards:
+            first = positions[declared.name]
+            raise error(
+                f"reward {declared.name!r} is declared twice (first at line {first.line})",
+                declared.name_pos,
+            )
+        positions[declared.name] = declared.name_pos
+        try:
+            dfa = compile_body(declared.body, declared.language, alphabet)
+        except SpecError as exc:
+            raise _located(exc, text, filename) from None
+        rewards[declared.name] = Reward(
+            declared.name, declared.value, declared.language, declared.body, dfa
+        )
+    return Spec(alphabet, MappingProxyType(rewards), text, filename)
+
+
+def builtin_specs() -> list[str]:
+    """The names of the specs shipped with nmrl (``"bandit/reward1"``...).
+
+    Examples
+    --------
+    >>> "bandit/reward1" in builtin_specs()
+    True
+    """
+    root = data_dir("specs")
+    return sorted(p.relative_to(root).with_suffix("").as_posix() for p in root.rglob("*.nmr"))
+
+
+def resolve_spec(name_or_path: str | Path) -> Path:
+    """The file of a spec given by path, or by the name of a shipped spec.
+
+    A path that exists is used as it is; otherwise ``bandit/reward1`` (with or
+    without ``.nmr``, with or without a leading ``specs/``) names a shipped spec.
+
+    Raises
+    ------
+    SpecFileError
+        If neither exists.
+    """
+    path = Path(name_or_path)
+    if path.exists():
+        return path
+    name = path.as_posix().removeprefix("specs/")
+    candidate = data_dir("specs") / name
+    for option in (candidate, candidate.with_name(candidate.name + ".nmr")):
+        if option.is_file():
+            return option
+    raise SpecFileError(
+        f"no such spec file or shipped spec (shipped: {', '.join(builtin_specs())})",
+        filename=str(name_or_path),
+    )
+
+
+def load_spec(name_or_path: str | Path) -> Spec:
+    """Read, parse, check and compile a spec file (a path or a shipped spec's name).
+
+    Raises
+    ------
+    SpecFileError
+        If the file is missing, unreadable, or not UTF-8.
+    SpecSyntaxError, SpecSemanticError
+        As for :func:`parse_spec`.
+
+    Examples
+    --------
+    >>> spec = load_spec("bandit/reward1")
+    >>> spec.rewards["four_then_three"].dfa.n_states
+    6
+    """
+    path = resolve_spec(name_or_path)
+    filename = str(name_or_path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise SpecFileError(f"cannot read the spec file: {exc.strerror}", filename=filename) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        before = data[: exc.start]
+        line = before.count(b"\n") + 1
+        column = exc.start - (before.rfind(b"\n") + 1) + 1
+        raise SpecFileError(
+            f"the spec file is not UTF-8 text (byte 0x{data[exc.start]:02x})",
+            source=data.decode("utf-8", errors="replace"),
+            filename=filename,
+            line=line,
+            column=column,
+        ) from None
+    return parse_spec(text, filename=filename)
