@@ -1,0 +1,237 @@
+"""The ``nmrl`` command.
+
+Every error in the user's input (a spec, a trace, a file) is reported as one
+message on standard error and exit status 2, never as a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TextIO
+
+from nmrl import __version__
+from nmrl._resources import data_dir
+from nmrl.automata import DFA, Alphabet
+from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError
+from nmrl.spec import Spec, builtin_specs, load_spec
+
+__all__ = ["main", "parse_trace"]
+
+_TOKEN = re.compile(r"\{[^{}]*\}|[^\s{}]+|[{}]")
+
+
+def parse_trace(text: str, alphabet: Alphabet) -> list[int]:
+    """Symbol indices of a trace written on the command line.
+
+    Symbols are separated by whitespace. An events alphabet takes event
+    names; a propositions alphabet takes sets such as ``{p,q}`` or ``{}``, or a
+    bare name for a one-proposition set.
+
+    Raises
+    ------
+    FormatError
+        If a symbol is not in the alphabet; the message gives its position.
+
+    Examples
+    --------
+    >>> parse_trace("a1 a3", Alphabet.events(["a1", "a2", "a3"]))
+    [0, 2]
+    >>> parse_trace("{p,q} {} q", Alphabet.propositions(["p", "q"]))
+    [3, 0, 2]
+    """
+    indices: list[int] = []
+    for number, match in enumerate(_TOKEN.finditer(text), start=1):
+        token = match.group()
+        where = f"trace symbol {number} (column {match.start() + 1})"
+        if token.startswith("{"):
+            if not token.endswith("}") or len(token) < 2:
+                raise FormatError(f"unbalanced brace in {token!r}", where=where)
+            parts = [p for p in re.split(r"[\s,]+", token[1:-1].strip()) if p]
+            symbol: object = frozenset(parts)
+        else:
+            symbol = token if alphabet.kind == "events" else frozenset((token,))
+        try:
+            indices.append(alphabet.index(symbol))  # type: ignore[arg-type]
+        except NmrlError as exc:
+            raise FormatError(str(exc), where=where) from None
+    return indices
+
+
+def _spec_files(arguments: Sequence[str]) -> list[str]:
+    """Expand folders (and the shipped ``specs`` folder's subfolders) into spec files."""
+    files: list[str] = []
+    for argument in arguments:
+        path = Path(argument)
+        folder = path if path.is_dir() else None
+        if folder is None and not path.exists():
+            shipped = data_dir("specs") / path.as_posix().removeprefix("specs").lstrip("/")
+            if shipped.is_dir():
+                folder = shipped
+        if folder is not None:
+            found = sorted(folder.rglob("*.nmr"))
+            if not found:
+                raise SpecFileError("the folder holds no .nmr spec file", filename=argument)
+            files.extend(str(p) for p in found)
+        else:
+            files.append(argument)
+    return files
+
+
+def _write_table(out: TextIO, dfa: DFA) -> None:
+    ab = dfa.alphabet
+    labels = [ab.label(i) for i in range(len(ab))]
+    width = max([len(str(dfa.n_states - 1)), *map(len, labels)]) + 1
+    out.write("      state" + "".join(label.rjust(width) for label in labels) + "\n")
+    for q, row in enumerate(dfa.delta.tolist()):
+        mark = ("->" if q == dfa.initial else "  ") + ("*" if dfa.accepting[q] else " ")
+        out.write(f"    {mark} {q:>4}" + "".join(str(t).rjust(width) for t in row) + "\n")
+
+
+def _summary(out: TextIO, name: str, spec: Spec, table: bool) -> None:
+    ab = spec.alphabet
+    out.write(
+        f"{name}: alphabet {ab.kind} {{{' '.join(ab.names)}}} ({len(ab)} symbols), "
+        f"{len(spec.rewards)} reward(s)\n"
+    )
+    for reward in spec.rewards.values():
+        dfa = reward.dfa
+        out.write(
+            f"  reward {reward.name} = {reward.value:g} ({reward.language}): "
+            f"{dfa.n_states} states, {len(dfa.accepting_states)} accepting\n"
+        )
+        if table:
+            _write_table(out, dfa)
+
+
+def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
+    files = _spec_files(args.spec)
+    specs = [(name, load_spec(name)) for name in files]
+    for name, spec in specs:
+        if args.reward is not None and args.reward not in spec.rewards:
+            raise FormatError(
+                f"no reward {args.reward!r} (rewards: {', '.join(spec.rewards)})", where=name
+            )
+    selected = [
+        (name, spec, [r for r in spec.rewards.values() if args.reward in (None, r.name)])
+        for name, spec in specs
+    ]
+    if args.format in ("summary", "table"):
+        for name, spec, _ in selected:
+            _summary(out, name, spec, table=args.format == "table")
+    elif args.format == "json":
+        documents = []
+        for name, spec, rewards in selected:
+            document = spec.to_json()
+            document["rewards"] = [d for d in document["rewards"] if d["name"] in
+                                   {r.name for r in rewards}]  # fmt: skip
+            if len(selected) > 1:
+                document = {"file": name, **document}
+            documents.append(document)
+        payload = documents[0] if len(documents) == 1 else documents
+        out.write(json.dumps(payload, indent=2) + "\n")
+    else:
+        for _, _, rewards in selected:
+            for reward in rewards:
+                out.write(reward.dfa.to_dot(name=reward.name))
+    return 0
+
+
+def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
+    spec = load_spec(args.spec)
+    indices = parse_trace(args.trace, spec.alphabet)
+    word = spec.alphabet.decode(indices)
+    paid = spec.paid(word)
+    by_step: dict[int, list[str]] = {}
+    for step, name, value in paid:
+        by_step.setdefault(step, []).append(f"{name} (+{value:g})")
+    if args.format == "json":
+        rows = [
+            {"step": t, "symbol": spec.alphabet.to_json()[i], "paid": [
+                n for s, n, _ in paid if s == t]}
+            for t, i in enumerate(indices, start=1)
+        ]  # fmt: skip
+        out.write(json.dumps(rows, indent=2) + "\n")
+        return 0
+    width = max([len("symbol"), *(len(spec.alphabet.label(i)) for i in indices)])
+    out.write(f"step  {'symbol'.ljust(width)}  paid\n")
+    for t, i in enumerate(indices, start=1):
+        rewards = ", ".join(by_step.get(t, [])) or "-"
+        out.write(f"{t:>4}  {spec.alphabet.label(i).ljust(width)}  {rewards}\n")
+    total = sum(value for _, _, value in paid)
+    out.write(f"total {total:g} over {len(indices)} step(s)\n")
+    return 0
+
+
+def _cmd_specs(args: argparse.Namespace, out: TextIO) -> int:
+    for name in builtin_specs():
+        out.write(name + "\n")
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="nmrl", description="Reinforcement learning with non-Markovian rewards."
+    )
+    parser.add_argument("--version", action="version", version=f"nmrl {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    compile_ = commands.add_parser(
+        "compile",
+        help="compile spec files to minimal DFAs",
+        description="Compile spec files (paths, folders or shipped spec names) to minimal DFAs.",
+    )
+    compile_.add_argument("spec", nargs="+", help="spec file, folder of specs, or shipped name")
+    compile_.add_argument(
+        "--format",
+        choices=("summary", "table", "json", "dot"),
+        default="summary",
+        help="summary (default): each reward and its DFA size; table: also the "
+        "transition tables; json: the DFAs; dot: Graphviz drawings",
+    )
+    compile_.add_argument("--reward", help="only this reward")
+    compile_.set_defaults(run=_cmd_compile)
+
+    check = commands.add_parser(
+        "check",
+        help="show which rewards a trace is paid",
+        description="Run a trace through a spec and show the rewards paid at each step.",
+    )
+    check.add_argument("spec", help="spec file or shipped spec name")
+    check.add_argument(
+        "--trace",
+        required=True,
+        help='whitespace-separated symbols: "a1 a1 a3" or, for propositions, "{p,q} {} p"',
+    )
+    check.add_argument("--format", choices=("text", "json"), default="text")
+    check.set_defaults(run=_cmd_check)
+
+    specs = commands.add_parser("specs", help="list the shipped specs")
+    specs.set_defaults(run=_cmd_specs)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``nmrl`` command; returns the exit status (2 on bad input)."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        status: int = args.run(args, sys.stdout)
+    except NmrlError as exc:
+        message = str(exc) if isinstance(exc, SpecError) else f"nmrl: error: {exc}"
+        sys.stderr.write(message + "\n")
+        return 2
+    except BrokenPipeError:
+        return 0
+    except KeyboardInterrupt:
+        sys.stderr.write("nmrl: interrupted\n")
+        return 130
+    return status
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
