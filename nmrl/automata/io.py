@@ -101,7 +101,10 @@ _LABEL_SPECIALS = "\\,{}"
 
 
 def _escape_name(name: str) -> str:
-    return "".join("\\" + ch if ch in _LABEL_SPECIALS else ch for ch in name)
+    escaped = "".join("\\" + ch if ch in _LABEL_SPECIALS else ch for ch in name)
+    # A leading space is escaped so that the optional space after a separating
+    # comma can be skipped when reading.
+    return "\\" + escaped if escaped.startswith(" ") else escaped
 
 
 def _symbol_label(alphabet: Alphabet, i: int) -> str:
@@ -191,12 +194,14 @@ def _split_label(label: str, where: str) -> list[str]:
         elif ch == "}":
             depth -= 1
         if ch == "," and depth == 0:
-            parts.append("".join(current).strip(" "))
+            parts.append("".join(current))
             current = []
+            if label.startswith(" ", i + 1):
+                i += 1
         else:
             current.append(ch)
         i += 1
-    parts.append("".join(current).strip(" "))
+    parts.append("".join(current))
     if depth != 0:
         raise FormatError(f"unbalanced braces in label {label!r}", where=where)
     return parts

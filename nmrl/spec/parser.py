@@ -311,6 +311,19 @@ _EXAMPLES: dict[str, list[str]] = {
         "alphabet events { a } reward r = 1 ltlf a",
         "alphabet events { a } reward r = 1 ppltl a",
     ],
+    "the reward body is not closed with '}'": [
+        "alphabet events { a } reward r = 1 regex { a",
+        "alphabet events { a } reward r = 1 regex { a b",
+        "alphabet events { a } reward r = 1 regex { (a)",
+        "alphabet events { a } reward r = 1 ltlf { a",
+        "alphabet events { a } reward r = 1 ltlf { F a",
+        "alphabet events { a } reward r = 1 ppltl { a",
+        "alphabet events { a } reward r = 1 ppltl { O a",
+    ],
+    "the alphabet is not closed with '}'": [
+        "alphabet events { a",
+        "alphabet events { a reward",
+    ],
     "the reward body is empty": [
         "alphabet events { a } reward r = 1 regex { }",
         "alphabet events { a } reward r = 1 ltlf { }",

@@ -1,0 +1,118 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from nmrl.automata import DFA
+from nmrl.cli import main, parse_trace
+from nmrl.automata import Alphabet
+from nmrl.errors import FormatError
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_compile_summary(capsys):
+    status, out, _ = run(capsys, "compile", "bandit/reward1")
+    assert status == 0
+    assert "four_then_three = 1 (regex): 6 states, 1 accepting" in out
+
+
+def test_compile_json_matches_the_documented_format(capsys):
+    status, out, _ = run(capsys, "compile", "bandit/reward1", "--format", "json")
+    data = json.loads(out)
+    assert data["alphabet"] == ["a1", "a2", "a3", "a4"]
+    (reward,) = data["rewards"]
+    assert (reward["name"], reward["value"], reward["language"]) == ("four_then_three", 1.0, "regex")
+    assert reward["dfa"]["states"] == 6 and reward["dfa"]["initial"] == 0
+    assert reward["dfa"]["accepting"] == [5]
+    assert reward["dfa"]["delta"][0] == [1, 0, 0, 0]
+    dfa = DFA.from_json({"alphabet": data["alphabet"], **reward["dfa"]})
+    assert dfa.accepts(("a1",) * 4 + ("a3",))
+
+
+def test_compile_dot_reads_back(capsys):
+    status, out, _ = run(capsys, "compile", "bandit/reward3", "--format", "dot")
+    assert status == 0 and out.startswith('digraph "three_three_two"')
+    dfa = DFA.from_dot(out, alphabet=Alphabet.events(["a1", "a2", "a3", "a4"]))
+    assert dfa.n_states == 4
+
+
+def test_compile_folder_with_tables(capsys):
+    status, out, _ = run(capsys, "compile", "specs", "--format", "table")
+    assert status == 0
+    assert out.count("alphabet events") == 8
+    assert "->" in out and "*" in out
+
+
+def test_compile_one_reward(capsys):
+    status, out, _ = run(capsys, "compile", "bandit/reward4", "--reward", "three_three_two", "--format", "json")
+    assert [r["name"] for r in json.loads(out)["rewards"]] == ["three_three_two"]
+    status, _, err = run(capsys, "compile", "bandit/reward4", "--reward", "nope")
+    assert status == 2 and "no reward 'nope'" in err
+
+
+def test_check_shows_the_paid_steps(capsys):
+    status, out, _ = run(capsys, "check", "bandit/reward1", "--trace", "a1 a1 a1 a1 a3 a2")
+    assert status == 0
+    lines = out.splitlines()
+    assert lines[5].split() == ["5", "a3", "four_then_three", "(+1)"]
+    assert lines[6].split() == ["6", "a2", "-"]
+    status, out, _ = run(capsys, "check", "bandit/reward1", "--trace", "a1 a1 a1 a1 a3", "--format", "json")
+    assert json.loads(out)[4] == {"step": 5, "symbol": "a3", "paid": ["four_then_three"]}
+
+
+def test_check_bad_symbol_exits_2(capsys):
+    status, _, err = run(capsys, "check", "bandit/reward1", "--trace", "a1 a7")
+    assert status == 2
+    assert "trace symbol 2 (column 4)" in err and "'a7'" in err
+
+
+def test_spec_errors_exit_2_with_location(capsys, tmp_path):
+    bad = tmp_path / "bad.nmr"
+    bad.write_text("alphabet events { a b }\nreward r = 1 regex { a c }\n")
+    status, out, err = run(capsys, "compile", str(bad))
+    assert status == 2 and out == ""
+    lines = err.splitlines()
+    assert lines[0] == f"{bad}:2:24: error: atom 'c' is not declared in the alphabet {{a b}}"
+    assert lines[1] == "  reward r = 1 regex { a c }"
+    assert lines[2] == "  " + " " * 23 + "^"
+
+
+def test_missing_file_exits_2(capsys):
+    status, _, err = run(capsys, "compile", "nowhere.nmr")
+    assert status == 2 and "nowhere.nmr" in err and "Traceback" not in err
+
+
+def test_specs_lists_shipped_specs(capsys):
+    status, out, _ = run(capsys, "specs")
+    assert "robot_world/reward4" in out.split()
+
+
+def test_usage_errors_exit_2(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["compile"])
+    assert info.value.code == 2
+
+
+def test_the_installed_command_never_prints_a_traceback(tmp_path):
+    bad = tmp_path / "bad.nmr"
+    bad.write_text("alphabet events { a }\nreward r = 1 regex { a ) }\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "nmrl.cli", "compile", str(bad)], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and ":2:24: error: unexpected ')'" in proc.stderr
+
+
+def test_parse_trace_for_propositions():
+    ab = Alphabet.propositions(["p", "q"])
+    assert parse_trace("{p,q} {} q {q p}", ab) == [3, 0, 2, 3]
+    with pytest.raises(FormatError, match="symbol 2"):
+        parse_trace("p {r}", ab)
+    with pytest.raises(FormatError, match="brace"):
+        parse_trace("p {q", ab)
