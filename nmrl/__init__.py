@@ -17,4 +17,13 @@ from nmrl.spec import Reward, Spec, load_spec, parse_spec
 
 __version__ = "0.1.0"
 
-__all__ = ["DFA", "Alphabet", "NmrlError", "Reward", "Spec", "__version__", "load_spec", "parse_spec"]
+__all__ = [
+    "DFA",
+    "Alphabet",
+    "NmrlError",
+    "Reward",
+    "Spec",
+    "__version__",
+    "load_spec",
+    "parse_spec",
+]

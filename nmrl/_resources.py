@@ -29,7 +29,8 @@ def data_dir(name: str) -> Path:
         if candidate.is_dir():
             return candidate
     raise FileNotFoundError(
-        f"nmrl's {name}/ folder is missing: looked in {_PACKAGE / name} and {_PACKAGE.parent / name}"
+        f"nmrl's {name}/ folder is missing: "
+        f"looked in {_PACKAGE / name} and {_PACKAGE.parent / name}"
     )
 
 

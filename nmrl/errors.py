@@ -17,14 +17,14 @@ r.nmr:1:22: error: unknown atom 'q'
 from __future__ import annotations
 
 __all__ = [
-    "NmrlError",
     "AlphabetError",
     "AutomatonError",
     "FormatError",
+    "NmrlError",
     "SpecError",
-    "SpecSyntaxError",
-    "SpecSemanticError",
     "SpecFileError",
+    "SpecSemanticError",
+    "SpecSyntaxError",
 ]
 
 

@@ -4,9 +4,8 @@ import sys
 
 import pytest
 
-from nmrl.automata import DFA
+from nmrl.automata import DFA, Alphabet
 from nmrl.cli import main, parse_trace
-from nmrl.automata import Alphabet
 from nmrl.errors import FormatError
 
 
@@ -27,7 +26,11 @@ def test_compile_json_matches_the_documented_format(capsys):
     data = json.loads(out)
     assert data["alphabet"] == ["a1", "a2", "a3", "a4"]
     (reward,) = data["rewards"]
-    assert (reward["name"], reward["value"], reward["language"]) == ("four_then_three", 1.0, "regex")
+    assert (reward["name"], reward["value"], reward["language"]) == (
+        "four_then_three",
+        1.0,
+        "regex",
+    )
     assert reward["dfa"]["states"] == 6 and reward["dfa"]["initial"] == 0
     assert reward["dfa"]["accepting"] == [5]
     assert reward["dfa"]["delta"][0] == [1, 0, 0, 0]
@@ -50,7 +53,9 @@ def test_compile_folder_with_tables(capsys):
 
 
 def test_compile_one_reward(capsys):
-    status, out, _ = run(capsys, "compile", "bandit/reward4", "--reward", "three_three_two", "--format", "json")
+    status, out, _ = run(
+        capsys, "compile", "bandit/reward4", "--reward", "three_three_two", "--format", "json"
+    )
     assert [r["name"] for r in json.loads(out)["rewards"]] == ["three_three_two"]
     status, _, err = run(capsys, "compile", "bandit/reward4", "--reward", "nope")
     assert status == 2 and "no reward 'nope'" in err
@@ -62,7 +67,9 @@ def test_check_shows_the_paid_steps(capsys):
     lines = out.splitlines()
     assert lines[5].split() == ["5", "a3", "four_then_three", "(+1)"]
     assert lines[6].split() == ["6", "a2", "-"]
-    status, out, _ = run(capsys, "check", "bandit/reward1", "--trace", "a1 a1 a1 a1 a3", "--format", "json")
+    status, out, _ = run(
+        capsys, "check", "bandit/reward1", "--trace", "a1 a1 a1 a1 a3", "--format", "json"
+    )
     assert json.loads(out)[4] == {"step": 5, "symbol": "a3", "paid": ["four_then_three"]}
 
 

@@ -187,12 +187,14 @@ def test_concatenation_star_reverse_match_definitions(a, data):
     def in_star(word, allow_empty):
         if not word:
             return allow_empty or a.accepts(())
-        return any(a.accepts(word[:i]) and in_star(word[i:], True) for i in range(1, len(word) + 1)) or (
-            a.accepts(()) and a.accepts(word)
-        )
+        return any(
+            a.accepts(word[:i]) and in_star(word[i:], True) for i in range(1, len(word) + 1)
+        ) or (a.accepts(()) and a.accepts(word))
 
     for word in data.draw(st.lists(words(a.alphabet, max_size=6), max_size=12)):
-        assert ab_.accepts(word) == any(a.accepts(u) and b.accepts(v) for u, v in split_points(word))
+        assert ab_.accepts(word) == any(
+            a.accepts(u) and b.accepts(v) for u, v in split_points(word)
+        )
         assert a_star.accepts(word) == in_star(word, True)
         assert a_plus.accepts(word) == in_star(word, False)
         assert a_rev.accepts(word) == a.accepts(tuple(reversed(word)))
@@ -200,7 +202,13 @@ def test_concatenation_star_reverse_match_definitions(a, data):
     assert a_rev == a_rev.minimize()
 
 
-@given(dfas(small_alphabets, max_states=4), st.integers(0, 3), st.integers(0, 2), st.booleans(), st.data())
+@given(
+    dfas(small_alphabets, max_states=4),
+    st.integers(0, 3),
+    st.integers(0, 2),
+    st.booleans(),
+    st.data(),
+)
 def test_power(a, low, extra, unbounded, data):
     high = None if unbounded else low + extra
     p = power(a, low, high)
@@ -267,10 +275,22 @@ def test_dot_quotes_labels():
         ("{", "not JSON"),
         ("[]", "JSON object"),
         ({"alphabet": ["a"]}, "missing key"),
-        ({"alphabet": ["a"], "states": 1, "initial": 0, "accepting": [], "delta": [[1]]}, "entries"),
-        ({"alphabet": ["a"], "states": 1, "initial": 0, "accepting": [], "delta": [[0, 0]]}, r"delta\[0\]"),
-        ({"alphabet": ["a"], "states": "1", "initial": 0, "accepting": [], "delta": [[0]]}, "states"),
-        ({"alphabet": ["a"], "states": 1, "initial": 0, "accepting": [True], "delta": [[0]]}, "accepting"),
+        (
+            {"alphabet": ["a"], "states": 1, "initial": 0, "accepting": [], "delta": [[1]]},
+            "entries",
+        ),
+        (
+            {"alphabet": ["a"], "states": 1, "initial": 0, "accepting": [], "delta": [[0, 0]]},
+            r"delta\[0\]",
+        ),
+        (
+            {"alphabet": ["a"], "states": "1", "initial": 0, "accepting": [], "delta": [[0]]},
+            "states",
+        ),
+        (
+            {"alphabet": ["a"], "states": 1, "initial": 0, "accepting": [True], "delta": [[0]]},
+            "accepting",
+        ),
     ],
 )
 def test_bad_json_names_the_problem(data, message):
@@ -282,10 +302,10 @@ def test_bad_json_names_the_problem(data, message):
     ("text", "message"),
     [
         ("digraph {", "not DOT"),
-        ("digraph { 0 -> 0 [label=\"a, b\"]; }", "__start"),
-        ("digraph { __start -> 0; 0 -> 0 [label=\"a\"]; }", "no transition"),
-        ("digraph { __start -> 0; 0 -> 0 [label=\"a, b, c\"]; }", "not a symbol"),
-        ("digraph { __start -> 0; 0 -> 0 [label=\"a, b\"]; 0 -> 0 [label=\"a\"]; }", "two transitions"),
+        ('digraph { 0 -> 0 [label="a, b"]; }', "__start"),
+        ('digraph { __start -> 0; 0 -> 0 [label="a"]; }', "no transition"),
+        ('digraph { __start -> 0; 0 -> 0 [label="a, b, c"]; }', "not a symbol"),
+        ('digraph { __start -> 0; 0 -> 0 [label="a, b"]; 0 -> 0 [label="a"]; }', "two transitions"),
     ],
 )
 def test_bad_dot(text, message):

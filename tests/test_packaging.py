@@ -44,7 +44,14 @@ def test_wheel_in_a_fresh_venv_finds_grammars_and_specs(tmp_path):
         assert proc.returncode == 0, proc.stderr
         assert expected in proc.stdout
     proc = subprocess.run(
-        [str(bindir / "python"), "-c", "import nmrl, nmrl._resources as r; print(r.data_dir('grammars'))"],
-        cwd=outside, capture_output=True, text=True, env=env,
+        [
+            str(bindir / "python"),
+            "-c",
+            "import nmrl, nmrl._resources as r; print(r.data_dir('grammars'))",
+        ],
+        cwd=outside,
+        capture_output=True,
+        text=True,
+        env=env,
     )
     assert "site-packages" in proc.stdout, proc.stdout + proc.stderr

@@ -127,53 +127,104 @@ def located(text, cls, line, at, fragment):
 
 
 def test_syntax_error_is_located():
-    located("alphabet events { a }\nreward r = 1 regex { a ) }", SpecSyntaxError, 2, ")", "unexpected ')'")
+    located(
+        "alphabet events { a }\nreward r = 1 regex { a ) }",
+        SpecSyntaxError,
+        2,
+        ")",
+        "unexpected ')'",
+    )
 
 
 def test_unexpected_end_is_located_at_the_end():
-    err = located("alphabet events { a }\nreward r = 1 regex { a", SpecSyntaxError, 2, "", "not closed")
+    err = located(
+        "alphabet events { a }\nreward r = 1 regex { a", SpecSyntaxError, 2, "", "not closed"
+    )
     assert "end of text" in err.message
 
 
 def test_undeclared_atom():
-    located("alphabet events { a b }\nreward r = 1 ltlf { a U c }", SpecSemanticError, 2, "c", "'c' is not declared")
+    located(
+        "alphabet events { a b }\nreward r = 1 ltlf { a U c }",
+        SpecSemanticError,
+        2,
+        "c",
+        "'c' is not declared",
+    )
 
 
 def test_undeclared_atom_hint():
-    located("alphabet events { a b }\nreward r = 1 ltlf { Fa }", SpecSemanticError, 2, "Fa", "did you mean 'F a'")
+    located(
+        "alphabet events { a b }\nreward r = 1 ltlf { Fa }",
+        SpecSemanticError,
+        2,
+        "Fa",
+        "did you mean 'F a'",
+    )
 
 
 def test_duplicate_reward_name():
     located(
         "alphabet events { a }\nreward r = 1 regex { a }\nreward r = 2 regex { a a }",
-        SpecSemanticError, 3, "r =", "declared twice",
+        SpecSemanticError,
+        3,
+        "r =",
+        "declared twice",
     )
 
 
 def test_duplicate_alphabet_name():
-    located("alphabet events { a b a }\nreward r = 1 regex { a }", SpecSemanticError, 1, "a }", "declared twice")
+    located(
+        "alphabet events { a b a }\nreward r = 1 regex { a }",
+        SpecSemanticError,
+        1,
+        "a }",
+        "declared twice",
+    )
 
 
 @pytest.mark.parametrize("number", ["1e999", "-1e400"])
 def test_non_finite_number(number):
-    located(f"alphabet events {{ a }}\nreward r = {number} regex {{ a }}", SpecSemanticError, 2, number, "finite")
+    located(
+        f"alphabet events {{ a }}\nreward r = {number} regex {{ a }}",
+        SpecSemanticError,
+        2,
+        number,
+        "finite",
+    )
 
 
 def test_malformed_number():
-    located("alphabet events { a }\nreward r = 1.0.0 regex { a }", SpecSyntaxError, 2, ".0 ", "unexpected")
+    located(
+        "alphabet events { a }\nreward r = 1.0.0 regex { a }",
+        SpecSyntaxError,
+        2,
+        ".0 ",
+        "unexpected",
+    )
 
 
 def test_missing_number():
-    err = located("alphabet events { a }\nreward r = regex { a }", SpecSyntaxError, 2, "regex", "value")
+    err = located(
+        "alphabet events { a }\nreward r = regex { a }", SpecSyntaxError, 2, "regex", "value"
+    )
     assert "number" in err.message
 
 
 def test_empty_alphabet():
-    located("alphabet events { }\nreward r = 1 regex { eps }", SpecSemanticError, 1, "events", "no symbols")
+    located(
+        "alphabet events { }\nreward r = 1 regex { eps }",
+        SpecSemanticError,
+        1,
+        "events",
+        "no symbols",
+    )
 
 
 def test_keyword_as_name():
-    located("alphabet events { a F }\nreward r = 1 regex { a }", SpecSemanticError, 1, "F", "keyword")
+    located(
+        "alphabet events { a F }\nreward r = 1 regex { a }", SpecSemanticError, 1, "F", "keyword"
+    )
 
 
 def test_no_reward():
@@ -181,7 +232,13 @@ def test_no_reward():
 
 
 def test_unknown_language():
-    located("alphabet events { a }\nreward r = 1 ltl { a }", SpecSyntaxError, 2, "ltl", "'regex', 'ltlf' or 'ppltl'")
+    located(
+        "alphabet events { a }\nreward r = 1 ltl { a }",
+        SpecSyntaxError,
+        2,
+        "ltl",
+        "'regex', 'ltlf' or 'ppltl'",
+    )
 
 
 def test_missing_alphabet():
@@ -189,15 +246,29 @@ def test_missing_alphabet():
 
 
 def test_empty_body():
-    located("alphabet events { a }\nreward r = 1 regex { }", SpecSyntaxError, 2, "}", "body is empty")
+    located(
+        "alphabet events { a }\nreward r = 1 regex { }", SpecSyntaxError, 2, "}", "body is empty"
+    )
 
 
 def test_bad_repetition_bounds():
-    located("alphabet events { a }\nreward r = 1 regex { a{3,1} }", SpecSemanticError, 2, "1}", "upper bound")
+    located(
+        "alphabet events { a }\nreward r = 1 regex { a{3,1} }",
+        SpecSemanticError,
+        2,
+        "1}",
+        "upper bound",
+    )
 
 
 def test_unexpected_character():
-    located("alphabet events { a }\nreward r = 1 regex { a $ }", SpecSyntaxError, 2, "$", "unexpected character '$'")
+    located(
+        "alphabet events { a }\nreward r = 1 regex { a $ }",
+        SpecSyntaxError,
+        2,
+        "$",
+        "unexpected character '$'",
+    )
 
 
 @given(st.text(max_size=80))

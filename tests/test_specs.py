@@ -3,8 +3,8 @@
 import pytest
 
 import nmrl
-from nmrl.spec import builtin_specs, compile_body, load_spec, parse_body, resolve_spec
 from nmrl.errors import SpecFileError
+from nmrl.spec import builtin_specs, compile_body, load_spec, parse_body, resolve_spec
 
 
 def test_all_paper_specs_are_shipped():
@@ -32,7 +32,8 @@ def test_bandit_reward1():
     assert paid("bandit/reward1", "a1 a1 a1 a1 a3") == [(5, "four_then_three")]
     assert paid("bandit/reward1", "a1 a1 a1 a3") == []
     assert paid("bandit/reward1", "a2 a1 a1 a1 a1 a1 a3 a1 a1 a1 a1 a3") == [
-        (7, "four_then_three"), (12, "four_then_three")
+        (7, "four_then_three"),
+        (12, "four_then_three"),
     ]
     assert paid("bandit/reward1", "a1 a1 a4 a1 a1 a3") == []
 
@@ -43,26 +44,33 @@ def test_bandit_reward2_is_delayed_three_steps():
 
 
 def test_bandit_reward3():
-    assert paid("bandit/reward3", "a3 a3 a2 a3 a3 a3 a2") == [(3, "three_three_two"), (7, "three_three_two")]
+    assert paid("bandit/reward3", "a3 a3 a2 a3 a3 a3 a2") == [
+        (3, "three_three_two"),
+        (7, "three_three_two"),
+    ]
     assert paid("bandit/reward3", "a3 a2") == []
 
 
 def test_bandit_reward4_pays_both_types():
     assert paid("bandit/reward4", "a1 a1 a1 a1 a3 a3 a2") == [
-        (5, "four_then_three"), (7, "three_three_two")
+        (5, "four_then_three"),
+        (7, "three_three_two"),
     ]
 
 
 def test_robot_reward1_every_pick_after_two_cleans():
     assert paid("robot_world/reward1", "pick clean up clean noop pick put pick") == [
-        (6, "pick_after_cleaning"), (8, "pick_after_cleaning")
+        (6, "pick_after_cleaning"),
+        (8, "pick_after_cleaning"),
     ]
     assert paid("robot_world/reward1", "clean pick") == []
 
 
 def test_robot_reward1_equals_its_regex_reading():
     spec = load_spec("robot_world/reward1")
-    regex = compile_body(parse_body("any* clean any* clean any* pick", "regex"), "regex", spec.alphabet)
+    regex = compile_body(
+        parse_body("any* clean any* clean any* pick", "regex"), "regex", spec.alphabet
+    )
     assert spec.rewards["pick_after_cleaning"].dfa == regex
 
 

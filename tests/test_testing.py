@@ -5,8 +5,7 @@ from hypothesis import given
 from hypothesis.errors import InvalidArgument
 
 from nmrl.automata import Alphabet
-from nmrl.spec import KEYWORDS, parse_body, parse_spec
-from nmrl.spec import ast
+from nmrl.spec import KEYWORDS, ast, parse_body, parse_spec
 from nmrl.testing import alphabets, bodies, dfas, names, spec_texts, words
 
 AB = Alphabet.events("ab")

@@ -42,9 +42,9 @@ from nmrl.automata.operations import (
 from nmrl.automata.random import Seed, random_dfa
 
 __all__ = [
+    "DFA",
     "MAX_PROPOSITIONS",
     "Alphabet",
-    "DFA",
     "Seed",
     "Symbol",
     "Word",

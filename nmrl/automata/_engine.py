@@ -15,16 +15,16 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
-    "IntArray",
     "BoolArray",
-    "symbol_classes",
+    "IntArray",
     "bfs_order",
     "canonical_tables",
-    "hopcroft",
-    "minimal_tables",
     "explore",
     "explore_subsets",
+    "hopcroft",
+    "minimal_tables",
     "shortest_path",
+    "symbol_classes",
 ]
 
 IntArray = npt.NDArray[np.int64]
@@ -84,7 +84,7 @@ def canonical_tables(
     delta: npt.NDArray[np.integer], accepting: BoolArray, initial: int
 ) -> tuple[Int32Array, BoolArray]:
     """Keep the reachable part and renumber it breadth-first (initial state 0)."""
-    number, count = bfs_order(delta, initial)
+    number, _ = bfs_order(delta, initial)
     keep = np.flatnonzero(number >= 0)
     order = keep[np.argsort(number[keep])]
     new_delta = number[np.asarray(delta[order], dtype=np.int64)].astype(np.int32)
@@ -141,11 +141,11 @@ def hopcroft(delta: npt.NDArray[np.integer], accepting: BoolArray) -> tuple[IntA
 
     while worklist:
         b, c = worklist.pop()
-        start = inv_start[c]
+        pred_start = inv_start[c]
         preds = inv_list[c]
         touched: list[int] = []
         for s in elems[b_first[b] : b_end[b]]:
-            for j in range(start[s], start[s + 1]):
+            for j in range(pred_start[s], pred_start[s + 1]):
                 p = preds[j]
                 pb = block_of[p]
                 i = loc[p]
@@ -253,7 +253,7 @@ def explore(
                 lookup_dense[new_codes] = new_ids
                 ids = lookup_dense[flat]
             else:
-                for code, i in zip(new_codes.tolist(), new_ids.tolist()):
+                for code, i in zip(new_codes.tolist(), new_ids.tolist(), strict=True):
                     lookup_dict[code] = i
                 ids = ids.copy()
                 missing = ids < 0
@@ -345,7 +345,7 @@ def product_successors(
 
     def successors(codes: IntArray) -> IntArray:
         out = np.zeros((codes.size, tables64[0].shape[1]), dtype=np.int64)
-        for table, size, radix in zip(tables64, sizes, radices):
+        for table, size, radix in zip(tables64, sizes, radices, strict=True):
             out += table[(codes // radix) % size] * radix
         return out
 

@@ -14,17 +14,17 @@ DFAs index symbols by their position in the alphabet.
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Sequence
-from typing import Literal, Union
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from nmrl.errors import AlphabetError
 
-__all__ = ["Alphabet", "Symbol", "MAX_PROPOSITIONS"]
+__all__ = ["MAX_PROPOSITIONS", "Alphabet", "Symbol"]
 
 #: A symbol as users write it: an event name, or a set of true propositions.
-Symbol = Union[str, frozenset[str]]
+Symbol = str | frozenset[str]
 
 #: The largest number of propositions of a propositions alphabet (2**16 symbols).
 MAX_PROPOSITIONS = 16
@@ -63,7 +63,7 @@ class Alphabet:
     [False, False, True, True]
     """
 
-    __slots__ = ("_kind", "_names", "_symbols", "_index", "_hash")
+    __slots__ = ("_hash", "_index", "_kind", "_names", "_symbols")
 
     def __init__(self, *, kind: Kind, names: Sequence[str]) -> None:
         if kind not in ("events", "propositions"):

@@ -61,7 +61,7 @@ class DFA:
     ()
     """
 
-    __slots__ = ("_alphabet", "_delta", "_initial", "_accepting", "_hash")
+    __slots__ = ("_accepting", "_alphabet", "_delta", "_hash", "_initial")
 
     def __init__(
         self,
@@ -101,7 +101,7 @@ class DFA:
 
     @staticmethod
     def _accepting_mask(accepting: Iterable[int] | npt.ArrayLike, n: int) -> npt.NDArray[np.bool_]:
-        array = np.asarray(list(accepting) if not isinstance(accepting, np.ndarray) else accepting)
+        array = np.asarray(accepting if isinstance(accepting, np.ndarray) else list(accepting))  # type: ignore[arg-type]
         if array.dtype == np.bool_:
             if array.shape != (n,):
                 raise AutomatonError(f"an accepting mask must have shape ({n},), not {array.shape}")
@@ -413,15 +413,15 @@ class DFA:
         >>> a_first.counterexample(DFA.symbols(ab, [True, False]))
         ('a', 'a')
         """
-        class_of, reps = self._classes(other)
+        _, reps = self._classes(other)
         a = self._delta[:, reps]
         b = other._delta[:, reps]
         successors, space = _engine.product_successors([a, b])
         start = self._initial * other.n_states + other._initial
         codes, _, parent, pclass = _engine.explore(start, successors, reps.size, space)
-        differ = self._accepting[codes // other.n_states] != other._accepting[
-            codes % other.n_states
-        ]
+        differ = (
+            self._accepting[codes // other.n_states] != other._accepting[codes % other.n_states]
+        )
         hits = np.flatnonzero(differ)
         if not hits.size:
             return None
@@ -469,8 +469,9 @@ class DFA:
         Examples
         --------
         >>> ab = Alphabet.events("ab")
-        >>> DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1]).to_json()
-        {'alphabet': ['a', 'b'], 'states': 2, 'initial': 0, 'accepting': [1], 'delta': [[1, 0], [1, 0]]}
+        >>> data = DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1]).to_json()
+        >>> data["states"], data["accepting"], data["delta"]
+        (2, [1], [[1, 0], [1, 0]])
         """
         from nmrl.automata.io import dfa_to_json
 
@@ -501,4 +502,3 @@ class DFA:
         from nmrl.automata.io import dfa_to_networkx
 
         return dfa_to_networkx(self)
-

@@ -18,6 +18,7 @@ True
 
 from __future__ import annotations
 
+import itertools
 import json
 from functools import cache
 from typing import Any
@@ -28,7 +29,7 @@ from nmrl.automata.alphabet import Alphabet
 from nmrl.automata.dfa import DFA
 from nmrl.errors import AutomatonError, FormatError
 
-__all__ = ["dfa_to_json", "dfa_from_json", "dfa_to_dot", "dfa_from_dot", "dfa_to_networkx"]
+__all__ = ["dfa_from_dot", "dfa_from_json", "dfa_to_dot", "dfa_to_json", "dfa_to_networkx"]
 
 _JSON_KEYS = ("alphabet", "states", "initial", "accepting", "delta")
 
@@ -267,7 +268,7 @@ def dfa_from_dot(text: str, *, alphabet: Alphabet) -> DFA:
                 else {}
             )
             names = [value(c) for c in ids]
-            for source, target in zip(names, names[1:]):
+            for source, target in itertools.pairwise(names):
                 edges.append((source, target, edge_attrs))
     initial = [t for s, t, _ in edges if s == "__start"]
     if len(initial) != 1:
@@ -326,8 +327,5 @@ def dfa_to_networkx(dfa: DFA) -> Any:
         graph.add_node(q, initial=q == dfa.initial, accepting=bool(dfa.accepting[q]))
     for q, row in enumerate(dfa.delta.tolist()):
         for i, target in enumerate(row):
-            graph.add_edge(
-                q, target, key=i, symbol=dfa.alphabet[i], label=dfa.alphabet.label(i)
-            )
+            graph.add_edge(q, target, key=i, symbol=dfa.alphabet[i], label=dfa.alphabet.label(i))
     return graph
-

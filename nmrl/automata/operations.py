@@ -27,20 +27,20 @@ from nmrl.automata import _engine
 from nmrl.automata.dfa import DFA, Word
 
 __all__ = [
-    "minimize",
     "complement",
-    "intersection",
-    "union",
-    "difference",
-    "symmetric_difference",
-    "is_empty",
-    "equivalent",
-    "counterexample",
     "concatenate",
-    "star",
+    "counterexample",
+    "difference",
+    "equivalent",
+    "intersection",
+    "is_empty",
+    "minimize",
     "plus",
     "power",
     "reverse",
+    "star",
+    "symmetric_difference",
+    "union",
     "without_empty_word",
 ]
 
@@ -126,7 +126,10 @@ def _union_tables(*dfas: DFA) -> tuple[np.ndarray, list[int], np.ndarray, np.nda
     class_of, reps = dfas[0]._classes(*dfas[1:])
     offsets = np.cumsum([0] + [d.n_states for d in dfas[:-1]]).tolist()
     table = np.concatenate(
-        [np.asarray(d.delta[:, reps], dtype=np.int64) + off for d, off in zip(dfas, offsets)]
+        [
+            np.asarray(d.delta[:, reps], dtype=np.int64) + off
+            for d, off in zip(dfas, offsets, strict=True)
+        ]
     )
     return table, offsets, class_of, reps
 

@@ -7,7 +7,7 @@ import numpy as np
 from nmrl.automata.alphabet import Alphabet
 from nmrl.automata.dfa import DFA
 
-__all__ = ["random_dfa", "Seed"]
+__all__ = ["Seed", "random_dfa"]
 
 #: What every stochastic function of nmrl accepts as its seed.
 Seed = int | np.random.Generator | None

@@ -20,45 +20,45 @@ True
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, Union
+from typing import Literal
 
 __all__ = [
-    "Position",
-    "Language",
     "LANGUAGES",
-    "Node",
-    "Atom",
-    "Truth",
-    "Not",
-    "And",
-    "Or",
-    "Implies",
-    "Equiv",
-    "Next",
-    "WeakNext",
-    "Eventually",
     "Always",
-    "Until",
-    "Release",
-    "WeakUntil",
-    "Last",
-    "Yesterday",
-    "WeakYesterday",
-    "Once",
-    "Historically",
-    "Since",
-    "First",
-    "Step",
-    "Epsilon",
-    "Empty",
-    "Concat",
-    "Union_",
-    "Intersection",
-    "Complement",
-    "Repeat",
-    "Formula",
-    "Regex",
+    "And",
+    "Atom",
     "Body",
+    "Complement",
+    "Concat",
+    "Empty",
+    "Epsilon",
+    "Equiv",
+    "Eventually",
+    "First",
+    "Formula",
+    "Historically",
+    "Implies",
+    "Intersection",
+    "Language",
+    "Last",
+    "Next",
+    "Node",
+    "Not",
+    "Once",
+    "Or",
+    "Position",
+    "Regex",
+    "Release",
+    "Repeat",
+    "Since",
+    "Step",
+    "Truth",
+    "Union_",
+    "Until",
+    "WeakNext",
+    "WeakUntil",
+    "WeakYesterday",
+    "Yesterday",
     "atoms",
     "to_text",
 ]
@@ -329,7 +329,10 @@ class Complement(Node):
 
 @dataclass(frozen=True)
 class Repeat(Node):
-    """Repetition ``r{low,high}`` (``high=None``: unbounded); ``*`` is ``{0,}``, ``+`` ``{1,}``, ``?`` ``{0,1}``."""
+    """Repetition ``r{low,high}`` (``high=None``: unbounded).
+
+    ``*`` is ``{0,}``, ``+`` is ``{1,}`` and ``?`` is ``{0,1}``.
+    """
 
     arg: Node
     low: int
@@ -339,7 +342,7 @@ class Repeat(Node):
 
 Formula = Node
 Regex = Node
-Body = Union[Formula, Regex]
+Body = Formula | Regex
 
 _UNARY_LOGIC: dict[type[Node], str] = {
     Not: "!",
@@ -390,8 +393,9 @@ def children(node: Node) -> tuple[Node, ...]:
         if isinstance(child, Node):
             return (child,)
     left = getattr(node, "left", None)
-    if isinstance(left, Node):
-        return (left, getattr(node, "right"))
+    right = getattr(node, "right", None)
+    if isinstance(left, Node) and isinstance(right, Node):
+        return (left, right)
     return ()
 
 

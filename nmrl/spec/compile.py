@@ -42,13 +42,12 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from nmrl.automata import DFA, Alphabet
-from nmrl.automata import _engine
+from nmrl.automata import DFA, Alphabet, _engine
 from nmrl.automata.operations import concatenate, power, reverse, without_empty_word
 from nmrl.errors import SpecSemanticError
 from nmrl.spec import ast
 
-__all__ = ["symbol_mask", "compile_regex", "compile_ltlf", "compile_ppltl", "compile_body"]
+__all__ = ["compile_body", "compile_ltlf", "compile_ppltl", "compile_regex", "symbol_mask"]
 
 BoolArray = npt.NDArray[np.bool_]
 
@@ -85,7 +84,7 @@ def symbol_mask(formula: ast.Node, alphabet: Alphabet) -> BoolArray:
             return left | right
         if isinstance(formula, ast.Implies):
             return ~left | right
-        return left == right
+        return np.asarray(left == right, dtype=bool)
     raise TypeError(f"{type(formula).__name__} is not a propositional formula")
 
 
@@ -94,8 +93,7 @@ def _undeclared(atom: ast.Atom, alphabet: Alphabet) -> SpecSemanticError:
     if len(atom.name) > 1 and atom.name[0] in "XFGYOH" and atom.name[1:] in alphabet.names:
         hint = f" (did you mean '{atom.name[0]} {atom.name[1:]}'?)"
     message = (
-        f"atom {atom.name!r} is not declared in the alphabet "
-        f"{{{' '.join(alphabet.names)}}}{hint}"
+        f"atom {atom.name!r} is not declared in the alphabet {{{' '.join(alphabet.names)}}}{hint}"
     )
     pos = atom.pos
     return SpecSemanticError(
@@ -168,15 +166,15 @@ def _with_bit(alphabet: Alphabet, args: list[DFA], update: Update) -> DFA:
     def successors(codes: _engine.IntArray) -> _engine.IntArray:
         t_old = codes % 3
         joint = codes // 3
-        old = [(joint // r) % s for r, s in zip(radices, sizes)]
-        new = [table[q] for table, q in zip(tables, old)]
+        old = [(joint // r) % s for r, s in zip(radices, sizes, strict=True)]
+        new = [table[q] for table, q in zip(tables, old, strict=True)]
         bit = update(old, new, t_old[:, None])
         out = np.zeros((codes.size, n_classes), dtype=np.int64)
-        for q, r in zip(new, radices):
+        for q, r in zip(new, radices, strict=True):
             out += q * r
         return out * 3 + bit.astype(np.int64)
 
-    start = sum(d.initial * r for d, r in zip(args, radices)) * 3 + _START
+    start = sum(d.initial * r for d, r in zip(args, radices, strict=True)) * 3 + _START
     space = int(np.prod(sizes, dtype=np.int64)) * 3
     codes, delta, _, _ = _engine.explore(start, successors, n_classes, space)
     return DFA._from_classes(alphabet, delta, codes % 3 == _TRUE, class_of)
@@ -198,9 +196,7 @@ def _first_symbol(alphabet: Alphabet, mask: BoolArray) -> DFA:
 
 
 def _nonempty(alphabet: Alphabet) -> DFA:
-    return DFA._make(
-        alphabet, np.ones((2, len(alphabet)), np.int32), 0, np.array([False, True])
-    )
+    return DFA._make(alphabet, np.ones((2, len(alphabet)), np.int32), 0, np.array([False, True]))
 
 
 def _single_step(alphabet: Alphabet) -> DFA:
@@ -272,9 +268,7 @@ class _PpltlCompiler:
             return _boolean(ab, node, [self(c) for c in ast.children(node)])
         if isinstance(node, _PAST):
             return _past(ab, node, [self(c) for c in ast.children(node)])
-        raise SpecSemanticError(
-            f"{type(node).__name__} is not a PPLTL operator", **_where(node)
-        )
+        raise _unsupported(node, "PPLTL")
 
 
 def compile_ppltl(formula: ast.Node, alphabet: Alphabet) -> DFA:
@@ -282,9 +276,13 @@ def compile_ppltl(formula: ast.Node, alphabet: Alphabet) -> DFA:
     return _PpltlCompiler(alphabet)(formula)
 
 
-def _where(node: ast.Node) -> dict[str, int | None]:
+def _unsupported(node: ast.Node, language: str) -> SpecSemanticError:
     pos = getattr(node, "pos", None)
-    return {"line": pos.line if pos else None, "column": pos.column if pos else None}
+    return SpecSemanticError(
+        f"{type(node).__name__} is not a {language} operator",
+        line=pos.line if pos else None,
+        column=pos.column if pos else None,
+    )
 
 
 # -- LTLf ----------------------------------------------------------------------
@@ -362,7 +360,7 @@ class _LtlfCompiler:
             return self(ast.Not(ast.Until(ast.Not(node.left), ast.Not(node.right))))
         if isinstance(node, ast.WeakUntil):
             return self(ast.Or(ast.Until(node.left, node.right), ast.Always(node.left)))
-        raise SpecSemanticError(f"{type(node).__name__} is not an LTLf operator", **_where(node))
+        raise _unsupported(node, "LTLf")
 
     def _past_of(self, past: ast.Node, args: list[ast.Node]) -> _Oriented:
         reversed_args = [self(a).reversed() for a in args]

@@ -20,7 +20,7 @@ from nmrl._resources import grammar_path
 from nmrl.errors import SpecSemanticError, SpecSyntaxError
 from nmrl.spec import ast
 
-__all__ = ["KEYWORDS", "ParsedSpec", "ParsedReward", "parse_body", "parse_spec_tree"]
+__all__ = ["KEYWORDS", "ParsedReward", "ParsedSpec", "parse_body", "parse_spec_tree"]
 
 #: Words that cannot name an event, a proposition or a reward.
 KEYWORDS = frozenset(
@@ -359,7 +359,8 @@ def _syntax_error(
 ) -> SpecSyntaxError:
     line, column = exc.line, exc.column
     if isinstance(exc, lark.exceptions.UnexpectedCharacters):
-        char = source[exc.pos_in_stream] if exc.pos_in_stream < len(source) else ""
+        offset = exc.pos_in_stream or 0
+        char = source[offset] if offset < len(source) else ""
         message = f"unexpected character {char!r}"
         if exc.allowed:
             message += f"; expected {_describe_expected(parser, set(exc.allowed))}"

@@ -26,11 +26,11 @@ from nmrl.spec import ast
 __all__ = [
     "Trace",
     "holds",
+    "in_language",
     "ltlf_holds",
+    "paid_steps",
     "ppltl_holds",
     "regex_matches",
-    "in_language",
-    "paid_steps",
 ]
 
 Trace = Sequence[Iterable[str]]
@@ -59,9 +59,7 @@ def _freeze(trace: Trace) -> tuple[frozenset[str], ...]:
     return tuple(frozenset((s,)) if isinstance(s, str) else frozenset(s) for s in trace)
 
 
-def _boolean(
-    node: ast.Node, sat: Callable[[ast.Node, int], bool], i: int
-) -> bool | None:
+def _boolean(node: ast.Node, sat: Callable[[ast.Node, int], bool], i: int) -> bool | None:
     """Shared connectives; None if ``node`` is not one of them."""
     if isinstance(node, ast.Truth):
         return node.value
@@ -220,7 +218,7 @@ def paid_steps(body: ast.Node, language: ast.Language, trace: Trace) -> list[int
     Examples
     --------
     >>> from nmrl.spec.parser import parse_body
-    >>> paid_steps(parse_body("any* a b", "regex"), ["a", "b", "a", "b"])
+    >>> paid_steps(parse_body("any* a b", "regex"), "regex", ["a", "b", "a", "b"])
     [2, 4]
     """
     return [t for t in range(1, len(trace) + 1) if in_language(body, language, trace[:t])]

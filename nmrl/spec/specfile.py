@@ -17,7 +17,7 @@ from nmrl.spec.compile import compile_body
 from nmrl.spec.parser import parse_spec_tree
 from nmrl.spec.semantics import in_language
 
-__all__ = ["Reward", "Spec", "parse_spec", "load_spec", "resolve_spec", "builtin_specs"]
+__all__ = ["Reward", "Spec", "builtin_specs", "load_spec", "parse_spec", "resolve_spec"]
 
 
 @dataclass(frozen=True)
@@ -151,7 +151,7 @@ def parse_spec(text: str, *, filename: str = "<string>") -> Spec:
     if not parsed.alphabet_names:
         raise error("the alphabet declares no symbols", parsed.alphabet_pos)
     seen_names: dict[str, ast.Position] = {}
-    for name, pos in zip(parsed.alphabet_names, parsed.name_positions):
+    for name, pos in zip(parsed.alphabet_names, parsed.name_positions, strict=True):
         if name in seen_names:
             first = seen_names[name]
             raise error(
@@ -166,9 +166,7 @@ def parse_spec(text: str, *, filename: str = "<string>") -> Spec:
         raise error(str(exc), parsed.alphabet_pos) from None
     if not parsed.rewards:
         lines = text.splitlines() or [""]
-        raise error(
-            "the spec declares no reward", ast.Position(len(lines), len(lines[-1]) + 1)
-        )
+        raise error("the spec declares no reward", ast.Position(len(lines), len(lines[-1]) + 1))
     rewards: dict[str, Reward] = {}
     positions: dict[str, ast.Position] = {}
     for declared in parsed.rewards:
@@ -247,7 +245,9 @@ def load_spec(name_or_path: str | Path) -> Spec:
     try:
         data = path.read_bytes()
     except OSError as exc:
-        raise SpecFileError(f"cannot read the spec file: {exc.strerror}", filename=filename) from None
+        raise SpecFileError(
+            f"cannot read the spec file: {exc.strerror}", filename=filename
+        ) from None
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -30,17 +30,17 @@ from nmrl.spec import ast
 from nmrl.spec.parser import KEYWORDS
 
 __all__ = [
-    "names",
     "alphabets",
-    "words",
+    "bodies",
     "dfas",
+    "from_spec_grammar",
+    "ltlf_formulas",
+    "names",
+    "ppltl_formulas",
     "propositional_formulas",
     "regexes",
-    "ltlf_formulas",
-    "ppltl_formulas",
-    "bodies",
     "spec_texts",
-    "from_spec_grammar",
+    "words",
 ]
 
 
@@ -211,11 +211,7 @@ def regexes(atoms: Sequence[str], *, max_leaves: int = 8) -> st.SearchStrategy[a
 def ltlf_formulas(atoms: Sequence[str], *, max_leaves: int = 8) -> st.SearchStrategy[ast.Node]:
     """LTLf formulas over ``atoms``."""
     _check_size(1, max_leaves, "leaves", lowest=1)
-    base = (
-        _atom_strategy(atoms)
-        | st.builds(ast.Truth, st.booleans())
-        | st.just(ast.Last())
-    )
+    base = _atom_strategy(atoms) | st.builds(ast.Truth, st.booleans()) | st.just(ast.Last())
     unary = [ast.Not, ast.Next, ast.WeakNext, ast.Eventually, ast.Always]
     binary = [*_CONNECTIVES, ast.Until, ast.Release, ast.WeakUntil]
     return st.recursive(
@@ -226,11 +222,7 @@ def ltlf_formulas(atoms: Sequence[str], *, max_leaves: int = 8) -> st.SearchStra
 def ppltl_formulas(atoms: Sequence[str], *, max_leaves: int = 8) -> st.SearchStrategy[ast.Node]:
     """Pure-past LTL formulas over ``atoms``."""
     _check_size(1, max_leaves, "leaves", lowest=1)
-    base = (
-        _atom_strategy(atoms)
-        | st.builds(ast.Truth, st.booleans())
-        | st.just(ast.First())
-    )
+    base = _atom_strategy(atoms) | st.builds(ast.Truth, st.booleans()) | st.just(ast.First())
     unary = [ast.Not, ast.Yesterday, ast.WeakYesterday, ast.Once, ast.Historically]
     binary = [*_CONNECTIVES, ast.Since]
     return st.recursive(
@@ -241,7 +233,7 @@ def ppltl_formulas(atoms: Sequence[str], *, max_leaves: int = 8) -> st.SearchStr
 def bodies(
     language: ast.Language, atoms: Sequence[str], *, max_leaves: int = 8
 ) -> st.SearchStrategy[ast.Node]:
-    """Bodies of the given language: :func:`regexes`, :func:`ltlf_formulas` or :func:`ppltl_formulas`."""
+    """Bodies of ``language``: :func:`regexes`, :func:`ltlf_formulas` or :func:`ppltl_formulas`."""
     if language == "regex":
         return regexes(atoms, max_leaves=max_leaves)
     if language == "ltlf":
@@ -276,23 +268,21 @@ def spec_texts(
     languages = tuple(languages)
     if not languages or any(lang not in ast.LANGUAGES for lang in languages):
         raise InvalidArgument(f"languages={languages!r} must be drawn from {ast.LANGUAGES}")
-    alphabet_strategy = (
-        st.just(alphabet) if alphabet is not None else alphabets(max_size=3)
-    )
+    alphabet_strategy = st.just(alphabet) if alphabet is not None else alphabets(max_size=3)
 
     @st.composite
     def draw_text(draw: Any) -> str:
         ab = draw(alphabet_strategy)
         count = draw(st.integers(min_rewards, max_rewards))
-        reward_names = draw(
-            st.lists(names(), min_size=count, max_size=count, unique=True)
-        )
+        reward_names = draw(st.lists(names(), min_size=count, max_size=count, unique=True))
         lines = [f"alphabet {ab.kind} {{ {' '.join(ab.names)} }}"]
         for name in reward_names:
             language = draw(st.sampled_from(languages))
             body = draw(bodies(language, ab.names, max_leaves=max_leaves))
             value = draw(st.floats(-100, 100, allow_nan=False, width=32))
-            lines.append(f"reward {name} = {value!r} {language} {{ {ast.to_text(body, language)} }}")
+            lines.append(
+                f"reward {name} = {value!r} {language} {{ {ast.to_text(body, language)} }}"
+            )
         return "\n".join(lines) + "\n"
 
     return draw_text()
