@@ -20,7 +20,11 @@ __all__ = [
     "bfs_order",
     "canonical_tables",
     "explore",
-    "explore_subsets",
+    "explore_sets",
+    "image_successors",
+    "preimage_successors",
+    "moore_rounds",
+    "PAD",
     "hopcroft",
     "minimal_tables",
     "shortest_path",
@@ -33,8 +37,6 @@ BoolArray = npt.NDArray[np.bool_]
 
 # Dense lookup tables for explored state codes are used up to this many codes.
 _DENSE_CODES = 1 << 25
-# Boolean cells materialised at once by the subset construction.
-_SUBSET_BATCH_CELLS = 1 << 24
 
 
 def symbol_classes(*deltas: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray]:
@@ -91,12 +93,16 @@ def canonical_tables(
     return new_delta, np.asarray(accepting[order], dtype=bool)
 
 
-def hopcroft(delta: npt.NDArray[np.integer], accepting: BoolArray) -> tuple[IntArray, int]:
-    """Hopcroft's partition refinement: the coarsest partition compatible with ``delta``.
+def hopcroft(
+    delta: npt.NDArray[np.integer], partition: npt.NDArray[np.integer]
+) -> tuple[IntArray, int]:
+    """Hopcroft's partition refinement: the coarsest stable refinement of ``partition``.
 
-    Runs in O(m n log n) for n states and m symbol classes: each splitter is
-    processed through the inverse transitions of the block, and of the two
-    halves of a split only the smaller is added to the worklist.
+    ``partition[q]`` is the initial block of state ``q`` (for minimisation:
+    accepting or not). Runs in O(m n log n) for n states and m symbol
+    classes: each splitter is processed through the inverse transitions of
+    its block, and of the two halves of a split only the smaller is added to
+    the worklist.
 
     Returns ``(block_of, n_blocks)``.
     """
@@ -115,10 +121,10 @@ def hopcroft(delta: npt.NDArray[np.integer], accepting: BoolArray) -> tuple[IntA
         inv_start.append(start.tolist())
         inv_list.append(order.tolist())
 
-    acc = np.asarray(accepting, dtype=bool)
-    first_group = np.flatnonzero(acc).tolist()
-    second_group = np.flatnonzero(~acc).tolist()
-    groups = [g for g in (first_group, second_group) if g]
+    initial_blocks = np.asarray(partition, dtype=np.int64)
+    by_block = np.argsort(initial_blocks, kind="stable")
+    sizes = np.bincount(initial_blocks)
+    groups = [g.tolist() for g in np.split(by_block, np.cumsum(sizes)[:-1]) if g.size]
     elems: list[int] = [q for g in groups for q in g]
     loc = [0] * n
     for i, q in enumerate(elems):
@@ -134,10 +140,12 @@ def hopcroft(delta: npt.NDArray[np.integer], accepting: BoolArray) -> tuple[IntA
         for q in g:
             block_of[q] = b
     b_mid = list(b_first)
-    worklist: list[tuple[int, int]] = []
-    if len(groups) == 2:
-        smaller = 0 if len(groups[0]) <= len(groups[1]) else 1
-        worklist = [(smaller, c) for c in range(m)]
+    # Every block but the largest starts in the worklist: stability with
+    # respect to all the others (and to the whole state set) implies it.
+    largest = max(range(len(groups)), key=lambda b: len(groups[b]))
+    worklist: list[tuple[int, int]] = [
+        (b, c) for b in range(len(groups)) if b != largest for c in range(m)
+    ]
 
     while worklist:
         b, c = worklist.pop()
@@ -183,16 +191,50 @@ def hopcroft(delta: npt.NDArray[np.integer], accepting: BoolArray) -> tuple[IntA
     return np.asarray(block_of, dtype=np.int64), len(b_first)
 
 
+def moore_rounds(
+    delta: npt.NDArray[np.integer], accepting: BoolArray, max_rounds: int
+) -> tuple[IntArray, int, bool]:
+    """Moore's refinement, vectorised: at most ``max_rounds`` rounds.
+
+    Each round splits blocks by the blocks of the successors, in one numpy
+    pass over the table. Returns ``(block_of, n_blocks, stable)``.
+    """
+    blocks = np.asarray(accepting, dtype=np.int64)
+    _, blocks = np.unique(blocks, return_inverse=True)
+    count = int(blocks.max()) + 1
+    delta64 = np.asarray(delta, dtype=np.int64)
+    for _ in range(max_rounds):
+        signature = np.concatenate([blocks[:, None], blocks[delta64]], axis=1)
+        _, refined = np.unique(signature, axis=0, return_inverse=True)
+        refined = refined.reshape(-1)
+        new_count = int(refined.max()) + 1
+        if new_count == count:
+            return blocks, count, True
+        blocks, count = refined, new_count
+    return blocks, count, False
+
+
 def minimal_tables(
     delta: npt.NDArray[np.integer], accepting: BoolArray, initial: int
 ) -> tuple[Int32Array, BoolArray]:
-    """The minimal DFA's tables, canonically numbered (class-compressed input allowed)."""
+    """The minimal DFA's tables, canonically numbered (class-compressed input allowed).
+
+    Equivalent states are merged by vectorised Moore rounds, which finish in a
+    few passes when states are told apart by short words (the common case,
+    and the only one for wide alphabets); if the partition is still refining
+    after a few dozen rounds, Hopcroft's algorithm finishes from there, which
+    bounds the worst case by O(m n log n).
+    """
     delta, accepting = canonical_tables(delta, accepting, initial)
-    if delta.shape[0] > 1:
-        block_of, n_blocks = hopcroft(delta, accepting)
-        if n_blocks < delta.shape[0]:
+    n = delta.shape[0]
+    if n > 1:
+        max_rounds = 8 + 2 * int(np.log2(n))
+        block_of, n_blocks, stable = moore_rounds(delta, accepting, max_rounds)
+        if not stable:
+            block_of, n_blocks = hopcroft(delta, block_of)
+        if n_blocks < n:
             representative = np.zeros(n_blocks, dtype=np.int64)
-            representative[block_of[::-1]] = np.arange(delta.shape[0])[::-1]
+            representative[block_of[::-1]] = np.arange(n)[::-1]
             quotient = block_of[np.asarray(delta[representative], dtype=np.int64)]
             delta, accepting = canonical_tables(
                 quotient, accepting[representative], int(block_of[0])
@@ -276,44 +318,96 @@ def explore(
     )
 
 
-def explore_subsets(
-    initial: BoolArray,
-    successors: Callable[[BoolArray], BoolArray],
-    n_classes: int,
-) -> tuple[Int32Array, list[BoolArray]]:
-    """Subset construction: explore the sets of states reachable from ``initial``.
+#: Padding of successor-set rows; larger than any state, so it sorts last.
+PAD = np.iinfo(np.int64).max
 
-    ``successors(sets)`` maps an ``(f, N)`` boolean array of sets to the
-    ``(f, n_classes, N)`` array of their successor sets. Returns the transition
-    table over discovered sets (in discovery order, deterministic) and the sets.
+
+def explore_sets(
+    initial: IntArray,
+    successors: Callable[[IntArray], IntArray],
+) -> tuple[Int32Array, list[IntArray]]:
+    """Subset construction over sets of states held as sorted arrays.
+
+    ``successors(states)`` gets a sorted array of states and returns an
+    ``(n_classes, L)`` array whose row ``c`` is the successor set on class
+    ``c``, sorted and padded on the right with :data:`PAD`. The cost of a set
+    is proportional to its size times the number of classes, so small sets
+    are cheap whatever the automaton's size. Returns the transition table over
+    the discovered sets (in discovery order, deterministic) and the sets.
     """
-    width = initial.size
-    batch = max(1, _SUBSET_BATCH_CELLS // max(1, width * n_classes))
-    nbytes = (width + 7) // 8
-    void = np.dtype((np.void, max(1, nbytes)))
-    table: dict[bytes, int] = {np.packbits(initial).tobytes(): 0}
-    sets: list[BoolArray] = [initial.copy()]
+    first = np.asarray(initial, dtype=np.int64)
+    table: dict[bytes, int] = {first.tobytes(): 0}
+    sets: list[IntArray] = [first]
     rows: list[Int32Array] = []
     done = 0
     while done < len(sets):
-        stop = min(len(sets), done + batch)
-        current = np.stack(sets[done:stop])
-        succ = successors(current).reshape(-1, width)
-        packed = np.ascontiguousarray(np.packbits(succ, axis=1))
-        keys = packed.view(void).reshape(-1)
-        unique, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-        ids = np.empty(unique.size, dtype=np.int64)
-        for j in np.argsort(first, kind="stable").tolist():
-            key = unique[j].tobytes()
+        rows_of_set = successors(sets[done])
+        unique, inverse = np.unique(rows_of_set, axis=0, return_inverse=True)
+        ids = np.empty(unique.shape[0], dtype=np.int32)
+        for j, row in enumerate(unique):
+            members = row[row != PAD]
+            key = members.tobytes()
             found = table.get(key)
             if found is None:
                 found = len(sets)
                 table[key] = found
-                sets.append(succ[first[j]].copy())
+                sets.append(members)
             ids[j] = found
-        rows.append(ids[inverse.reshape(-1)].reshape(stop - done, n_classes).astype(np.int32))
-        done = stop
-    return np.concatenate(rows, axis=0), sets
+        rows.append(ids[inverse.reshape(-1)])
+        done += 1
+    return np.stack(rows), sets
+
+
+def image_successors(
+    tables: npt.NDArray[np.integer], rules: Sequence[tuple[BoolArray, int]]
+) -> Callable[[IntArray], IntArray]:
+    """Successor sets under a (block-diagonal) deterministic table, closed under rules.
+
+    A rule ``(mask, target)`` adds state ``target`` to every successor set
+    that meets ``mask``; rules are applied once, in order.
+    """
+    table64 = np.asarray(tables, dtype=np.int64)
+    n_classes = table64.shape[1]
+
+    def successors(states: IntArray) -> IntArray:
+        image = table64[states]
+        extra = [np.where(mask[image].any(axis=0), target, PAD) for mask, target in rules]
+        if extra:
+            image = np.concatenate([image, np.stack(extra)], axis=0)
+        image = np.sort(image, axis=0)
+        repeated = np.zeros(image.shape, dtype=bool)
+        repeated[1:] = image[1:] == image[:-1]
+        image[repeated] = PAD
+        return np.ascontiguousarray(np.sort(image, axis=0).T.reshape(n_classes, -1))
+
+    return successors
+
+
+def preimage_successors(delta: npt.NDArray[np.integer]) -> Callable[[IntArray], IntArray]:
+    """Predecessor sets of a deterministic table: row ``c`` is ``{p : delta[p, c] in S}``."""
+    n, m = delta.shape
+    flat = np.asarray(delta, dtype=np.int64).ravel()
+    by_target = np.argsort(flat, kind="stable")
+    start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(flat, minlength=n), out=start[1:])
+
+    def successors(states: IntArray) -> IntArray:
+        lengths = start[states + 1] - start[states]
+        total = int(lengths.sum())
+        if total == 0:
+            return np.full((m, 1), PAD, dtype=np.int64)
+        offsets = np.repeat(start[states] - np.cumsum(lengths) + lengths, lengths)
+        edges = by_target[offsets + np.arange(total)]
+        sources, classes = edges // m, edges % m
+        order = np.lexsort((sources, classes))
+        sources, classes = sources[order], classes[order]
+        counts = np.bincount(classes, minlength=m)
+        class_start = np.cumsum(counts) - counts
+        out = np.full((m, int(counts.max())), PAD, dtype=np.int64)
+        out[classes, np.arange(total) - class_start[classes]] = sources
+        return out
+
+    return successors
 
 
 def shortest_path(parent: IntArray, parent_class: IntArray, state: int) -> list[int]:

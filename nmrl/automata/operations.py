@@ -90,37 +90,6 @@ def counterexample(first: DFA, second: DFA) -> Word | None:
     return first.counterexample(second)
 
 
-def _closure_successors(
-    nfa: np.ndarray, rules: list[tuple[np.ndarray, int]]
-) -> Callable[[np.ndarray], np.ndarray]:
-    """Successors of state sets of a union of deterministic tables, closed under rules.
-
-    A rule ``(mask, target)`` adds ``target`` to every set meeting ``mask``.
-    """
-    n_classes = nfa.shape[1]
-    columns = np.arange(n_classes)[None, :]
-
-    def successors(sets: np.ndarray) -> np.ndarray:
-        rows, states = np.nonzero(sets)
-        out = np.zeros((sets.shape[0], n_classes, sets.shape[1]), dtype=bool)
-        out[rows[:, None], columns, nfa[states]] = True
-        _close(out, rules)
-        return out
-
-    return successors
-
-
-def _close(sets: np.ndarray, rules: list[tuple[np.ndarray, int]]) -> None:
-    changed = True
-    while changed:
-        changed = False
-        for mask, target in rules:
-            hit = (sets & mask).any(axis=-1) & ~sets[..., target]
-            if hit.any():
-                sets[..., target] |= hit
-                changed = True
-
-
 def _union_tables(*dfas: DFA) -> tuple[np.ndarray, list[int], np.ndarray, np.ndarray]:
     """Block-diagonal union of the DFAs' class-compressed tables, with offsets."""
     class_of, reps = dfas[0]._classes(*dfas[1:])
@@ -147,30 +116,29 @@ def concatenate(first: DFA, second: DFA) -> DFA:
     >>> ends_ab.accepts("bbab"), ends_ab.accepts("aba"), ends_ab.n_states
     (True, False, 3)
     """
-    table, (_, off_b), class_of, reps = _union_tables(first, second)
+    table, (_, off_b), class_of, _ = _union_tables(first, second)
     width = table.shape[0]
-    in_first = np.zeros(width, dtype=bool)
-    in_first[: first.n_states] = first.accepting
-    in_second = np.zeros(width, dtype=bool)
-    in_second[off_b:] = second.accepting
-    rules = [(in_first, off_b + second.initial)]
-    initial = np.zeros(width, dtype=bool)
-    initial[first.initial] = True
-    _close(initial[None, :], rules)
-    delta, sets = _engine.explore_subsets(initial, _closure_successors(table, rules), reps.size)
-    accepting = np.array([bool((s & in_second).any()) for s in sets])
+    final_first = np.zeros(width, dtype=bool)
+    final_first[: first.n_states] = first.accepting
+    final_second = np.zeros(width, dtype=bool)
+    final_second[off_b:] = second.accepting
+    start_second = off_b + second.initial
+    initial = [first.initial]
+    if first.accepting[first.initial]:
+        initial.append(start_second)
+    successors = _engine.image_successors(table, [(final_first, start_second)])
+    delta, sets = _engine.explore_sets(np.array(sorted(initial), dtype=np.int64), successors)
+    accepting = np.array([bool(final_second[s].any()) for s in sets])
     return DFA._from_classes(first.alphabet, delta, accepting, class_of)
 
 
 def plus(dfa: DFA) -> DFA:
     """The concatenations of one or more words of the language (``L+``)."""
-    table, _, class_of, reps = _union_tables(dfa)
+    table, _, class_of, _ = _union_tables(dfa)
     final = np.asarray(dfa.accepting, dtype=bool)
-    rules = [(final, dfa.initial)]
-    initial = np.zeros(dfa.n_states, dtype=bool)
-    initial[dfa.initial] = True
-    delta, sets = _engine.explore_subsets(initial, _closure_successors(table, rules), reps.size)
-    accepting = np.array([bool((s & final).any()) for s in sets])
+    successors = _engine.image_successors(table, [(final, dfa.initial)])
+    delta, sets = _engine.explore_sets(np.array([dfa.initial], dtype=np.int64), successors)
+    accepting = np.array([bool(final[s].any()) for s in sets])
     return DFA._from_classes(dfa.alphabet, delta, accepting, class_of)
 
 
@@ -221,17 +189,15 @@ def reverse(dfa: DFA) -> DFA:
 
     The reachable part of the input is reversed and determinised; by
     Brzozowski's theorem the result is already minimal, and it is returned in
-    canonical numbering.
+    canonical numbering. Sets of states are explored sparsely, so the cost
+    grows with the sizes of the sets met, not with the number of states.
     """
     class_of, reps = dfa._classes()
     delta, accepting = _engine.canonical_tables(dfa.delta[:, reps], dfa.accepting, dfa.initial)
-    delta64 = np.asarray(delta, dtype=np.int64)
-
-    def predecessors(sets: np.ndarray) -> np.ndarray:
-        return np.ascontiguousarray(sets[:, delta64].transpose(0, 2, 1))
-
-    table, sets = _engine.explore_subsets(np.asarray(accepting), predecessors, reps.size)
-    final = np.array([bool(s[0]) for s in sets])
+    table, sets = _engine.explore_sets(
+        np.flatnonzero(accepting).astype(np.int64), _engine.preimage_successors(delta)
+    )
+    final = np.array([s.size > 0 and s[0] == 0 for s in sets])
     canon, canon_final = _engine.canonical_tables(table, final, 0)
     return DFA._make(dfa.alphabet, canon[:, class_of], 0, canon_final)
 

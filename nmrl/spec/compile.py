@@ -10,14 +10,15 @@ sub-expression.
 * **PPLTL** is deterministic by nature: the DFA of ``O φ``, ``Y φ``, ``φ S ψ``...
   is the product of its arguments' DFAs with one bit that tracks the
   operator's truth value.
-* **LTLf** formulas are future-time. A language is kept in two orientations,
+* **LTLf** formulas are future-time. A language is held in two orientations,
   forward and reversed (the reversed language of ``φ U ψ`` is the past
-  language of ``φ' S ψ'`` over the reversed word), and each operator is
-  applied where it is deterministic: ``X`` and ``WX`` forward, ``U``, ``R``,
-  ``W``, ``F``, ``G`` reversed, booleans in either. Switching orientation
-  determinises the reversed automaton, which by Brzozowski's theorem yields
-  the minimal DFA directly. A formula built only of temporal operators and
-  booleans is therefore compiled entirely in the past and reversed once.
+  language of ``φ' S ψ'`` over the reversed word), and each side of a
+  sub-formula is computed only when asked for. ``X`` and ``WX`` are built
+  forward; ``U`` (and ``R``, ``W`` through it) reversed, where it is
+  deterministic; ``F`` and ``G`` on either side (forward as ``Σ*·L``), and
+  booleans on the side asked for. A side that has no construction of its own
+  is obtained by determinising the reversed automaton of the other, which by
+  Brzozowski's theorem yields the minimal DFA directly.
 
 The DFA of a reward never accepts the empty word (a reward is paid at steps
 t ≥ 1); :func:`compile_body` removes it from a regex's language.
@@ -288,32 +289,43 @@ def _unsupported(node: ast.Node, language: str) -> SpecSemanticError:
 # -- LTLf ----------------------------------------------------------------------
 
 
+Side = str  # "forward" or "reversed"
+
+
 class _Oriented:
-    """A language held forward, reversed, or both; each side computed once."""
+    """A language available forward, reversed, or both, each side computed once.
 
-    __slots__ = ("forward_dfa", "reversed_dfa")
+    ``build(side)`` computes a side natively (or returns None if the operator
+    has no native construction on that side); a side that cannot be built
+    natively is obtained by reversing the other one.
+    """
 
-    def __init__(self, forward: DFA | None = None, reversed_: DFA | None = None) -> None:
-        self.forward_dfa = forward
-        self.reversed_dfa = reversed_
+    __slots__ = ("_sides", "_build")
 
-    def forward(self) -> DFA:
-        if self.forward_dfa is None:
-            assert self.reversed_dfa is not None
-            self.forward_dfa = reverse(self.reversed_dfa)
-        return self.forward_dfa
+    def __init__(
+        self,
+        build: Callable[[Side], DFA | None] | None = None,
+        *,
+        forward: DFA | None = None,
+        reversed_: DFA | None = None,
+    ) -> None:
+        self._sides: dict[Side, DFA] = {}
+        if forward is not None:
+            self._sides["forward"] = forward
+        if reversed_ is not None:
+            self._sides["reversed"] = reversed_
+        self._build = build
 
-    def reversed(self) -> DFA:
-        if self.reversed_dfa is None:
-            assert self.forward_dfa is not None
-            self.reversed_dfa = reverse(self.forward_dfa)
-        return self.reversed_dfa
-
-    def cost(self, side: str) -> int:
-        """States to build before this side is available (0 if it already is)."""
-        if side == "forward":
-            return 0 if self.forward_dfa is not None else self.reversed().n_states
-        return 0 if self.reversed_dfa is not None else self.forward().n_states
+    def get(self, side: Side) -> DFA:
+        found = self._sides.get(side)
+        if found is None:
+            if self._build is not None:
+                found = self._build(side)
+            if found is None:
+                other = "reversed" if side == "forward" else "forward"
+                found = reverse(self.get(other))
+            self._sides[side] = found
+        return found
 
 
 class _LtlfCompiler:
@@ -331,45 +343,66 @@ class _LtlfCompiler:
         ab = self.alphabet
         if isinstance(node, ast.Atom):
             mask = symbol_mask(node, ab)
-            return _Oriented(_first_symbol(ab, mask), _last_symbol(ab, mask))
+            return _Oriented(forward=_first_symbol(ab, mask), reversed_=_last_symbol(ab, mask))
         if isinstance(node, ast.Truth):
             dfa = _nonempty(ab) if node.value else DFA.empty(ab)
-            return _Oriented(dfa, dfa)
+            return _Oriented(forward=dfa, reversed_=dfa)
         if isinstance(node, ast.Last):
             dfa = _single_step(ab)
-            return _Oriented(dfa, dfa)
+            return _Oriented(forward=dfa, reversed_=dfa)
         if isinstance(node, _BOOLEAN):
             parts = [self(c) for c in ast.children(node)]
-            forward_cost = sum(p.cost("forward") for p in parts)
-            reversed_cost = sum(p.cost("reversed") for p in parts)
-            if forward_cost <= reversed_cost:
-                return _Oriented(forward=_boolean(ab, node, [p.forward() for p in parts]))
-            return _Oriented(reversed_=_boolean(ab, node, [p.reversed() for p in parts]))
+            return _Oriented(lambda side: _boolean(ab, node, [p.get(side) for p in parts]))
         if isinstance(node, (ast.Next, ast.WeakNext)):
-            arg = self(node.arg).forward()
-            if isinstance(node, ast.WeakNext):
-                arg = arg | DFA.epsilon(ab)
-            return _Oriented(forward=concatenate(_single_step(ab), arg))
+            arg = self(node.arg)
+            weak = isinstance(node, ast.WeakNext)
+            return _Oriented(lambda side: self._next(arg, weak) if side == "forward" else None)
+        if isinstance(node, (ast.Eventually, ast.Always)):
+            arg = self(node.arg)
+            past: ast.Node = (
+                ast.Once(node.arg) if isinstance(node, ast.Eventually) else
+                ast.Historically(node.arg)
+            )  # fmt: skip
+            always = isinstance(node, ast.Always)
+            return _Oriented(
+                lambda side: self._eventually(arg, always)
+                if side == "forward"
+                else _past(ab, past, [arg.get("reversed")])
+            )
         if isinstance(node, ast.Until):
-            return self._past_of(ast.Since(node.left, node.right), [node.left, node.right])
-        if isinstance(node, ast.Eventually):
-            return self._past_of(ast.Once(node.arg), [node.arg])
-        if isinstance(node, ast.Always):
-            return self._past_of(ast.Historically(node.arg), [node.arg])
+            left, right = self(node.left), self(node.right)
+            since = ast.Since(node.left, node.right)
+            return _Oriented(
+                lambda side: None
+                if side == "forward"
+                else _past(ab, since, [left.get("reversed"), right.get("reversed")])
+            )
         if isinstance(node, ast.Release):
             return self(ast.Not(ast.Until(ast.Not(node.left), ast.Not(node.right))))
         if isinstance(node, ast.WeakUntil):
             return self(ast.Or(ast.Until(node.left, node.right), ast.Always(node.left)))
         raise _unsupported(node, "LTLf")
 
-    def _past_of(self, past: ast.Node, args: list[ast.Node]) -> _Oriented:
-        reversed_args = [self(a).reversed() for a in args]
-        return _Oriented(reversed_=_past(self.alphabet, past, reversed_args))
+    def _next(self, arg: _Oriented, weak: bool) -> DFA:
+        """``X φ`` (or ``WX φ``) forward: one step, then φ (or the end of the trace)."""
+        tail = arg.get("forward")
+        if weak:
+            tail = tail | DFA.epsilon(self.alphabet)
+        return concatenate(_single_step(self.alphabet), tail)
+
+    def _eventually(self, arg: _Oriented, always: bool) -> DFA:
+        """``F φ`` forward as Σ*·L(φ); ``G φ`` as the complement of ``F !φ``."""
+        ab = self.alphabet
+        inner = arg.get("forward")
+        if always:
+            inner = ~inner - DFA.epsilon(ab)
+        eventually = concatenate(DFA.universal(ab), inner)
+        return ~eventually - DFA.epsilon(ab) if always else eventually
 
 
 def compile_ltlf(formula: ast.Node, alphabet: Alphabet) -> DFA:
     """The minimal DFA of the non-empty words at whose first position ``formula`` holds."""
-    return _LtlfCompiler(alphabet)(formula).forward()
+    return _LtlfCompiler(alphabet)(formula).get("forward")
 
 
 def compile_body(body: ast.Node, language: ast.Language, alphabet: Alphabet) -> DFA:
