@@ -50,12 +50,17 @@ def time_nmrl(text: str, language: str, props: list[str], repeat: int) -> tuple[
     return best, states
 
 
-def time_external(python: str, script: str, text: str, props: list[str], timeout: float) -> tuple[float | None, int | None]:
+def time_external(
+    python: str, script: str, text: str, props: list[str], timeout: float
+) -> tuple[float | None, int | None]:
     job = json.dumps({"formula": text, "props": props})
     try:
         proc = subprocess.run(
             [python, str(HERE / "competitors" / script)],
-            input=job, capture_output=True, text=True, timeout=timeout,
+            input=job,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
         )
     except subprocess.TimeoutExpired:
         return None, None
@@ -82,7 +87,9 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=300.0)
     args = parser.parse_args()
 
-    print(f"# machine: {platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}")
+    print(
+        f"# machine: {platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}"
+    )
     header = "| family | n | nmrl | states | Spot | states | ltlf2dfa | states |"
     print(header)
     print("|" + "---|" * 8)
@@ -100,15 +107,22 @@ def main() -> None:
             mona: tuple[float | None, int | None] = (None, None)
             if family.language == "ltlf":
                 if args.spot_python and not stopped["spot"]:
-                    spot = time_external(args.spot_python, "spot_compile.py", text, props, args.timeout)
+                    spot = time_external(
+                        args.spot_python, "spot_compile.py", text, props, args.timeout
+                    )
                     stopped["spot"] = spot[0] is None
                 if args.ltlf2dfa_python and not stopped["ltlf2dfa"]:
-                    mona = time_external(args.ltlf2dfa_python, "ltlf2dfa_compile.py", text, props, args.timeout)
+                    mona = time_external(
+                        args.ltlf2dfa_python, "ltlf2dfa_compile.py", text, props, args.timeout
+                    )
                     stopped["ltlf2dfa"] = mona[0] is None
             cells = [family.name, str(n), fmt(ours[0]), str(ours[1])]
             for tool, result in (("spot", spot), ("ltlf2dfa", mona)):
                 ran = family.language == "ltlf" and getattr(args, f"{tool}_python")
-                cells += [fmt(result[0]) if ran else "-", str(result[1]) if result[1] is not None else "-"]
+                cells += [
+                    fmt(result[0]) if ran else "-",
+                    str(result[1]) if result[1] is not None else "-",
+                ]
             print("| " + " | ".join(cells) + " |", flush=True)
             if all(stopped.values()):
                 break

@@ -349,3 +349,49 @@ def test_equivalence_respects_states_added_by_relabelling(data):
     assume(a.n_states > 1)
     assert a.equivalent(a.canonical())
     assert a.counterexample(a.minimize()) is None
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_large_random_dfas_reverse_and_minimise_consistently(seed):
+    # Large sets of states (the dictionary path of the subset construction),
+    # and deep partitions (the Hopcroft fallback after Moore's rounds).
+    ab = Alphabet.events("abc")
+    # Reversing a random DFA multiplies its size quickly (20 states give
+    # thousands), and its sets hold more states than fit in one packed integer.
+    dfa = random_dfa(ab, 20, seed=seed, accepting_probability=0.8)
+    rev = reverse(dfa)
+    assert reverse(rev) == dfa.minimize()
+    rng = np.random.default_rng(seed)
+    for _ in range(200):
+        word = ab.decode(rng.integers(0, 3, size=rng.integers(0, 12)))
+        assert rev.accepts(word[::-1]) == dfa.accepts(word)
+
+
+@pytest.mark.parametrize("length", [1, 5, 60, 300])
+def test_deep_chains_minimise_exactly(length):
+    # Counting a fixed length needs as many Moore rounds as states: the
+    # Hopcroft fallback takes over.
+    from nmrl.automata._engine import hopcroft, moore_rounds
+
+    ab = Alphabet.events("ab")
+    n = length + 2
+    delta = np.array([[min(q + 1, n - 1)] * 2 for q in range(n)])
+    delta[length] = [length + 1, length + 1]
+    accepting = np.zeros(n, dtype=bool)
+    accepting[length] = True
+    chain = DFA(alphabet=ab, delta=delta, accepting=accepting)
+    padded = chain | DFA(alphabet=ab, delta=delta, accepting=accepting)
+    assert padded.n_states == n == moore_classes(chain)
+    blocks, count, stable = moore_rounds(chain.delta, chain.accepting, 3)
+    assert stable == (length < 3)
+    full, n_blocks = hopcroft(chain.delta, blocks)
+    assert n_blocks == n
+
+
+@given(dfas(small_alphabets, max_states=10))
+def test_hopcroft_alone_agrees_with_the_oracle(dfa):
+    from nmrl.automata._engine import canonical_tables, hopcroft
+
+    delta, accepting = canonical_tables(dfa.delta, dfa.accepting, dfa.initial)
+    _, n_blocks = hopcroft(delta, accepting.astype(np.int64))
+    assert n_blocks == moore_classes(dfa)

@@ -191,27 +191,66 @@ def hopcroft(
     return np.asarray(block_of, dtype=np.int64), len(b_first)
 
 
+def _row_hashes(rows: IntArray) -> npt.NDArray[np.uint64]:
+    """64-bit hashes of integer rows (multiply-add with fixed odd coefficients)."""
+    width = rows.shape[1]
+    coefficients = (
+        np.random.default_rng(0x5EED).integers(1, 2**63, size=width, dtype=np.uint64) * 2 + 1
+    )
+    with np.errstate(over="ignore"):
+        mixed = rows.astype(np.uint64) * coefficients
+        return np.asarray(
+            np.bitwise_xor.reduce(mixed ^ (mixed >> np.uint64(29)), axis=1), dtype=np.uint64
+        )
+
+
+def _is_congruence(delta: IntArray, accepting: BoolArray, blocks: IntArray) -> bool:
+    """Whether states in one block agree on acceptance and on every successor's block."""
+    representative = np.zeros(int(blocks.max()) + 1, dtype=np.int64)
+    representative[blocks] = np.arange(blocks.size)
+    rep = representative[blocks]
+    return bool(
+        np.array_equal(accepting, accepting[rep])
+        and np.array_equal(blocks[delta], blocks[delta[rep]])
+    )
+
+
 def moore_rounds(
     delta: npt.NDArray[np.integer], accepting: BoolArray, max_rounds: int
 ) -> tuple[IntArray, int, bool]:
     """Moore's refinement, vectorised: at most ``max_rounds`` rounds.
 
     Each round splits blocks by the blocks of the successors, in one numpy
-    pass over the table. Returns ``(block_of, n_blocks, stable)``.
+    pass over the table; signatures are compared through 64-bit hashes. A
+    hash collision can only merge blocks, so the final partition is checked to
+    be a congruence: if it is, it is the coarsest one (no congruence is coarser
+    than Moore's exact partition, which this one is at least as coarse as);
+    if not, the rounds are redone comparing signatures exactly.
+    Returns ``(block_of, n_blocks, stable)``.
     """
-    blocks = np.asarray(accepting, dtype=np.int64)
-    _, blocks = np.unique(blocks, return_inverse=True)
-    count = int(blocks.max()) + 1
     delta64 = np.asarray(delta, dtype=np.int64)
-    for _ in range(max_rounds):
-        signature = np.concatenate([blocks[:, None], blocks[delta64]], axis=1)
-        _, refined = np.unique(signature, axis=0, return_inverse=True)
-        refined = refined.reshape(-1)
-        new_count = int(refined.max()) + 1
-        if new_count == count:
-            return blocks, count, True
-        blocks, count = refined, new_count
-    return blocks, count, False
+    acc = np.asarray(accepting, dtype=bool)
+    for exact in (False, True):
+        blocks = acc.astype(np.int64)
+        _, blocks = np.unique(blocks, return_inverse=True)
+        blocks = blocks.reshape(-1)
+        count = int(blocks.max()) + 1
+        stable = False
+        for _ in range(max_rounds):
+            signature = np.concatenate([blocks[:, None], blocks[delta64]], axis=1)
+            if exact:
+                _, refined = np.unique(signature, axis=0, return_inverse=True)
+            else:
+                _, refined = np.unique(_row_hashes(signature), return_inverse=True)
+            refined = refined.reshape(-1)
+            new_count = int(refined.max()) + 1
+            if new_count == count:
+                stable = True
+                break
+            blocks, count = refined, new_count
+        if exact or not stable or _is_congruence(delta64, acc, blocks):
+            return blocks, count, stable
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def minimal_tables(
@@ -325,35 +364,80 @@ PAD = np.iinfo(np.int64).max
 def explore_sets(
     initial: IntArray,
     successors: Callable[[IntArray], IntArray],
+    width: int,
 ) -> tuple[Int32Array, list[IntArray]]:
     """Subset construction over sets of states held as sorted arrays.
 
-    ``successors(states)`` gets a sorted array of states and returns an
-    ``(n_classes, L)`` array whose row ``c`` is the successor set on class
-    ``c``, sorted and padded on the right with :data:`PAD`. The cost of a set
-    is proportional to its size times the number of classes, so small sets
-    are cheap whatever the automaton's size. Returns the transition table over
-    the discovered sets (in discovery order, deterministic) and the sets.
+    ``successors(states)`` gets a sorted array of states (all below
+    ``width``) and returns an ``(n_classes, L)`` array whose row ``c`` is the
+    successor set on class ``c``, sorted and padded on the right with
+    :data:`PAD`. The cost of a set is proportional to its size times the
+    number of classes, so small sets are cheap whatever the automaton's size.
+    Sets of up to a few states are packed exactly into one integer and looked
+    up in bulk; larger ones go through a dictionary of their bytes. Returns
+    the transition table over the discovered sets (in discovery order,
+    deterministic) and the sets.
     """
-    first = np.asarray(initial, dtype=np.int64)
-    table: dict[bytes, int] = {first.tobytes(): 0}
-    sets: list[IntArray] = [first]
+    bits = int(width + 1).bit_length()
+    packable = max(0, 62 // bits)
+    shifts = (np.arange(packable, dtype=np.int64) * bits)[None, :]
+    known_codes = np.empty(0, dtype=np.int64)
+    known_ids = np.empty(0, dtype=np.int64)
+    table: dict[bytes, int] = {}
+    sets: list[IntArray] = []
+
+    def pack(rows: IntArray) -> IntArray:
+        values = np.where(rows == PAD, 0, rows + 1)
+        return np.asarray(
+            np.bitwise_or.reduce(values << shifts[:, : rows.shape[1]], axis=1), dtype=np.int64
+        )
+
+    def register(members: IntArray) -> int:
+        nonlocal known_codes, known_ids
+        index = len(sets)
+        sets.append(members)
+        table[members.tobytes()] = index
+        if members.size <= packable:
+            code = pack(members[None, :])
+            at = np.searchsorted(known_codes, code)
+            known_codes = np.insert(known_codes, at, code)
+            known_ids = np.insert(known_ids, at, index)
+        return index
+
+    register(np.asarray(initial, dtype=np.int64))
     rows: list[Int32Array] = []
     done = 0
     while done < len(sets):
-        rows_of_set = successors(sets[done])
-        unique, inverse = np.unique(rows_of_set, axis=0, return_inverse=True)
-        ids = np.empty(unique.shape[0], dtype=np.int32)
-        for j, row in enumerate(unique):
-            members = row[row != PAD]
-            key = members.tobytes()
-            found = table.get(key)
-            if found is None:
-                found = len(sets)
-                table[key] = found
-                sets.append(members)
-            ids[j] = found
-        rows.append(ids[inverse.reshape(-1)])
+        successor_rows = successors(sets[done])
+        n_rows = successor_rows.shape[0]
+        ids = np.empty(n_rows, dtype=np.int64)
+        sizes = (successor_rows != PAD).sum(axis=1)
+        small = sizes <= packable
+        if small.any():
+            narrow = successor_rows[small][:, :packable]
+            codes = pack(narrow)
+            unique, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
+            if known_codes.size:
+                at = np.minimum(np.searchsorted(known_codes, unique), known_codes.size - 1)
+                found = known_codes[at] == unique
+                unique_ids = np.where(found, known_ids[at], -1)
+            else:
+                found = np.zeros(unique.size, dtype=bool)
+                unique_ids = np.full(unique.size, -1, dtype=np.int64)
+            for j in np.flatnonzero(~found).tolist():
+                row = narrow[first[j]]
+                unique_ids[j] = register(row[row != PAD])
+            ids[small] = unique_ids[inverse.reshape(-1)]
+        if not small.all():
+            wide = successor_rows[~small]
+            unique_rows, inverse = np.unique(wide, axis=0, return_inverse=True)
+            wide_ids = np.empty(unique_rows.shape[0], dtype=np.int64)
+            for j, row in enumerate(unique_rows):
+                members = row[row != PAD]
+                found_id = table.get(members.tobytes())
+                wide_ids[j] = register(members) if found_id is None else found_id
+            ids[~small] = wide_ids[inverse.reshape(-1)]
+        rows.append(ids.astype(np.int32))
         done += 1
     return np.stack(rows), sets
 

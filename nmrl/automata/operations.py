@@ -127,7 +127,7 @@ def concatenate(first: DFA, second: DFA) -> DFA:
     if first.accepting[first.initial]:
         initial.append(start_second)
     successors = _engine.image_successors(table, [(final_first, start_second)])
-    delta, sets = _engine.explore_sets(np.array(sorted(initial), dtype=np.int64), successors)
+    delta, sets = _engine.explore_sets(np.array(sorted(initial), dtype=np.int64), successors, width)
     accepting = np.array([bool(final_second[s].any()) for s in sets])
     return DFA._from_classes(first.alphabet, delta, accepting, class_of)
 
@@ -137,7 +137,9 @@ def plus(dfa: DFA) -> DFA:
     table, _, class_of, _ = _union_tables(dfa)
     final = np.asarray(dfa.accepting, dtype=bool)
     successors = _engine.image_successors(table, [(final, dfa.initial)])
-    delta, sets = _engine.explore_sets(np.array([dfa.initial], dtype=np.int64), successors)
+    delta, sets = _engine.explore_sets(
+        np.array([dfa.initial], dtype=np.int64), successors, dfa.n_states
+    )
     accepting = np.array([bool(final[s].any()) for s in sets])
     return DFA._from_classes(dfa.alphabet, delta, accepting, class_of)
 
@@ -195,7 +197,9 @@ def reverse(dfa: DFA) -> DFA:
     class_of, reps = dfa._classes()
     delta, accepting = _engine.canonical_tables(dfa.delta[:, reps], dfa.accepting, dfa.initial)
     table, sets = _engine.explore_sets(
-        np.flatnonzero(accepting).astype(np.int64), _engine.preimage_successors(delta)
+        np.flatnonzero(accepting).astype(np.int64),
+        _engine.preimage_successors(delta),
+        delta.shape[0],
     )
     final = np.array([s.size > 0 and s[0] == 0 for s in sets])
     canon, canon_final = _engine.canonical_tables(table, final, 0)

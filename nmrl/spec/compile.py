@@ -300,7 +300,7 @@ class _Oriented:
     natively is obtained by reversing the other one.
     """
 
-    __slots__ = ("_sides", "_build")
+    __slots__ = ("_build", "_sides", "prefers")
 
     def __init__(
         self,
@@ -308,7 +308,9 @@ class _Oriented:
         *,
         forward: DFA | None = None,
         reversed_: DFA | None = None,
+        prefers: Side | None = None,
     ) -> None:
+        self.prefers = prefers
         self._sides: dict[Side, DFA] = {}
         if forward is not None:
             self._sides["forward"] = forward
@@ -351,31 +353,51 @@ class _LtlfCompiler:
             dfa = _single_step(ab)
             return _Oriented(forward=dfa, reversed_=dfa)
         if isinstance(node, _BOOLEAN):
+            # Built on whichever side is asked for; it leans the way its arguments do.
             parts = [self(c) for c in ast.children(node)]
-            return _Oriented(lambda side: _boolean(ab, node, [p.get(side) for p in parts]))
+            leanings = {p.prefers for p in parts} - {None}
+            return _Oriented(
+                lambda side: _boolean(ab, node, [p.get(side) for p in parts]),
+                prefers=leanings.pop() if len(leanings) == 1 else None,
+            )
         if isinstance(node, (ast.Next, ast.WeakNext)):
             arg = self(node.arg)
             weak = isinstance(node, ast.WeakNext)
-            return _Oriented(lambda side: self._next(arg, weak) if side == "forward" else None)
+            return _Oriented(
+                lambda side: self._next(arg, weak) if side == "forward" else None,
+                prefers="forward",
+            )
         if isinstance(node, (ast.Eventually, ast.Always)):
+            # Forward, F φ is Σ*·L(φ): a subset construction, cheap when φ looks
+            # ahead a fixed distance (X), exponential for nested eventualities.
+            # Reversed, it is the deterministic O φ'. Use the forward side only
+            # when the argument leans forward.
             arg = self(node.arg)
             past: ast.Node = (
                 ast.Once(node.arg) if isinstance(node, ast.Eventually) else
                 ast.Historically(node.arg)
             )  # fmt: skip
             always = isinstance(node, ast.Always)
-            return _Oriented(
-                lambda side: self._eventually(arg, always)
-                if side == "forward"
-                else _past(ab, past, [arg.get("reversed")])
-            )
+            native = "forward" if arg.prefers == "forward" else "reversed"
+
+            def build_eventually(side: Side) -> DFA | None:
+                if side != native:
+                    return None
+                if side == "forward":
+                    return self._eventually(arg, always)
+                return _past(ab, past, [arg.get("reversed")])
+
+            return _Oriented(build_eventually, prefers=native)
         if isinstance(node, ast.Until):
             left, right = self(node.left), self(node.right)
             since = ast.Since(node.left, node.right)
             return _Oriented(
-                lambda side: None
-                if side == "forward"
-                else _past(ab, since, [left.get("reversed"), right.get("reversed")])
+                lambda side: (
+                    None
+                    if side == "forward"
+                    else _past(ab, since, [left.get("reversed"), right.get("reversed")])
+                ),
+                prefers="reversed",
             )
         if isinstance(node, ast.Release):
             return self(ast.Not(ast.Until(ast.Not(node.left), ast.Not(node.right))))
