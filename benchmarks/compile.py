@@ -28,10 +28,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from families import FAMILIES  # noqa: E402
+from families import FAMILIES
 
-from nmrl.automata import Alphabet  # noqa: E402
-from nmrl.spec import compile_body, parse_body  # noqa: E402
+from nmrl.automata import Alphabet
+from nmrl.spec import compile_body, parse_body
 
 HERE = Path(__file__).resolve().parent
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-__all__ = ["Family", "FAMILIES"]
+__all__ = ["FAMILIES", "Family"]
 
 
 @dataclass(frozen=True)

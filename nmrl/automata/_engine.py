@@ -15,18 +15,18 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "PAD",
     "BoolArray",
     "IntArray",
     "bfs_order",
     "canonical_tables",
     "explore",
     "explore_sets",
-    "image_successors",
-    "preimage_successors",
-    "moore_rounds",
-    "PAD",
     "hopcroft",
+    "image_successors",
     "minimal_tables",
+    "moore_rounds",
+    "preimage_successors",
     "shortest_path",
     "symbol_classes",
 ]
