@@ -119,3 +119,29 @@ def test_reward_holds_by_definition_matches_its_dfa():
     for reward in spec.rewards.values():
         for t in range(1, len(trace) + 1):
             assert reward.paid(trace[:t]) == reward.holds_by_definition(trace[:t])
+
+
+def test_the_three_readings_in_the_docs_are_equal():
+    spec = nmrl.parse_spec(
+        """
+        alphabet events { up down left right clean pick put noop }
+        reward r1 = 10 ppltl { pick & Y O (clean & Y O clean) }
+        reward r2 = 10 regex { any* clean any* clean any* pick }
+        reward r3 = 10 ltlf  { F (clean & X F (clean & X F (pick & last))) }
+        """
+    )
+    r1, r2, r3 = (spec.rewards[n].dfa for n in ("r1", "r2", "r3"))
+    assert r1 == r2 == r3
+
+
+def test_coffee_example_from_the_docs():
+    spec = nmrl.parse_spec(
+        """
+        alphabet propositions { coffee_asked coffee_served }
+        reward coffee = 5 ppltl { coffee_served & Y (!coffee_served S coffee_asked) }
+        """
+    )
+    reward = spec.rewards["coffee"]
+    assert reward.paid([{"coffee_asked"}, set(), {"coffee_served"}])
+    assert not reward.paid([{"coffee_asked"}, {"coffee_served"}, {"coffee_served"}])
+    assert not reward.paid([{"coffee_served"}])
