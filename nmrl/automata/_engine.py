@@ -10,6 +10,7 @@ representative column per class and expand at the end.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from functools import cache
 
 import numpy as np
 import numpy.typing as npt
@@ -35,6 +36,8 @@ IntArray = npt.NDArray[np.int64]
 Int32Array = npt.NDArray[np.int32]
 BoolArray = npt.NDArray[np.bool_]
 
+# Moore rounds compare signatures exactly (no hashing) up to this many cells.
+_EXACT_MOORE_CELLS = 1 << 12
 # Dense lookup tables for explored state codes are used up to this many codes.
 _DENSE_CODES = 1 << 25
 
@@ -191,14 +194,16 @@ def hopcroft(
     return np.asarray(block_of, dtype=np.int64), len(b_first)
 
 
+@cache
+def _hash_coefficients(width: int) -> npt.NDArray[np.uint64]:
+    rng = np.random.default_rng(0x5EED)
+    return rng.integers(1, 2**63, size=width, dtype=np.uint64) * np.uint64(2) + np.uint64(1)
+
+
 def _row_hashes(rows: IntArray) -> npt.NDArray[np.uint64]:
-    """64-bit hashes of integer rows (multiply-add with fixed odd coefficients)."""
-    width = rows.shape[1]
-    coefficients = (
-        np.random.default_rng(0x5EED).integers(1, 2**63, size=width, dtype=np.uint64) * 2 + 1
-    )
+    """64-bit hashes of integer rows (multiply, fold and xor with fixed odd coefficients)."""
     with np.errstate(over="ignore"):
-        mixed = rows.astype(np.uint64) * coefficients
+        mixed = rows.astype(np.uint64) * _hash_coefficients(rows.shape[1])
         return np.asarray(
             np.bitwise_xor.reduce(mixed ^ (mixed >> np.uint64(29)), axis=1), dtype=np.uint64
         )
@@ -230,7 +235,8 @@ def moore_rounds(
     """
     delta64 = np.asarray(delta, dtype=np.int64)
     acc = np.asarray(accepting, dtype=bool)
-    for exact in (False, True):
+    # Small tables are compared exactly: hashing only pays for wide rows.
+    for exact in (False, True) if delta64.size > _EXACT_MOORE_CELLS else (True,):
         blocks = acc.astype(np.int64)
         _, blocks = np.unique(blocks, return_inverse=True)
         blocks = blocks.reshape(-1)

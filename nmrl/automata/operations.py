@@ -206,7 +206,15 @@ def reverse(dfa: DFA) -> DFA:
 
 
 def without_empty_word(dfa: DFA) -> DFA:
-    """The same language without the empty word."""
+    """The same language without the empty word.
+
+    A fresh, rejecting copy of the initial state takes its place (the old one
+    stays for the words that come back to it).
+    """
     if not dfa.accepting[dfa.initial]:
         return dfa.minimize()
-    return dfa - DFA.epsilon(dfa.alphabet)
+    class_of, reps = dfa._classes()
+    table = np.asarray(dfa.delta[:, reps], dtype=np.int64)
+    table = np.concatenate([table, table[dfa.initial][None, :]])
+    accepting = np.concatenate([dfa.accepting, [False]])
+    return DFA._from_classes(dfa.alphabet, table, accepting, class_of, initial=dfa.n_states)

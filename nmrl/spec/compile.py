@@ -229,16 +229,16 @@ def _past(alphabet: Alphabet, node: ast.Node, args: list[DFA]) -> DFA:
 def _boolean(alphabet: Alphabet, node: ast.Node, args: list[DFA]) -> DFA:
     """Boolean connectives on languages of non-empty words."""
     if isinstance(node, ast.Not):
-        return ~args[0] - DFA.epsilon(alphabet)
+        return without_empty_word(~args[0])
     left, right = args
     if isinstance(node, ast.And):
         return left & right
     if isinstance(node, ast.Or):
         return left | right
     if isinstance(node, ast.Implies):
-        return (~left | right) - DFA.epsilon(alphabet)
+        return without_empty_word(right | ~left)
     if isinstance(node, ast.Equiv):
-        return ~(left ^ right) - DFA.epsilon(alphabet)
+        return without_empty_word(~(left ^ right))
     raise TypeError(f"{type(node).__name__} is not a boolean connective")
 
 
@@ -417,9 +417,9 @@ class _LtlfCompiler:
         ab = self.alphabet
         inner = arg.get("forward")
         if always:
-            inner = ~inner - DFA.epsilon(ab)
+            inner = without_empty_word(~inner)
         eventually = concatenate(DFA.universal(ab), inner)
-        return ~eventually - DFA.epsilon(ab) if always else eventually
+        return without_empty_word(~eventually) if always else eventually
 
 
 def compile_ltlf(formula: ast.Node, alphabet: Alphabet) -> DFA:

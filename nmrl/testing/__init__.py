@@ -59,8 +59,9 @@ def names() -> st.SearchStrategy[str]:
 
     Examples
     --------
+    >>> from hypothesis import find
     >>> from nmrl.spec import KEYWORDS
-    >>> names().example() not in KEYWORDS
+    >>> find(names(), lambda name: len(name) > 1) not in KEYWORDS
     True
     """
     return st.from_regex(r"\A[A-Za-z_][A-Za-z0-9_]{0,6}\Z").filter(lambda s: s not in KEYWORDS)
