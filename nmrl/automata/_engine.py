@@ -36,6 +36,8 @@ IntArray = npt.NDArray[np.int64]
 Int32Array = npt.NDArray[np.int32]
 BoolArray = npt.NDArray[np.bool_]
 
+# Cells (sets x classes x set size) handled by one batch of a subset construction.
+_BATCH_CELLS = 1 << 22
 # Moore rounds compare signatures exactly (no hashing) up to this many cells.
 _EXACT_MOORE_CELLS = 1 << 12
 # Dense lookup tables for explored state codes are used up to this many codes.
@@ -371,22 +373,23 @@ def explore_sets(
     initial: IntArray,
     successors: Callable[[IntArray], IntArray],
     width: int,
+    n_classes: int,
 ) -> tuple[Int32Array, list[IntArray]]:
     """Subset construction over sets of states held as sorted arrays.
 
-    ``successors(states)`` gets a sorted array of states (all below
-    ``width``) and returns an ``(n_classes, L)`` array whose row ``c`` is the
-    successor set on class ``c``, sorted and padded on the right with
-    :data:`PAD`. The cost of a set is proportional to its size times the
-    number of classes, so small sets are cheap whatever the automaton's size.
-    Sets of up to a few states are packed exactly into one integer and looked
-    up in bulk; larger ones go through a dictionary of their bytes. Returns
-    the transition table over the discovered sets (in discovery order,
-    deterministic) and the sets.
+    ``successors(batch)`` gets an ``(f, L)`` array of sets (sorted states
+    below ``width``, padded on the right with :data:`PAD`) and returns the
+    ``(f, n_classes, L')`` array of their successor sets, in the same form.
+    Sets are processed a batch at a time, so the cost is a few numpy calls
+    per batch plus work proportional to the sets' sizes times the number of
+    classes. Sets of up to a few states are packed exactly into one integer
+    and looked up in bulk; larger ones go through a dictionary of their bytes.
+    Returns the transition table over the discovered sets (numbered
+    deterministically) and the sets.
     """
     bits = int(width + 1).bit_length()
     packable = max(0, 62 // bits)
-    shifts = (np.arange(packable, dtype=np.int64) * bits)[None, :]
+    shifts = (np.arange(max(packable, 1), dtype=np.int64) * bits)[None, :]
     known_codes = np.empty(0, dtype=np.int64)
     known_ids = np.empty(0, dtype=np.int64)
     table: dict[bytes, int] = {}
@@ -398,29 +401,43 @@ def explore_sets(
             np.bitwise_or.reduce(values << shifts[:, : rows.shape[1]], axis=1), dtype=np.int64
         )
 
-    def register(members: IntArray) -> int:
-        nonlocal known_codes, known_ids
+    def add(members: IntArray) -> int:
         index = len(sets)
         sets.append(members)
         table[members.tobytes()] = index
-        if members.size <= packable:
-            code = pack(members[None, :])
-            at = np.searchsorted(known_codes, code)
-            known_codes = np.insert(known_codes, at, code)
-            known_ids = np.insert(known_ids, at, index)
         return index
 
-    register(np.asarray(initial, dtype=np.int64))
+    def index_packed(codes: IntArray, ids: IntArray) -> None:
+        nonlocal known_codes, known_ids
+        merged = np.concatenate([known_codes, codes])
+        order = np.argsort(merged, kind="stable")
+        known_codes = merged[order]
+        known_ids = np.concatenate([known_ids, ids])[order]
+
+    first_set = np.asarray(initial, dtype=np.int64)
+    add(first_set)
+    if first_set.size <= packable:
+        index_packed(pack(first_set[None, :]), np.zeros(1, dtype=np.int64))
     rows: list[Int32Array] = []
     done = 0
+    widest = max(1, first_set.size)
     while done < len(sets):
-        successor_rows = successors(sets[done])
-        n_rows = successor_rows.shape[0]
-        ids = np.empty(n_rows, dtype=np.int64)
-        sizes = (successor_rows != PAD).sum(axis=1)
+        batch_size = max(1, min(4096, _BATCH_CELLS // (n_classes * (widest + 2))))
+        stop = min(len(sets), done + batch_size)
+        members = sets[done:stop]
+        longest = max(1, max(m.size for m in members))
+        batch = np.full((stop - done, longest), PAD, dtype=np.int64)
+        for i, m in enumerate(members):
+            batch[i, : m.size] = m
+        successor_sets = successors(batch)
+        f = successor_sets.shape[0]
+        flat = successor_sets.reshape(f * n_classes, -1)
+        ids = np.empty(flat.shape[0], dtype=np.int64)
+        sizes = (flat != PAD).sum(axis=1)
+        widest = max(widest, int(sizes.max()))
         small = sizes <= packable
         if small.any():
-            narrow = successor_rows[small][:, :packable]
+            narrow = flat[small][:, :packable]
             codes = pack(narrow)
             unique, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
             if known_codes.size:
@@ -430,22 +447,25 @@ def explore_sets(
             else:
                 found = np.zeros(unique.size, dtype=bool)
                 unique_ids = np.full(unique.size, -1, dtype=np.int64)
-            for j in np.flatnonzero(~found).tolist():
-                row = narrow[first[j]]
-                unique_ids[j] = register(row[row != PAD])
+            fresh = np.flatnonzero(~found)
+            if fresh.size:
+                for j in fresh.tolist():
+                    row = narrow[first[j]]
+                    unique_ids[j] = add(row[row != PAD])
+                index_packed(unique[fresh], unique_ids[fresh])
             ids[small] = unique_ids[inverse.reshape(-1)]
         if not small.all():
-            wide = successor_rows[~small]
+            wide = flat[~small]
             unique_rows, inverse = np.unique(wide, axis=0, return_inverse=True)
             wide_ids = np.empty(unique_rows.shape[0], dtype=np.int64)
             for j, row in enumerate(unique_rows):
-                members = row[row != PAD]
-                found_id = table.get(members.tobytes())
-                wide_ids[j] = register(members) if found_id is None else found_id
+                found_members = row[row != PAD]
+                found_id = table.get(found_members.tobytes())
+                wide_ids[j] = add(found_members) if found_id is None else found_id
             ids[~small] = wide_ids[inverse.reshape(-1)]
-        rows.append(ids.astype(np.int32))
-        done += 1
-    return np.stack(rows), sets
+        rows.append(ids.reshape(f, n_classes).astype(np.int32))
+        done = stop
+    return np.concatenate(rows, axis=0), sets
 
 
 def image_successors(
@@ -456,19 +476,26 @@ def image_successors(
     A rule ``(mask, target)`` adds state ``target`` to every successor set
     that meets ``mask``; rules are applied once, in order.
     """
-    table64 = np.asarray(tables, dtype=np.int64)
-    n_classes = table64.shape[1]
+    width = tables.shape[0]
+    extended = np.concatenate(
+        [np.asarray(tables, dtype=np.int64), np.full((1, tables.shape[1]), PAD, dtype=np.int64)]
+    )
+    masks = [(np.concatenate([mask, [False]]), target) for mask, target in rules]
 
-    def successors(states: IntArray) -> IntArray:
-        image = table64[states]
-        extra = [np.where(mask[image].any(axis=0), target, PAD) for mask, target in rules]
-        if extra:
-            image = np.concatenate([image, np.stack(extra)], axis=0)
-        image = np.sort(image, axis=0)
+    def successors(batch: IntArray) -> IntArray:
+        image = extended[np.where(batch == PAD, width, batch)]  # (f, L, m)
+        if masks:
+            states = np.where(image == PAD, width, image)
+            extra = [
+                np.where(mask[states].any(axis=1), target, PAD)[:, None, :]
+                for mask, target in masks
+            ]
+            image = np.concatenate([image, *extra], axis=1)
+        image = np.sort(image, axis=1)
         repeated = np.zeros(image.shape, dtype=bool)
-        repeated[1:] = image[1:] == image[:-1]
+        repeated[:, 1:] = image[:, 1:] == image[:, :-1]
         image[repeated] = PAD
-        return np.ascontiguousarray(np.sort(image, axis=0).T.reshape(n_classes, -1))
+        return np.ascontiguousarray(np.sort(image, axis=1).transpose(0, 2, 1))
 
     return successors
 
@@ -481,21 +508,26 @@ def preimage_successors(delta: npt.NDArray[np.integer]) -> Callable[[IntArray], 
     start = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(flat, minlength=n), out=start[1:])
 
-    def successors(states: IntArray) -> IntArray:
+    def successors(batch: IntArray) -> IntArray:
+        f = batch.shape[0]
+        owner, column = np.nonzero(batch != PAD)
+        states = batch[owner, column]
         lengths = start[states + 1] - start[states]
         total = int(lengths.sum())
         if total == 0:
-            return np.full((m, 1), PAD, dtype=np.int64)
+            return np.full((f, m, 1), PAD, dtype=np.int64)
         offsets = np.repeat(start[states] - np.cumsum(lengths) + lengths, lengths)
         edges = by_target[offsets + np.arange(total)]
         sources, classes = edges // m, edges % m
-        order = np.lexsort((sources, classes))
-        sources, classes = sources[order], classes[order]
-        counts = np.bincount(classes, minlength=m)
-        class_start = np.cumsum(counts) - counts
-        out = np.full((m, int(counts.max())), PAD, dtype=np.int64)
-        out[classes, np.arange(total) - class_start[classes]] = sources
-        return out
+        owners = np.repeat(owner, lengths)
+        order = np.lexsort((sources, classes, owners))
+        sources = sources[order]
+        groups = owners[order] * m + classes[order]
+        counts = np.bincount(groups, minlength=f * m)
+        group_start = np.cumsum(counts) - counts
+        out = np.full((f * m, int(counts.max())), PAD, dtype=np.int64)
+        out[groups, np.arange(total) - group_start[groups]] = sources
+        return out.reshape(f, m, -1)
 
     return successors
 

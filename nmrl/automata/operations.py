@@ -126,7 +126,9 @@ def concatenate(first: DFA, second: DFA) -> DFA:
     if first.accepting[first.initial]:
         initial.append(start_second)
     successors = _engine.image_successors(table, [(final_first, start_second)])
-    delta, sets = _engine.explore_sets(np.array(sorted(initial), dtype=np.int64), successors, width)
+    delta, sets = _engine.explore_sets(
+        np.array(sorted(initial), dtype=np.int64), successors, width, table.shape[1]
+    )
     accepting = np.array([bool(final_second[s].any()) for s in sets])
     return DFA._from_classes(first.alphabet, delta, accepting, class_of)
 
@@ -137,7 +139,7 @@ def plus(dfa: DFA) -> DFA:
     final = np.asarray(dfa.accepting, dtype=bool)
     successors = _engine.image_successors(table, [(final, dfa.initial)])
     delta, sets = _engine.explore_sets(
-        np.array([dfa.initial], dtype=np.int64), successors, dfa.n_states
+        np.array([dfa.initial], dtype=np.int64), successors, dfa.n_states, table.shape[1]
     )
     accepting = np.array([bool(final[s].any()) for s in sets])
     return DFA._from_classes(dfa.alphabet, delta, accepting, class_of)
@@ -199,6 +201,7 @@ def reverse(dfa: DFA) -> DFA:
         np.flatnonzero(accepting).astype(np.int64),
         _engine.preimage_successors(delta),
         delta.shape[0],
+        delta.shape[1],
     )
     final = np.array([s.size > 0 and s[0] == 0 for s in sets])
     canon, canon_final = _engine.canonical_tables(table, final, 0)
