@@ -371,7 +371,7 @@ def test_large_random_dfas_reverse_and_minimise_consistently(seed):
 def test_deep_chains_minimise_exactly(length):
     # Counting a fixed length needs as many Moore rounds as states: the
     # Hopcroft fallback takes over.
-    from nmrl.automata._engine import hopcroft, moore_rounds
+    from nmrl.automata._engine import hopcroft, hopcroft_blocks, moore_rounds
 
     ab = Alphabet.events("ab")
     n = length + 2
@@ -384,14 +384,17 @@ def test_deep_chains_minimise_exactly(length):
     assert padded.n_states == n == moore_classes(chain)
     blocks, count, stable = moore_rounds(chain.delta, chain.accepting, 3)
     assert stable == (length < 3)
-    full, n_blocks = hopcroft(chain.delta, blocks)
-    assert n_blocks == n
+    for finish in (hopcroft, hopcroft_blocks):
+        _, n_blocks = finish(chain.delta, blocks)
+        assert n_blocks == n
 
 
 @given(dfas(small_alphabets, max_states=10))
-def test_hopcroft_alone_agrees_with_the_oracle(dfa):
-    from nmrl.automata._engine import canonical_tables, hopcroft
+def test_both_hopcroft_variants_agree_with_the_oracle(dfa):
+    from nmrl.automata._engine import canonical_tables, hopcroft, hopcroft_blocks
 
     delta, accepting = canonical_tables(dfa.delta, dfa.accepting, dfa.initial)
-    _, n_blocks = hopcroft(delta, accepting.astype(np.int64))
-    assert n_blocks == moore_classes(dfa)
+    expected = moore_classes(dfa)
+    for refine in (hopcroft, hopcroft_blocks):
+        blocks, n_blocks = refine(delta, accepting.astype(np.int64))
+        assert n_blocks == expected == len(set(blocks.tolist()))

@@ -24,6 +24,7 @@ __all__ = [
     "explore",
     "explore_sets",
     "hopcroft",
+    "hopcroft_blocks",
     "image_successors",
     "minimal_tables",
     "moore_rounds",
@@ -196,6 +197,105 @@ def hopcroft(
     return np.asarray(block_of, dtype=np.int64), len(b_first)
 
 
+def hopcroft_blocks(
+    delta: npt.NDArray[np.integer], partition: npt.NDArray[np.integer]
+) -> tuple[IntArray, int]:
+    """Hopcroft's refinement with whole blocks as splitters, vectorised over classes.
+
+    A splitter block B refines every block by the *set* of classes on which
+    its states enter B (the common refinement of Hopcroft's per-class
+    splits); of the pieces of a split block all but the largest join the
+    worklist, which keeps the O(m n log n) bound. Class sets are compared
+    through 64-bit hashes; the result is checked to be a congruence, and on
+    a hash collision the exact :func:`hopcroft` takes over.
+
+    Returns ``(block_of, n_blocks)``.
+    """
+    n, m = delta.shape
+    delta64 = np.asarray(delta, dtype=np.int64)
+    flat = delta64.ravel()
+    by_target = np.argsort(flat, kind="stable")
+    start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(flat, minlength=n), out=start[1:])
+    weights = _hash_coefficients(m)
+
+    _, block_of = np.unique(np.asarray(partition, dtype=np.int64), return_inverse=True)
+    block_of = block_of.reshape(-1).astype(np.int64)
+    elems = np.argsort(block_of, kind="stable")
+    sizes = np.bincount(block_of)
+    b_end = np.cumsum(sizes).tolist()
+    b_start = [e - s for e, s in zip(b_end, sizes.tolist(), strict=True)]
+    n_blocks = len(b_start)
+    largest = int(np.argmax(sizes))
+    worklist = [b for b in range(n_blocks) if b != largest]
+
+    while worklist:
+        splitter = worklist.pop()
+        states = elems[b_start[splitter] : b_end[splitter]]
+        lengths = start[states + 1] - start[states]
+        total = int(lengths.sum())
+        if total == 0:
+            continue
+        offsets = np.repeat(start[states] - np.cumsum(lengths) + lengths, lengths)
+        edges = by_target[offsets + np.arange(total)]
+        sources, classes = edges // m, edges % m
+        order = np.argsort(sources, kind="stable")
+        sources, classes = sources[order], classes[order]
+        heads = np.flatnonzero(np.r_[True, sources[1:] != sources[:-1]])
+        entering = sources[heads]
+        with np.errstate(over="ignore"):
+            signature = np.add.reduceat(weights[classes], heads)
+        touched = block_of[entering]
+        # Pieces of each touched block: one per signature, plus the states
+        # that do not enter the splitter at all.
+        group_order = np.lexsort((signature, touched))
+        entering, signature, touched = (
+            entering[group_order],
+            signature[group_order],
+            touched[group_order],
+        )
+        new_group = np.r_[True, (touched[1:] != touched[:-1]) | (signature[1:] != signature[:-1])]
+        new_block = np.r_[True, touched[1:] != touched[:-1]]
+        group_id = np.cumsum(new_group) - 1
+        block_heads = np.flatnonzero(new_block)
+        groups_per_block = np.diff(np.r_[group_id[block_heads], group_id[-1] + 1])
+        entering_per_block = np.diff(np.r_[block_heads, entering.size])
+        candidates = touched[block_heads]
+        block_sizes = np.array([b_end[b] - b_start[b] for b in candidates.tolist()])
+        remainder = block_sizes - entering_per_block
+        pieces = groups_per_block + (remainder > 0)
+        for k in np.flatnonzero(pieces > 1).tolist():
+            block = int(candidates[k])
+            lo = int(block_heads[k])
+            hi = lo + int(entering_per_block[k])
+            members = entering[lo:hi]
+            member_groups = group_id[lo:hi]
+            parts = np.split(members, np.flatnonzero(np.diff(member_groups)) + 1)
+            if remainder[k] > 0:
+                segment = elems[b_start[block] : b_end[block]]
+                inside = np.zeros(n, dtype=bool)
+                inside[members] = True
+                parts.append(segment[~inside[segment]])
+            keep = max(range(len(parts)), key=lambda i: parts[i].size)
+            ordered = [parts[keep], *(p for i, p in enumerate(parts) if i != keep)]
+            position = b_start[block]
+            elems[position : position + sum(p.size for p in ordered)] = np.concatenate(ordered)
+            b_end[block] = position + ordered[0].size
+            position = b_end[block]
+            for part in ordered[1:]:
+                b_start.append(position)
+                position += part.size
+                b_end.append(position)
+                block_of[part] = n_blocks
+                worklist.append(n_blocks)
+                n_blocks += 1
+    if not _is_congruence(delta64, np.zeros(n, dtype=bool), block_of) or not np.array_equal(
+        np.unique(np.c_[block_of, partition], axis=0).shape[0], n_blocks
+    ):
+        return hopcroft(delta, partition)
+    return block_of, n_blocks
+
+
 @cache
 def _hash_coefficients(width: int) -> npt.NDArray[np.uint64]:
     rng = np.random.default_rng(0x5EED)
@@ -278,7 +378,7 @@ def minimal_tables(
         max_rounds = 8 + 2 * int(np.log2(n))
         block_of, n_blocks, stable = moore_rounds(delta, accepting, max_rounds)
         if not stable:
-            block_of, n_blocks = hopcroft(delta, block_of)
+            block_of, n_blocks = hopcroft_blocks(delta, block_of)
         if n_blocks < n:
             representative = np.zeros(n_blocks, dtype=np.int64)
             representative[block_of[::-1]] = np.arange(n)[::-1]
