@@ -39,6 +39,9 @@ BoolArray = npt.NDArray[np.bool_]
 
 # Cells (sets x classes x set size) handled by one batch of a subset construction.
 _BATCH_CELLS = 1 << 22
+# Tables up to this many cells are handled in plain Python (numpy's per-call
+# overhead dominates below it).
+_SMALL_CELLS = 1 << 9
 # Moore rounds compare signatures exactly (no hashing) up to this many cells.
 _EXACT_MOORE_CELLS = 1 << 12
 # Dense lookup tables for explored state codes are used up to this many codes.
@@ -57,6 +60,18 @@ def symbol_classes(*deltas: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray
     if k == 1:
         return np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
     stacked = np.concatenate([np.asarray(d, dtype=np.int64) for d in deltas], axis=0)
+    if stacked.size <= _SMALL_CELLS:
+        # Tiny tables: a dictionary of column tuples beats numpy's call overhead.
+        first_of: dict[tuple[int, ...], int] = {}
+        class_of: list[int] = []
+        representatives: list[int] = []
+        for a, column in enumerate(zip(*stacked.tolist(), strict=True)):
+            c = first_of.get(column)
+            if c is None:
+                c = first_of[column] = len(representatives)
+                representatives.append(a)
+            class_of.append(c)
+        return np.array(class_of, dtype=np.int64), np.array(representatives, dtype=np.int64)
     _, first, inverse = np.unique(stacked, axis=1, return_index=True, return_inverse=True)
     inverse = inverse.reshape(-1)
     order = np.argsort(first, kind="stable")
@@ -322,6 +337,27 @@ def _is_congruence(delta: IntArray, accepting: BoolArray, blocks: IntArray) -> b
     )
 
 
+def _moore_rounds_small(
+    delta: IntArray, accepting: BoolArray, max_rounds: int
+) -> tuple[IntArray, int, bool]:
+    """Moore's refinement in plain Python, for tables too small for numpy to pay."""
+    rows = delta.tolist()
+    blocks = [int(a) for a in accepting.tolist()]
+    if len(set(blocks)) == 1:
+        blocks = [0] * len(blocks)
+    count = len(set(blocks))
+    for _ in range(max_rounds):
+        numbering: dict[tuple[int, ...], int] = {}
+        refined = [
+            numbering.setdefault((b, *(blocks[t] for t in row)), len(numbering))
+            for b, row in zip(blocks, rows, strict=True)
+        ]
+        if len(numbering) == count:
+            return np.array(blocks, dtype=np.int64), count, True
+        blocks, count = refined, len(numbering)
+    return np.array(blocks, dtype=np.int64), count, False
+
+
 def moore_rounds(
     delta: npt.NDArray[np.integer], accepting: BoolArray, max_rounds: int
 ) -> tuple[IntArray, int, bool]:
@@ -337,6 +373,8 @@ def moore_rounds(
     """
     delta64 = np.asarray(delta, dtype=np.int64)
     acc = np.asarray(accepting, dtype=bool)
+    if delta64.size <= _SMALL_CELLS:
+        return _moore_rounds_small(delta64, acc, max_rounds)
     # Small tables are compared exactly: hashing only pays for wide rows.
     for exact in (False, True) if delta64.size > _EXACT_MOORE_CELLS else (True,):
         blocks = acc.astype(np.int64)
