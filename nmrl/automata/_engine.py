@@ -87,6 +87,18 @@ def bfs_order(delta: npt.NDArray[np.integer], initial: int) -> tuple[IntArray, i
     (``-1`` if unreachable) and ``count`` the number of reachable states.
     """
     n = delta.shape[0]
+    if delta.size <= _SMALL_CELLS:
+        rows = np.asarray(delta).tolist()
+        order = {initial: 0}
+        queue = [initial]
+        for q in queue:
+            for t in rows[q]:
+                if t not in order:
+                    order[t] = len(queue)
+                    queue.append(t)
+        small_number = np.full(n, -1, dtype=np.int64)
+        small_number[queue] = np.arange(len(queue))
+        return small_number, len(queue)
     number = np.full(n, -1, dtype=np.int64)
     number[initial] = 0
     count = 1
@@ -444,6 +456,8 @@ def explore(
     the transition table over state numbers, and for each state the state and
     class it was first reached from (``-1`` for the initial state).
     """
+    if code_space * n_classes <= 4 * _SMALL_CELLS:
+        return _explore_small(initial, successors, n_classes, code_space)
     dense = code_space <= _DENSE_CODES
     lookup_dense = np.full(code_space if dense else 1, -1, dtype=np.int64)
     lookup_dict: dict[int, int] = {}
@@ -505,6 +519,42 @@ def explore(
 
 #: Padding of successor-set rows; larger than any state, so it sorts last.
 PAD = np.iinfo(np.int64).max
+
+
+def _explore_small(
+    initial: int,
+    successors: Callable[[IntArray], IntArray],
+    n_classes: int,
+    code_space: int,
+) -> tuple[IntArray, Int32Array, IntArray, IntArray]:
+    """:func:`explore` for tiny code spaces: one successor call, then plain Python."""
+    table = (
+        np.asarray(successors(np.arange(code_space, dtype=np.int64)), dtype=np.int64)
+        .reshape(code_space, n_classes)
+        .tolist()
+    )
+    number = {initial: 0}
+    codes = [initial]
+    parent = [-1]
+    parent_class = [-1]
+    rows = []
+    for i, code in enumerate(codes):
+        row = []
+        for c, target in enumerate(table[code]):
+            found = number.get(target)
+            if found is None:
+                found = number[target] = len(codes)
+                codes.append(target)
+                parent.append(i)
+                parent_class.append(c)
+            row.append(found)
+        rows.append(row)
+    return (
+        np.array(codes, dtype=np.int64),
+        np.array(rows, dtype=np.int32).reshape(len(codes), n_classes),
+        np.array(parent, dtype=np.int64),
+        np.array(parent_class, dtype=np.int64),
+    )
 
 
 def explore_sets(
