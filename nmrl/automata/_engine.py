@@ -19,6 +19,7 @@ __all__ = [
     "PAD",
     "BoolArray",
     "IntArray",
+    "any_member",
     "bfs_order",
     "canonical_tables",
     "explore",
@@ -562,7 +563,7 @@ def explore_sets(
     successors: Callable[[IntArray], IntArray],
     width: int,
     n_classes: int,
-) -> tuple[Int32Array, list[IntArray]]:
+) -> tuple[Int32Array, IntArray]:
     """Subset construction over sets of states held as sorted arrays.
 
     ``successors(batch)`` gets an ``(f, L)`` array of sets (sorted states
@@ -572,28 +573,32 @@ def explore_sets(
     per batch plus work proportional to the sets' sizes times the number of
     classes. Sets of up to a few states are packed exactly into one integer
     and looked up in bulk; larger ones go through a dictionary of their bytes.
+
     Returns the transition table over the discovered sets (numbered
-    deterministically) and the sets.
+    deterministically) and the sets as rows of a :data:`PAD`-padded array.
     """
     bits = int(width + 1).bit_length()
     packable = max(0, 62 // bits)
-    shifts = (np.arange(max(packable, 1), dtype=np.int64) * bits)[None, :]
+    slots = max(packable, 1)
+    shifts = np.arange(slots, dtype=np.int64) * bits
+    digit = (1 << bits) - 1
     known_codes = np.empty(0, dtype=np.int64)
     known_ids = np.empty(0, dtype=np.int64)
-    table: dict[bytes, int] = {}
-    sets: list[IntArray] = []
+    wide_table: dict[bytes, int] = {}
+    wide_members: dict[int, IntArray] = {}
+    # Code of each set, or -1 for a set too large to pack (kept in wide_members).
+    set_codes: list[IntArray] = []
+    count = 0
 
     def pack(rows: IntArray) -> IntArray:
         values = np.where(rows == PAD, 0, rows + 1)
         return np.asarray(
-            np.bitwise_or.reduce(values << shifts[:, : rows.shape[1]], axis=1), dtype=np.int64
+            np.bitwise_or.reduce(values << shifts[None, : rows.shape[1]], axis=1), dtype=np.int64
         )
 
-    def add(members: IntArray) -> int:
-        index = len(sets)
-        sets.append(members)
-        table[members.tobytes()] = index
-        return index
+    def unpack(codes: IntArray) -> IntArray:
+        values = (codes[:, None] >> shifts[None, :]) & digit
+        return np.where(values == 0, PAD, values - 1)
 
     def index_packed(codes: IntArray, ids: IntArray) -> None:
         nonlocal known_codes, known_ids
@@ -602,21 +607,40 @@ def explore_sets(
         known_codes = merged[order]
         known_ids = np.concatenate([known_ids, ids])[order]
 
+    def add_wide(members: IntArray) -> int:
+        nonlocal count
+        index = count
+        count += 1
+        wide_table[members.tobytes()] = index
+        wide_members[index] = members
+        set_codes.append(np.array([-1], dtype=np.int64))
+        return index
+
     first_set = np.asarray(initial, dtype=np.int64)
-    add(first_set)
     if first_set.size <= packable:
-        index_packed(pack(first_set[None, :]), np.zeros(1, dtype=np.int64))
+        first_code = pack(first_set[None, :])
+        set_codes.append(first_code)
+        index_packed(first_code, np.zeros(1, dtype=np.int64))
+        count = 1
+    else:
+        add_wide(first_set)
     rows: list[Int32Array] = []
     done = 0
     widest = max(1, first_set.size)
-    while done < len(sets):
+    while done < count:
         batch_size = max(1, min(4096, _BATCH_CELLS // (n_classes * (widest + 2))))
-        stop = min(len(sets), done + batch_size)
-        members = sets[done:stop]
-        longest = max(1, max(m.size for m in members))
+        stop = min(count, done + batch_size)
+        if len(set_codes) > 1:
+            set_codes = [np.concatenate(set_codes)]
+        codes_now = set_codes[0][done:stop]
+        is_wide = codes_now < 0
+        wide_rows = np.flatnonzero(is_wide).tolist()
+        longest = max([slots, *(wide_members[done + i].size for i in wide_rows)])
         batch = np.full((stop - done, longest), PAD, dtype=np.int64)
-        for i, m in enumerate(members):
-            batch[i, : m.size] = m
+        batch[~is_wide, :slots] = unpack(codes_now[~is_wide])
+        for i in wide_rows:
+            members = wide_members[done + i]
+            batch[i, : members.size] = members
         successor_sets = successors(batch)
         f = successor_sets.shape[0]
         flat = successor_sets.reshape(f * n_classes, -1)
@@ -625,9 +649,8 @@ def explore_sets(
         widest = max(widest, int(sizes.max()))
         small = sizes <= packable
         if small.any():
-            narrow = flat[small][:, :packable]
-            codes = pack(narrow)
-            unique, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
+            codes = pack(flat[small][:, :slots])
+            unique, inverse = np.unique(codes, return_inverse=True)
             if known_codes.size:
                 at = np.minimum(np.searchsorted(known_codes, unique), known_codes.size - 1)
                 found = known_codes[at] == unique
@@ -637,23 +660,35 @@ def explore_sets(
                 unique_ids = np.full(unique.size, -1, dtype=np.int64)
             fresh = np.flatnonzero(~found)
             if fresh.size:
-                for j in fresh.tolist():
-                    row = narrow[first[j]]
-                    unique_ids[j] = add(row[row != PAD])
+                unique_ids[fresh] = np.arange(count, count + fresh.size)
+                count += fresh.size
+                set_codes.append(unique[fresh])
                 index_packed(unique[fresh], unique_ids[fresh])
             ids[small] = unique_ids[inverse.reshape(-1)]
         if not small.all():
-            wide = flat[~small]
-            unique_rows, inverse = np.unique(wide, axis=0, return_inverse=True)
+            unique_rows, inverse = np.unique(flat[~small], axis=0, return_inverse=True)
             wide_ids = np.empty(unique_rows.shape[0], dtype=np.int64)
             for j, row in enumerate(unique_rows):
-                found_members = row[row != PAD]
-                found_id = table.get(found_members.tobytes())
-                wide_ids[j] = add(found_members) if found_id is None else found_id
+                members = row[row != PAD]
+                found_id = wide_table.get(members.tobytes())
+                wide_ids[j] = add_wide(members) if found_id is None else found_id
             ids[~small] = wide_ids[inverse.reshape(-1)]
         rows.append(ids.reshape(f, n_classes).astype(np.int32))
         done = stop
+    all_codes = np.concatenate(set_codes)
+    longest = max([slots, *(m.size for m in wide_members.values())])
+    sets = np.full((count, longest), PAD, dtype=np.int64)
+    packed_rows = all_codes >= 0
+    sets[packed_rows, :slots] = unpack(all_codes[packed_rows])
+    for index, members in wide_members.items():
+        sets[index, : members.size] = members
     return np.concatenate(rows, axis=0), sets
+
+
+def any_member(sets: IntArray, mask: BoolArray) -> BoolArray:
+    """For each :data:`PAD`-padded row of ``sets``, whether some member is in ``mask``."""
+    extended = np.concatenate([np.asarray(mask, dtype=bool), [False]])
+    return np.asarray(extended[np.where(sets == PAD, mask.size, sets)].any(axis=1), dtype=bool)
 
 
 def image_successors(

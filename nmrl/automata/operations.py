@@ -129,7 +129,7 @@ def concatenate(first: DFA, second: DFA) -> DFA:
     delta, sets = _engine.explore_sets(
         np.array(sorted(initial), dtype=np.int64), successors, width, table.shape[1]
     )
-    accepting = np.array([bool(final_second[s].any()) for s in sets])
+    accepting = _engine.any_member(sets, final_second)
     return DFA._from_classes(first.alphabet, delta, accepting, class_of)
 
 
@@ -141,7 +141,7 @@ def plus(dfa: DFA) -> DFA:
     delta, sets = _engine.explore_sets(
         np.array([dfa.initial], dtype=np.int64), successors, dfa.n_states, table.shape[1]
     )
-    accepting = np.array([bool(final[s].any()) for s in sets])
+    accepting = _engine.any_member(sets, final)
     return DFA._from_classes(dfa.alphabet, delta, accepting, class_of)
 
 
@@ -203,7 +203,7 @@ def reverse(dfa: DFA) -> DFA:
         delta.shape[0],
         delta.shape[1],
     )
-    final = np.array([s.size > 0 and s[0] == 0 for s in sets])
+    final = sets[:, 0] == 0
     canon, canon_final = _engine.canonical_tables(table, final, 0)
     return DFA._make(dfa.alphabet, canon[:, class_of], 0, canon_final)
 
