@@ -706,19 +706,23 @@ def image_successors(
     masks = [(np.concatenate([mask, [False]]), target) for mask, target in rules]
 
     def successors(batch: IntArray) -> IntArray:
-        image = extended[np.where(batch == PAD, width, batch)]  # (f, L, m)
+        # (f, m, L): each successor set contiguous, so the sorts run along rows.
+        image = np.ascontiguousarray(
+            extended[np.where(batch == PAD, width, batch)].transpose(0, 2, 1)
+        )
         if masks:
             states = np.where(image == PAD, width, image)
             extra = [
-                np.where(mask[states].any(axis=1), target, PAD)[:, None, :]
+                np.where(mask[states].any(axis=2), target, PAD)[:, :, None]
                 for mask, target in masks
             ]
-            image = np.concatenate([image, *extra], axis=1)
-        image = np.sort(image, axis=1)
+            image = np.concatenate([image, *extra], axis=2)
+        image.sort(axis=2)
         repeated = np.zeros(image.shape, dtype=bool)
-        repeated[:, 1:] = image[:, 1:] == image[:, :-1]
+        repeated[:, :, 1:] = image[:, :, 1:] == image[:, :, :-1]
         image[repeated] = PAD
-        return np.ascontiguousarray(np.sort(image, axis=1).transpose(0, 2, 1))
+        image.sort(axis=2)
+        return image
 
     return successors
 

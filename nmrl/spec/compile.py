@@ -406,11 +406,27 @@ class _LtlfCompiler:
         raise _unsupported(node, "LTLf")
 
     def _next(self, arg: _Oriented, weak: bool) -> DFA:
-        """``X φ`` (or ``WX φ``) forward: one step, then φ (or the end of the trace)."""
+        """``X φ`` (or ``WX φ``) forward: one step, then φ (or the end of the trace).
+
+        Deterministic: a fresh initial state moves to φ's initial state on
+        every symbol (for ``WX``, to an accepting copy of it).
+        """
         tail = arg.get("forward")
+        class_of, reps = tail._classes()
+        table = np.asarray(tail.delta[:, reps], dtype=np.int64)
+        n = tail.n_states
+        start = np.full((1, reps.size), tail.initial, dtype=np.int64)
+        accepting = np.asarray(tail.accepting, dtype=bool)
         if weak:
-            tail = tail | DFA.epsilon(self.alphabet)
-        return concatenate(_single_step(self.alphabet), tail)
+            start[:] = n + 1
+            rows = [table, start, table[tail.initial][None, :]]
+            accepting = np.concatenate([accepting, [False, True]])
+        else:
+            rows = [table, start]
+            accepting = np.concatenate([accepting, [False]])
+        return DFA._from_classes(
+            self.alphabet, np.concatenate(rows), accepting, class_of, initial=n
+        )
 
     def _eventually(self, arg: _Oriented, always: bool) -> DFA:
         """``F φ`` forward as Σ*·L(φ); ``G φ`` as the complement of ``F !φ``."""
