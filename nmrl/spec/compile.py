@@ -39,6 +39,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Generic, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -51,6 +52,7 @@ from nmrl.spec import ast
 __all__ = ["compile_body", "compile_ltlf", "compile_ppltl", "compile_regex", "symbol_mask"]
 
 BoolArray = npt.NDArray[np.bool_]
+T = TypeVar("T")
 
 
 def symbol_mask(formula: ast.Node, alphabet: Alphabet) -> BoolArray:
@@ -105,17 +107,24 @@ def _undeclared(atom: ast.Atom, alphabet: Alphabet) -> SpecSemanticError:
 # -- regular expressions -------------------------------------------------------
 
 
-class _RegexCompiler:
+class _Compiler(Generic[T]):
+    """Compiles each distinct sub-expression once (nodes compare by structure)."""
+
     def __init__(self, alphabet: Alphabet) -> None:
         self.alphabet = alphabet
-        self.cache: dict[ast.Node, DFA] = {}
+        self.cache: dict[ast.Node, T] = {}
 
-    def __call__(self, node: ast.Node) -> DFA:
+    def __call__(self, node: ast.Node) -> T:
         cached = self.cache.get(node)
         if cached is None:
             cached = self.cache[node] = self._compile(node)
         return cached
 
+    def _compile(self, node: ast.Node) -> T:
+        raise NotImplementedError
+
+
+class _RegexCompiler(_Compiler[DFA]):
     def _compile(self, node: ast.Node) -> DFA:
         ab = self.alphabet
         if isinstance(node, ast.Step):
@@ -246,17 +255,7 @@ _BOOLEAN = (ast.Not, ast.And, ast.Or, ast.Implies, ast.Equiv)
 _PAST = (ast.Yesterday, ast.WeakYesterday, ast.Once, ast.Historically, ast.Since)
 
 
-class _PpltlCompiler:
-    def __init__(self, alphabet: Alphabet) -> None:
-        self.alphabet = alphabet
-        self.cache: dict[ast.Node, DFA] = {}
-
-    def __call__(self, node: ast.Node) -> DFA:
-        cached = self.cache.get(node)
-        if cached is None:
-            cached = self.cache[node] = self._compile(node)
-        return cached
-
+class _PpltlCompiler(_Compiler[DFA]):
     def _compile(self, node: ast.Node) -> DFA:
         ab = self.alphabet
         if isinstance(node, ast.Atom):
@@ -330,17 +329,7 @@ class _Oriented:
         return found
 
 
-class _LtlfCompiler:
-    def __init__(self, alphabet: Alphabet) -> None:
-        self.alphabet = alphabet
-        self.cache: dict[ast.Node, _Oriented] = {}
-
-    def __call__(self, node: ast.Node) -> _Oriented:
-        cached = self.cache.get(node)
-        if cached is None:
-            cached = self.cache[node] = self._compile(node)
-        return cached
-
+class _LtlfCompiler(_Compiler["_Oriented"]):
     def _compile(self, node: ast.Node) -> _Oriented:
         ab = self.alphabet
         if isinstance(node, ast.Atom):
