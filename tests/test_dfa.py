@@ -398,3 +398,18 @@ def test_both_hopcroft_variants_agree_with_the_oracle(dfa):
     for refine in (hopcroft, hopcroft_blocks):
         blocks, n_blocks = refine(delta, accepting.astype(np.int64))
         assert n_blocks == expected == len(set(blocks.tolist()))
+
+
+def test_hash_collisions_fall_back_to_exact_comparison(monkeypatch):
+    # Every hash equal: the grouping of columns and the Moore rounds must
+    # notice and redo the work exactly.
+    from nmrl.automata import _engine
+
+    ab = Alphabet.propositions(["p", "q", "r", "s", "t", "u"])
+    dfa = random_dfa(ab, 90, seed=4)
+    expected = dfa.minimize()
+    monkeypatch.setattr(
+        _engine, "_row_hashes", lambda rows: np.zeros(rows.shape[0], dtype=np.uint64)
+    )
+    assert dfa.minimize() == expected
+    assert moore_classes(dfa) == expected.n_states

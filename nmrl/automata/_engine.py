@@ -64,17 +64,32 @@ def symbol_classes(*deltas: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray
     if stacked.size <= _SMALL_CELLS:
         # Tiny tables: a dictionary of column tuples beats numpy's call overhead.
         first_of: dict[tuple[int, ...], int] = {}
-        class_of: list[int] = []
-        representatives: list[int] = []
+        small_classes: list[int] = []
+        small_representatives: list[int] = []
         for a, column in enumerate(zip(*stacked.tolist(), strict=True)):
             c = first_of.get(column)
             if c is None:
-                c = first_of[column] = len(representatives)
-                representatives.append(a)
-            class_of.append(c)
-        return np.array(class_of, dtype=np.int64), np.array(representatives, dtype=np.int64)
-    _, first, inverse = np.unique(stacked, axis=1, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
+                c = first_of[column] = len(small_representatives)
+                small_representatives.append(a)
+            small_classes.append(c)
+        return (
+            np.array(small_classes, dtype=np.int64),
+            np.array(small_representatives, dtype=np.int64),
+        )
+    # Columns are grouped by a 64-bit hash; the grouping is then checked
+    # column by column, and recomputed exactly in the (unlikely) case of a
+    # collision.
+    hashes = _row_hashes(np.ascontiguousarray(stacked.T))
+    _, first, inverse = np.unique(hashes, return_index=True, return_inverse=True)
+    class_of, representatives = _ranked(first, inverse.reshape(-1))
+    if not np.array_equal(stacked[:, representatives[class_of]], stacked):
+        _, first, inverse = np.unique(stacked, axis=1, return_index=True, return_inverse=True)
+        class_of, representatives = _ranked(first, inverse.reshape(-1))
+    return class_of, representatives
+
+
+def _ranked(first: IntArray, inverse: IntArray) -> tuple[IntArray, IntArray]:
+    """Renumber groups by their first member: ``(group of each item, first member of each)``."""
     order = np.argsort(first, kind="stable")
     rank = np.empty_like(order)
     rank[order] = np.arange(order.size)
