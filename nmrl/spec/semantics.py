@@ -76,80 +76,91 @@ def _boolean(node: ast.Node, sat: Callable[[ast.Node, int], bool], i: int) -> bo
     return None
 
 
-def ltlf_holds(formula: ast.Node, trace: Trace, position: int = 0) -> bool:
-    """Whether an LTLf formula holds at ``position`` (0-based) of a non-empty trace."""
+Sat = Callable[[ast.Node, int], bool]
+
+
+def _decide(
+    formula: ast.Node,
+    trace: Trace,
+    position: int | None,
+    temporal: Callable[[ast.Node, int, Sat, int], bool | None],
+    logic: str,
+) -> bool:
+    """Evaluate ``formula`` at ``position`` (default: the last) by the definitions.
+
+    Atoms and the boolean connectives are shared; ``temporal(f, i, sat, n)``
+    decides the logic's own operators (None if ``f`` is not one of them).
+    """
     word = _freeze(trace)
     n = len(word)
     if n == 0:
-        raise ValueError("LTLf is evaluated on non-empty traces")
+        raise ValueError(f"{logic} is evaluated on non-empty traces")
 
     @cache
     def sat(f: ast.Node, i: int) -> bool:
         if isinstance(f, ast.Atom):
             return f.name in word[i]
         result = _boolean(f, sat, i)
-        if result is not None:
-            return result
-        if isinstance(f, ast.Last):
-            return i == n - 1
-        if isinstance(f, ast.Next):
-            return i + 1 < n and sat(f.arg, i + 1)
-        if isinstance(f, ast.WeakNext):
-            return i + 1 >= n or sat(f.arg, i + 1)
-        if isinstance(f, ast.Eventually):
-            return any(sat(f.arg, j) for j in range(i, n))
-        if isinstance(f, ast.Always):
-            return all(sat(f.arg, j) for j in range(i, n))
-        if isinstance(f, ast.Until):
-            return any(
-                sat(f.right, j) and all(sat(f.left, k) for k in range(i, j)) for j in range(i, n)
-            )
-        if isinstance(f, ast.Release):
-            return all(
-                sat(f.right, j) or any(sat(f.left, k) for k in range(i, j)) for j in range(i, n)
-            )
-        if isinstance(f, ast.WeakUntil):
-            until = any(
-                sat(f.right, j) and all(sat(f.left, k) for k in range(i, j)) for j in range(i, n)
-            )
-            return until or all(sat(f.left, j) for j in range(i, n))
-        raise TypeError(f"{type(f).__name__} is not an LTLf operator")
+        if result is None:
+            result = temporal(f, i, sat, n)
+        if result is None:
+            raise TypeError(f"{type(f).__name__} is not a {logic} operator")
+        return result
 
-    return sat(formula, position)
+    return sat(formula, n - 1 if position is None else position)
+
+
+def _until(left: ast.Node, right: ast.Node, i: int, sat: Sat, n: int) -> bool:
+    return any(sat(right, j) and all(sat(left, k) for k in range(i, j)) for j in range(i, n))
+
+
+def _ltlf_operator(f: ast.Node, i: int, sat: Sat, n: int) -> bool | None:
+    if isinstance(f, ast.Last):
+        return i == n - 1
+    if isinstance(f, ast.Next):
+        return i + 1 < n and sat(f.arg, i + 1)
+    if isinstance(f, ast.WeakNext):
+        return i + 1 >= n or sat(f.arg, i + 1)
+    if isinstance(f, ast.Eventually):
+        return any(sat(f.arg, j) for j in range(i, n))
+    if isinstance(f, ast.Always):
+        return all(sat(f.arg, j) for j in range(i, n))
+    if isinstance(f, ast.Until):
+        return _until(f.left, f.right, i, sat, n)
+    if isinstance(f, ast.Release):
+        return all(sat(f.right, j) or any(sat(f.left, k) for k in range(i, j)) for j in range(i, n))
+    if isinstance(f, ast.WeakUntil):
+        return _until(f.left, f.right, i, sat, n) or all(sat(f.left, j) for j in range(i, n))
+    return None
+
+
+def _ppltl_operator(f: ast.Node, i: int, sat: Sat, n: int) -> bool | None:
+    if isinstance(f, ast.First):
+        return i == 0
+    if isinstance(f, ast.Yesterday):
+        return i > 0 and sat(f.arg, i - 1)
+    if isinstance(f, ast.WeakYesterday):
+        return i == 0 or sat(f.arg, i - 1)
+    if isinstance(f, ast.Once):
+        return any(sat(f.arg, j) for j in range(i + 1))
+    if isinstance(f, ast.Historically):
+        return all(sat(f.arg, j) for j in range(i + 1))
+    if isinstance(f, ast.Since):
+        return any(
+            sat(f.right, j) and all(sat(f.left, k) for k in range(j + 1, i + 1))
+            for j in range(i + 1)
+        )
+    return None
+
+
+def ltlf_holds(formula: ast.Node, trace: Trace, position: int = 0) -> bool:
+    """Whether an LTLf formula holds at ``position`` (0-based) of a non-empty trace."""
+    return _decide(formula, trace, position, _ltlf_operator, "LTLf")
 
 
 def ppltl_holds(formula: ast.Node, trace: Trace, position: int | None = None) -> bool:
     """Whether a PPLTL formula holds at ``position`` (0-based; default: the last)."""
-    word = _freeze(trace)
-    n = len(word)
-    if n == 0:
-        raise ValueError("PPLTL is evaluated on non-empty traces")
-
-    @cache
-    def sat(f: ast.Node, i: int) -> bool:
-        if isinstance(f, ast.Atom):
-            return f.name in word[i]
-        result = _boolean(f, sat, i)
-        if result is not None:
-            return result
-        if isinstance(f, ast.First):
-            return i == 0
-        if isinstance(f, ast.Yesterday):
-            return i > 0 and sat(f.arg, i - 1)
-        if isinstance(f, ast.WeakYesterday):
-            return i == 0 or sat(f.arg, i - 1)
-        if isinstance(f, ast.Once):
-            return any(sat(f.arg, j) for j in range(i + 1))
-        if isinstance(f, ast.Historically):
-            return all(sat(f.arg, j) for j in range(i + 1))
-        if isinstance(f, ast.Since):
-            return any(
-                sat(f.right, j) and all(sat(f.left, k) for k in range(j + 1, i + 1))
-                for j in range(i + 1)
-            )
-        raise TypeError(f"{type(f).__name__} is not a PPLTL operator")
-
-    return sat(formula, n - 1 if position is None else position)
+    return _decide(formula, trace, position, _ppltl_operator, "PPLTL")
 
 
 def regex_matches(regex: ast.Node, trace: Trace) -> bool:
