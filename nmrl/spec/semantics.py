@@ -40,18 +40,9 @@ def holds(formula: ast.Node, symbol: frozenset[str]) -> bool:
     """Whether a propositional formula holds for one step's set of true propositions."""
     if isinstance(formula, ast.Atom):
         return formula.name in symbol
-    if isinstance(formula, ast.Truth):
-        return formula.value
-    if isinstance(formula, ast.Not):
-        return not holds(formula.arg, symbol)
-    if isinstance(formula, ast.And):
-        return holds(formula.left, symbol) and holds(formula.right, symbol)
-    if isinstance(formula, ast.Or):
-        return holds(formula.left, symbol) or holds(formula.right, symbol)
-    if isinstance(formula, ast.Implies):
-        return (not holds(formula.left, symbol)) or holds(formula.right, symbol)
-    if isinstance(formula, ast.Equiv):
-        return holds(formula.left, symbol) == holds(formula.right, symbol)
+    result = _boolean(formula, lambda f, _: holds(f, symbol), 0)
+    if result is not None:
+        return result
     raise TypeError(f"{type(formula).__name__} is not propositional")
 
 
