@@ -19,7 +19,7 @@ def test_compiled_dfa_agrees_with_the_reference_semantics(language, data):
     ab = data.draw(small)
     body = data.draw(bodies(language, ab.names, max_leaves=7))
     dfa = compile_body(body, language, ab)
-    assert dfa == dfa.minimize()
+    assert dfa.is_minimal()
     assert not dfa.accepts(())
     for word in data.draw(st.lists(words(ab, min_size=1, max_size=7), min_size=1, max_size=12)):
         props = [ab.propositions_of(ab.index(s)) for s in word]

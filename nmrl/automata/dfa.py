@@ -61,7 +61,7 @@ class DFA:
     ()
     """
 
-    __slots__ = ("_accepting", "_alphabet", "_delta", "_hash", "_initial")
+    __slots__ = ("_accepting", "_alphabet", "_delta", "_hash", "_initial", "_minimal")
 
     def __init__(
         self,
@@ -98,6 +98,7 @@ class DFA:
         self._initial = int(initial)
         self._accepting = _readonly(mask)
         self._hash: int | None = None
+        self._minimal = False
 
     @staticmethod
     def _accepting_mask(accepting: Iterable[int] | npt.ArrayLike, n: int) -> npt.NDArray[np.bool_]:
@@ -123,14 +124,21 @@ class DFA:
         delta: npt.NDArray[np.integer],
         initial: int,
         accepting: npt.NDArray[np.bool_],
+        *,
+        minimal: bool = False,
     ) -> DFA:
-        """Build without validation (for tables produced by nmrl's own algorithms)."""
+        """Build without validation (for tables produced by nmrl's own algorithms).
+
+        ``minimal`` records that the tables are already minimal and canonical,
+        so that :meth:`minimize` returns the DFA itself instead of redoing it.
+        """
         self = object.__new__(cls)
         self._alphabet = alphabet
         self._delta = _readonly(np.ascontiguousarray(delta, dtype=np.int32))
         self._initial = int(initial)
         self._accepting = _readonly(np.ascontiguousarray(accepting, dtype=bool))
         self._hash = None
+        self._minimal = minimal
         return self
 
     @classmethod
@@ -148,7 +156,9 @@ class DFA:
         if minimize:
             delta, accepting = _engine.minimal_tables(delta, accepting, initial)
             initial = 0
-        return cls._make(alphabet, np.asarray(delta)[:, class_of], initial, accepting)
+        return cls._make(
+            alphabet, np.asarray(delta)[:, class_of], initial, accepting, minimal=minimize
+        )
 
     # -- constructors of simple languages ------------------------------------
 
@@ -311,6 +321,8 @@ class DFA:
         >>> dfa.minimize().n_states
         2
         """
+        if self._minimal:
+            return self
         class_of, reps = self._classes()
         return DFA._from_classes(
             self._alphabet, self._delta[:, reps], self._accepting, class_of, initial=self._initial
@@ -322,8 +334,12 @@ class DFA:
         return DFA._make(self._alphabet, delta, 0, accepting)
 
     def is_minimal(self) -> bool:
-        """Whether this DFA is already minimal and canonically numbered."""
-        return self == self.minimize()
+        """Whether this DFA is already minimal and canonically numbered.
+
+        Always recomputed from the tables, whatever this DFA is known to be.
+        """
+        fresh = DFA._make(self._alphabet, self._delta, self._initial, self._accepting)
+        return self == fresh.minimize()
 
     # -- language algebra ----------------------------------------------------
 

@@ -205,7 +205,8 @@ def reverse(dfa: DFA) -> DFA:
     )
     final = sets[:, 0] == 0
     canon, canon_final = _engine.canonical_tables(table, final, 0)
-    return DFA._make(dfa.alphabet, canon[:, class_of], 0, canon_final)
+    # Brzozowski: determinising the reversal of an accessible DFA is minimal.
+    return DFA._make(dfa.alphabet, canon[:, class_of], 0, canon_final, minimal=True)
 
 
 def without_empty_word(dfa: DFA) -> DFA:
