@@ -20,6 +20,7 @@ __all__ = [
     "AlphabetError",
     "AutomatonError",
     "FormatError",
+    "LearningError",
     "NmrlError",
     "SpecError",
     "SpecFileError",
@@ -38,6 +39,15 @@ class AlphabetError(NmrlError, ValueError):
 
 class AutomatonError(NmrlError, ValueError):
     """A DFA is malformed, or two DFAs cannot be combined."""
+
+
+class LearningError(NmrlError, ValueError):
+    """A learner was misused, or could not learn within its bounds.
+
+    Raised, for example, when an answer is given to a query that was not asked,
+    when a sample contradicts itself, or when EDSM needs more states than
+    ``max_states`` allows after all its retries.
+    """
 
 
 class FormatError(NmrlError, ValueError):

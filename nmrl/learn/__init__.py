@@ -1,0 +1,38 @@
+"""Automata learning: driven L* and Kearns–Vazirani, EDSM and RPNI, trace stores.
+
+Examples
+--------
+>>> from nmrl.automata import Alphabet, random_dfa
+>>> from nmrl.learn import LStar, DFATeacher, learn
+>>> target = random_dfa(Alphabet.events("ab"), 8, seed=0)
+>>> learn(LStar(target.alphabet), DFATeacher(target)).equivalent(target)
+True
+"""
+
+from nmrl.learn.active import (
+    ActiveLearner,
+    EquivalenceQuery,
+    LearnerStats,
+    MembershipQuery,
+    Query,
+)
+from nmrl.learn.kv import KV
+from nmrl.learn.lstar import LStar
+from nmrl.learn.sample import Sample
+from nmrl.learn.teachers import DFATeacher, learn
+from nmrl.learn.trace_store import Labels, TraceStore
+
+__all__ = [
+    "KV",
+    "ActiveLearner",
+    "DFATeacher",
+    "EquivalenceQuery",
+    "LStar",
+    "Labels",
+    "LearnerStats",
+    "MembershipQuery",
+    "Query",
+    "Sample",
+    "TraceStore",
+    "learn",
+]

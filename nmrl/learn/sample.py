@@ -1,0 +1,317 @@
+"""Labelled samples of words, stored as weighted prefix trees."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from nmrl.automata import DFA, Alphabet, Symbol, Word
+from nmrl.errors import LearningError
+
+__all__ = ["Sample"]
+
+IntArray = npt.NDArray[np.int64]
+
+
+def _readonly(array: npt.NDArray[Any]) -> npt.NDArray[Any]:
+    array.setflags(write=False)
+    return array
+
+
+class Sample:
+    """A weighted, labelled sample: a prefix tree with positive and negative counts.
+
+    Node 0 is the empty word; nodes are numbered in length-lexicographic order
+    of the words they stand for (shorter first, then by symbol index), so the
+    numbering depends only on the set of words, never on insertion order. A
+    node's counts say how often its word was seen paid (positive) and unpaid
+    (negative); a node with neither is an unlabelled prefix. Only nodes with a
+    labelled word at or below them are kept.
+
+    Build one with :meth:`from_words`, from a trace store with
+    :meth:`nmrl.learn.TraceStore.sample`, or from an Abbadingo file with
+    :func:`nmrl.learn.read_abbadingo`.
+
+    Examples
+    --------
+    >>> ab = Alphabet.events("ab")
+    >>> sample = Sample.from_words(ab, [(("a",), True), (("a", "b"), False), (("a",), True)])
+    >>> sample.n_nodes, sample.label(("a",)), sample.label(("a", "b")), sample.label(())
+    (3, True, False, None)
+    >>> sample.positive.tolist(), sample.negative.tolist()
+    ([0, 2, 0], [0, 0, 1])
+    """
+
+    __slots__ = (
+        "_alphabet",
+        "_children",
+        "_depth",
+        "_negative",
+        "_parent",
+        "_positive",
+        "_symbol",
+    )
+
+    def __init__(
+        self,
+        alphabet: Alphabet,
+        parent: npt.ArrayLike,
+        symbol: npt.ArrayLike,
+        positive: npt.ArrayLike,
+        negative: npt.ArrayLike,
+    ) -> None:
+        par = np.asarray(parent, dtype=np.int64)
+        sym = np.asarray(symbol, dtype=np.int64)
+        pos = np.asarray(positive, dtype=np.int64)
+        neg = np.asarray(negative, dtype=np.int64)
+        if not (par.shape == sym.shape == pos.shape == neg.shape) or par.ndim != 1 or not par.size:
+            raise LearningError("a sample's node arrays must be one-dimensional, of one length")
+        if par[0] != -1 or (par[1:] < 0).any() or (par[1:] >= np.arange(1, par.size)).any():
+            raise LearningError("node 0 must be the root and every parent must precede its child")
+        depth = np.zeros(par.size, dtype=np.int64)
+        for node in range(1, par.size):
+            depth[node] = depth[par[node]] + 1
+        self._alphabet = alphabet
+        self._parent, self._symbol, self._depth, self._positive, self._negative = _compact(
+            par, sym, depth, pos, neg
+        )
+        self._children: IntArray | None = None
+
+    @classmethod
+    def from_words(
+        cls, alphabet: Alphabet, labelled: Iterable[tuple[Iterable[Symbol | Iterable[str]], bool]]
+    ) -> Sample:
+        """The sample of the given ``(word, label)`` pairs, each counted once.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> Sample.from_words(ab, [((), False), (("b", "b"), True)]).n_nodes
+        3
+        """
+        return cls.from_indices(
+            alphabet, ((alphabet.encode(word).tolist(), bool(label)) for word, label in labelled)
+        )
+
+    @classmethod
+    def from_indices(
+        cls, alphabet: Alphabet, labelled: Iterable[tuple[Sequence[int] | IntArray, bool]]
+    ) -> Sample:
+        """Like :meth:`from_words`, for words given as symbol indices."""
+        k = len(alphabet)
+        child: dict[int, int] = {}
+        parent, symbol, positive, negative = [-1], [0], [0], [0]
+        for word, label in labelled:
+            node = 0
+            for a in word:
+                a = int(a)
+                if not 0 <= a < k:
+                    raise LearningError(f"symbol index {a} is not in 0..{k - 1}")
+                key = node * k + a
+                nxt = child.get(key)
+                if nxt is None:
+                    nxt = child[key] = len(parent)
+                    parent.append(node)
+                    symbol.append(a)
+                    positive.append(0)
+                    negative.append(0)
+                node = nxt
+            if label:
+                positive[node] += 1
+            else:
+                negative[node] += 1
+        return cls(alphabet, parent, symbol, positive, negative)
+
+    # -- the tree ------------------------------------------------------------
+
+    @property
+    def alphabet(self) -> Alphabet:
+        """The alphabet of the words."""
+        return self._alphabet
+
+    @property
+    def n_nodes(self) -> int:
+        """The number of prefix-tree nodes (distinct prefixes kept)."""
+        return int(self._parent.size)
+
+    @property
+    def parent(self) -> IntArray:
+        """``parent[v]``: the node of the word without its last symbol (-1 for the root)."""
+        return self._parent
+
+    @property
+    def symbol(self) -> IntArray:
+        """``symbol[v]``: the index of the last symbol of node ``v``'s word."""
+        return self._symbol
+
+    @property
+    def depth(self) -> IntArray:
+        """``depth[v]``: the length of node ``v``'s word."""
+        return self._depth
+
+    @property
+    def positive(self) -> IntArray:
+        """How often each node's word was labelled positive (paid)."""
+        return self._positive
+
+    @property
+    def negative(self) -> IntArray:
+        """How often each node's word was labelled negative (not paid)."""
+        return self._negative
+
+    @property
+    def children(self) -> IntArray:
+        """The dense child table: ``children[v, a]`` is a node, or -1."""
+        if self._children is None:
+            table = np.full((self.n_nodes, len(self._alphabet)), -1, dtype=np.int64)
+            table[self._parent[1:], self._symbol[1:]] = np.arange(1, self.n_nodes)
+            self._children = _readonly(table)
+        return self._children
+
+    def __len__(self) -> int:
+        """The number of labelled words (distinct)."""
+        return int(np.count_nonzero((self._positive > 0) | (self._negative > 0)))
+
+    def find(self, word: Iterable[Symbol | Iterable[str]]) -> int:
+        """The node of ``word``, or -1 if the sample has no such prefix."""
+        node = 0
+        children = self.children
+        for a in self._alphabet.encode(word):
+            node = int(children[node, a])
+            if node < 0:
+                return -1
+        return node
+
+    def word(self, node: int) -> Word:
+        """The word of a node."""
+        indices = []
+        while node > 0:
+            indices.append(int(self._symbol[node]))
+            node = int(self._parent[node])
+        return self._alphabet.decode(reversed(indices))
+
+    def label(self, word: Iterable[Symbol | Iterable[str]]) -> bool | None:
+        """The label of ``word``: True, False, or None when it is not labelled.
+
+        Raises
+        ------
+        LearningError
+            If the word is labelled both ways.
+        """
+        node = self.find(word)
+        if node < 0:
+            return None
+        return _node_label(int(self._positive[node]), int(self._negative[node]), self, node)
+
+    def labelled(self) -> Iterator[tuple[Word, bool]]:
+        """Every labelled word with its label, in length-lexicographic order.
+
+        Raises
+        ------
+        LearningError
+            If a word is labelled both ways.
+        """
+        for index in np.flatnonzero((self._positive > 0) | (self._negative > 0)):
+            node = int(index)
+            label = _node_label(int(self._positive[node]), int(self._negative[node]), self, node)
+            yield self.word(node), bool(label)
+
+    def conflicts(self) -> Word | None:
+        """The first word labelled both positive and negative, or None."""
+        both = np.flatnonzero((self._positive > 0) & (self._negative > 0))
+        return self.word(int(both[0])) if both.size else None
+
+    # -- derived samples and checks ------------------------------------------
+
+    def restricted(self, *, max_negative_length: int) -> Sample:
+        """The sample without its negative labels on words longer than the bound.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("a")
+        >>> sample = Sample.from_words(ab, [(("a",), True), (("a",) * 4, False)])
+        >>> sample.restricted(max_negative_length=2).n_nodes
+        2
+        """
+        negative = np.where(self._depth > max_negative_length, 0, self._negative)
+        return Sample(self._alphabet, self._parent, self._symbol, self._positive, negative)
+
+    def states_of(self, dfa: DFA) -> IntArray:
+        """The state ``dfa`` reaches on each node's word."""
+        if dfa.alphabet != self._alphabet:
+            raise LearningError("the DFA and the sample have different alphabets")
+        states = np.empty(self.n_nodes, dtype=np.int64)
+        states[0] = dfa.initial
+        delta = dfa.delta
+        starts = np.searchsorted(self._depth, np.arange(int(self._depth[-1]) + 2))
+        for d in range(1, int(self._depth[-1]) + 1):
+            level = slice(starts[d], starts[d + 1])
+            states[level] = delta[states[self._parent[level]], self._symbol[level]]
+        return states
+
+    def inconsistency(self, dfa: DFA) -> Word | None:
+        """The first labelled word that ``dfa`` labels otherwise, or None.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> sample = Sample.from_words(ab, [(("a",), True), (("b",), False)])
+        >>> sample.inconsistency(DFA.universal(ab))
+        ('b',)
+        """
+        accepts = dfa.accepting[self.states_of(dfa)]
+        wrong = np.flatnonzero(((self._positive > 0) & ~accepts) | ((self._negative > 0) & accepts))
+        return self.word(int(wrong[0])) if wrong.size else None
+
+    def __repr__(self) -> str:
+        return f"<Sample over {self._alphabet!r}: {len(self)} labelled words, {self.n_nodes} nodes>"
+
+
+def _node_label(pos: int, neg: int, sample: Sample, node: int) -> bool | None:
+    if pos and neg:
+        raise LearningError(
+            f"the sample labels the word {sample.word(node)!r} both ways "
+            f"({pos} positive, {neg} negative)"
+        )
+    if pos:
+        return True
+    if neg:
+        return False
+    return None
+
+
+def _compact(
+    parent: IntArray, symbol: IntArray, depth: IntArray, positive: IntArray, negative: IntArray
+) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray]:
+    """Keep the nodes with a labelled node at or below them; renumber length-lex.
+
+    The input needs only parents before children; the output is numbered level
+    by level, siblings by symbol, so equal sets of words give equal arrays.
+    """
+    n = parent.size
+    keep = (positive > 0) | (negative > 0)
+    keep[0] = True
+    order = np.argsort(depth, kind="stable")
+    for node in order[::-1]:  # deepest first: a kept node keeps its parent
+        if keep[node] and node:
+            keep[parent[node]] = True
+    new_id = np.full(n, -1, dtype=np.int64)
+    new_id[0] = 0
+    kept_by_depth = order[keep[order]]
+    levels = np.split(kept_by_depth, np.flatnonzero(np.diff(depth[kept_by_depth])) + 1)
+    out = [np.zeros(1, dtype=np.int64)]
+    count = 1
+    for level in levels[1:]:
+        level = level[np.lexsort((symbol[level], new_id[parent[level]]))]
+        new_id[level] = np.arange(count, count + level.size)
+        count += level.size
+        out.append(level)
+    old = np.concatenate(out)
+    new_parent = np.where(old == 0, -1, new_id[parent[old]])
+    new_parent[0] = -1
+    arrays = (new_parent, symbol[old].copy(), depth[old].copy(), positive[old], negative[old])
+    arrays[1][0] = 0
+    return tuple(_readonly(np.ascontiguousarray(a, dtype=np.int64)) for a in arrays)  # type: ignore[return-value]

@@ -1,0 +1,88 @@
+"""Teachers that answer a learner's queries from a known target DFA."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from nmrl.automata import DFA, Symbol, Word
+from nmrl.errors import LearningError
+from nmrl.learn.active import ActiveLearner, EquivalenceQuery, MembershipQuery, Query
+from nmrl.learn.trace_store import TraceStore
+
+__all__ = ["DFATeacher", "learn"]
+
+
+class DFATeacher:
+    """A perfect teacher for a target DFA.
+
+    Membership queries are answered by running the target; equivalence queries
+    by the shortest counterexample, first in alphabet order among the shortest
+    (:meth:`nmrl.automata.DFA.counterexample`), or None.
+
+    Parameters
+    ----------
+    target : DFA
+        The target language.
+    store : TraceStore, optional
+        If given, every membership query's word is also added to the store with
+        the labels of all its prefixes, as an episode acting the word out would
+        label them; a learner that consults the same store then needs no query
+        for those prefixes.
+    reward : str
+        The reward type under which the labels are stored.
+
+    Examples
+    --------
+    >>> from nmrl.automata import Alphabet
+    >>> ab = Alphabet.events("ab")
+    >>> teacher = DFATeacher(DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1]))
+    >>> teacher.membership(("b", "a")), teacher.equivalence(DFA.empty(ab))
+    (True, ('a',))
+    """
+
+    def __init__(
+        self, target: DFA, *, store: TraceStore | None = None, reward: str = "target"
+    ) -> None:
+        if store is not None and store.alphabet != target.alphabet:
+            raise LearningError("the trace store's alphabet is not the target's")
+        self.target = target
+        self.store = store
+        self.reward = reward
+
+    def membership(self, word: Iterable[Symbol | Iterable[str]]) -> bool:
+        """Whether the target accepts ``word``."""
+        if self.store is None:
+            return self.target.accepts(word)
+        word = tuple(word)
+        states = self.target.trace(word)
+        accepting = self.target.accepting
+        self.store.add(word, [self.reward if accepting[q] else None for q in states[1:]])
+        return bool(accepting[states[-1]])
+
+    def equivalence(self, hypothesis: DFA) -> Word | None:
+        """A shortest word the hypothesis gets wrong, or None if it is the target."""
+        return hypothesis.counterexample(self.target)
+
+    def answer(self, query: Query) -> bool | Word | None:
+        """The answer to either kind of query."""
+        if isinstance(query, MembershipQuery):
+            return self.membership(query.word)
+        if isinstance(query, EquivalenceQuery):
+            return self.equivalence(query.hypothesis)
+        raise LearningError(f"not a query: {query!r}")
+
+
+def learn(learner: ActiveLearner, teacher: DFATeacher) -> DFA:
+    """Answer the learner's queries from the teacher until it is done.
+
+    Examples
+    --------
+    >>> from nmrl.automata import Alphabet, random_dfa
+    >>> from nmrl.learn import LStar
+    >>> target = random_dfa(Alphabet.events("ab"), 12, seed=4)
+    >>> learn(LStar(target.alphabet), DFATeacher(target)) == target.minimize()
+    True
+    """
+    while (query := learner.next_query()) is not None:
+        learner.answer(query, teacher.answer(query))
+    return learner.hypothesis()
