@@ -9,6 +9,14 @@ Examples
 True
 """
 
+from nmrl.learn.abbadingo import (
+    AbbadingoProblem,
+    abbadingo_alphabet,
+    abbadingo_problem,
+    abbadingo_sample,
+    read_abbadingo,
+    write_abbadingo,
+)
 from nmrl.learn.active import (
     ActiveLearner,
     EquivalenceQuery,
@@ -16,6 +24,7 @@ from nmrl.learn.active import (
     MembershipQuery,
     Query,
 )
+from nmrl.learn.edsm import Unseen, edsm, rpni
 from nmrl.learn.kv import KV
 from nmrl.learn.lstar import LStar
 from nmrl.learn.sample import Sample
@@ -24,6 +33,7 @@ from nmrl.learn.trace_store import Labels, TraceStore
 
 __all__ = [
     "KV",
+    "AbbadingoProblem",
     "ActiveLearner",
     "DFATeacher",
     "EquivalenceQuery",
@@ -34,5 +44,13 @@ __all__ = [
     "Query",
     "Sample",
     "TraceStore",
+    "Unseen",
+    "abbadingo_alphabet",
+    "abbadingo_problem",
+    "abbadingo_sample",
+    "edsm",
     "learn",
+    "read_abbadingo",
+    "rpni",
+    "write_abbadingo",
 ]

@@ -1,0 +1,180 @@
+"""Passive learning by state merging: blue-fringe EDSM and RPNI."""
+
+from __future__ import annotations
+
+import logging
+from typing import Literal
+
+import numpy as np
+
+from nmrl.automata import DFA
+from nmrl.errors import LearningError
+from nmrl.learn import _merging
+from nmrl.learn.sample import Sample
+
+__all__ = ["Unseen", "edsm", "rpni"]
+
+log = logging.getLogger(__name__)
+
+#: Where a transition that no sample word takes goes: a rejecting sink, or back to its state.
+Unseen = Literal["sink", "self-loop"]
+
+
+def edsm(
+    sample: Sample,
+    *,
+    max_states: int | None = None,
+    retries: int = 0,
+    unseen: Unseen = "sink",
+    weighted: bool = True,
+) -> DFA:
+    """Learn a DFA from a labelled sample by evidence-driven state merging.
+
+    The prefix tree acceptor of the sample is folded by red/blue (blue-fringe)
+    merging: the root is red, the children of red states that are not red are
+    blue. Each round scores every blue state's merge with every red state; a
+    merge whose folding would put a positive and a negative word in one state
+    is invalid. If some blue state merges with no red one, it is promoted to
+    red; otherwise the merge with the highest evidence is made. The evidence of
+    a merge is the sum, over the pairs of states it folds together that are
+    labelled alike, of the smaller of their counts (or 1 per pair when
+    ``weighted`` is false: the classic Abbadingo score).
+
+    The result accepts every positive and rejects every negative word of the
+    sample. Ties are broken by the length-lexicographic order of the states'
+    words, so the same sample always gives the same DFA.
+
+    Parameters
+    ----------
+    sample : Sample
+        The labelled prefix tree (from a trace store, words or an Abbadingo file).
+    max_states : int, optional
+        Fail if more red states than this are needed (the rejecting sink for
+        unseen transitions is not counted).
+    retries : int
+        On failure, halve the maximum length of the negative words kept and try
+        again, at most this many times. ``max_states=20, retries=20`` is the
+        policy of Gaon & Brafman's experiments.
+    unseen : {"sink", "self-loop"}
+        Where transitions that no sample word takes go.
+    weighted : bool
+        Weigh the evidence by the counts of the merged states.
+
+    Returns
+    -------
+    DFA
+        The minimal DFA of the merged automaton.
+
+    Raises
+    ------
+    LearningError
+        If the sample labels a word both ways, or the bound is still exceeded
+        after the retries.
+
+    References
+    ----------
+    K. J. Lang, B. A. Pearlmutter and R. A. Price, "Results of the Abbadingo One
+    DFA learning competition and a new evidence-driven state merging
+    algorithm", ICGI 1998. Gaon & Brafman (2020), sections 2 and 4, Algorithm 1.
+
+    Examples
+    --------
+    >>> from nmrl.automata import Alphabet
+    >>> ab = Alphabet.events("ab")
+    >>> words = [((), 0), (("a",), 1), (("b",), 0), (("a", "a"), 0), (("a", "b"), 1),
+    ...          (("b", "a"), 1), (("b", "b"), 0), (("a", "b", "a"), 0), (("b", "a", "b"), 1)]
+    >>> dfa = edsm(Sample.from_words(ab, words))  # an odd number of a's
+    >>> dfa.n_states, dfa.accepts(("b", "a", "b", "b"))
+    (2, True)
+    """
+    return _learn(sample, _merging.EDSM, max_states, retries, unseen, weighted)
+
+
+def rpni(
+    sample: Sample,
+    *,
+    max_states: int | None = None,
+    retries: int = 0,
+    unseen: Unseen = "sink",
+) -> DFA:
+    """Learn a DFA from a labelled sample with RPNI.
+
+    The same red/blue framework as :func:`edsm`, but in the order of RPNI: the
+    first blue state (in length-lexicographic order of its word) merges with
+    the first red state it is compatible with, or is promoted when there is
+    none. Parameters, result and errors are those of :func:`edsm`.
+
+    References
+    ----------
+    J. Oncina and P. García, "Inferring regular languages in polynomial updated
+    time", 1992.
+
+    Examples
+    --------
+    >>> from nmrl.automata import Alphabet
+    >>> ab = Alphabet.events("a")
+    >>> dfa = rpni(Sample.from_words(ab, [((), 1), (("a",), 0), (("a", "a"), 1)]))
+    >>> [dfa.accepts(("a",) * n) for n in range(5)]
+    [True, False, True, False, True]
+    """
+    return _learn(sample, _merging.RPNI, max_states, retries, unseen, weighted=False)
+
+
+def _learn(
+    sample: Sample,
+    order: int,
+    max_states: int | None,
+    retries: int,
+    unseen: Unseen,
+    weighted: bool,
+) -> DFA:
+    if unseen not in ("sink", "self-loop"):
+        raise LearningError(f"unseen must be 'sink' or 'self-loop', not {unseen!r}")
+    if max_states is not None and max_states < 1:
+        raise LearningError(f"max_states must be at least 1, not {max_states}")
+    if retries < 0:
+        raise LearningError(f"retries must be >= 0, not {retries}")
+    conflict = sample.conflicts()
+    if conflict is not None:
+        raise LearningError(f"the sample labels the word {conflict!r} both ways")
+    bound = sample.n_nodes if max_states is None else max_states
+    negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
+    for attempt in range(retries + 1):
+        trans = sample.children.copy()
+        pos = sample.positive.copy()
+        neg = sample.negative.copy()
+        red = _merging.blue_fringe(trans, pos, neg, order, weighted, bound)
+        if red.size:
+            return _automaton(sample, trans, pos, red, unseen)
+        log.info(
+            "state merging needed more than %d states (attempt %d of %d)",
+            bound,
+            attempt + 1,
+            retries + 1,
+        )
+        if attempt < retries:
+            negative_length //= 2
+            sample = sample.restricted(max_negative_length=negative_length)
+    raise LearningError(
+        f"state merging needed more than max_states={max_states} states"
+        + (f" after {retries} retries" if retries else "")
+    )
+
+
+def _automaton(
+    sample: Sample, trans: np.ndarray, pos: np.ndarray, red: np.ndarray, unseen: Unseen
+) -> DFA:
+    n_red, k = red.size, trans.shape[1]
+    state = np.full(trans.shape[0], -1, dtype=np.int64)
+    state[red] = np.arange(n_red)
+    targets = trans[red]
+    delta = np.where(targets >= 0, state[np.maximum(targets, 0)], -1)
+    missing = delta < 0
+    accepting = pos[red] > 0
+    if missing.any():
+        if unseen == "sink":
+            delta = np.vstack([np.where(missing, n_red, delta), np.full((1, k), n_red)])
+            accepting = np.append(accepting, False)
+        else:
+            delta = np.where(missing, np.arange(n_red)[:, None], delta)
+    return DFA._make(sample.alphabet, delta, 0, accepting).minimize()
