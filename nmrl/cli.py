@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import sys
+import tempfile
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
@@ -19,6 +22,8 @@ from nmrl._resources import data_dir
 from nmrl.automata import DFA, Alphabet
 from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError
 from nmrl.spec import Spec, builtin_specs, load_spec
+
+_LEARNERS = ("lstar", "kv", "edsm", "rpni")
 
 __all__ = ["main", "parse_trace"]
 
@@ -167,6 +172,135 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
+def _read_dfa(path: str) -> DFA:
+    """A DFA from a JSON file: a DFA document, or the output of ``nmrl learn``."""
+    try:
+        text = Path(path).read_text()
+    except OSError as err:
+        raise FormatError(f"cannot read the file: {err.strerror}", where=path) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise FormatError(
+            f"not JSON: {err.msg}", where=f"{path}:{err.lineno}:{err.colno}"
+        ) from None
+    if isinstance(data, dict) and "dfa" in data:
+        data = data["dfa"]
+    try:
+        return DFA.from_json(data)
+    except FormatError as err:
+        raise FormatError(
+            err.message, where=f"{path}: {err.where}" if err.where else path
+        ) from None
+
+
+def _target(args: argparse.Namespace) -> DFA:
+    """The target of an active learner: a DFA JSON file, or one reward of a spec."""
+    if args.target.endswith(".json"):
+        if args.reward is not None:
+            raise FormatError("--reward applies to a spec target, not a DFA file")
+        return _read_dfa(args.target)
+    spec = load_spec(args.target)
+    if args.reward is None:
+        if len(spec.rewards) != 1:
+            raise FormatError(
+                f"the spec has {len(spec.rewards)} rewards: choose one with --reward "
+                f"({', '.join(spec.rewards)})",
+                where=args.target,
+            )
+        return next(iter(spec.rewards.values())).dfa
+    if args.reward not in spec.rewards:
+        raise FormatError(
+            f"no reward {args.reward!r} (rewards: {', '.join(spec.rewards)})", where=args.target
+        )
+    return spec.rewards[args.reward].dfa
+
+
+def _write_atomically(path: str, text: str) -> None:
+    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".nmrl-", suffix=".tmp")
+    except OSError as err:
+        raise FormatError(f"cannot write the file: {err.strerror}", where=path) from None
+    with os.fdopen(fd, "w") as handle:
+        handle.write(text)
+    os.replace(tmp, path)
+
+
+def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
+    from nmrl.learn import (
+        KV,
+        DFATeacher,
+        LStar,
+        TraceStore,
+        abbadingo_sample,
+        edsm,
+        learn,
+        read_abbadingo,
+        rpni,
+    )
+
+    stats: dict[str, object] = {"algorithm": args.algorithm}
+    if args.algorithm in ("lstar", "kv"):
+        if args.target is None or args.sample is not None:
+            raise FormatError(f"'learn {args.algorithm}' takes --target, not a sample file")
+        target = _target(args)
+        store = TraceStore(target.alphabet) if args.prefix_answers else None
+        learner_class = LStar if args.algorithm == "lstar" else KV
+        learner = learner_class(target.alphabet, store=store, reward="target")
+        start = time.perf_counter()
+        dfa = learn(learner, DFATeacher(target, store=store))
+        seconds = time.perf_counter() - start
+        stats.update(learner.stats.to_dict())
+        stats["target_states"] = target.minimize().n_states
+    else:
+        if args.sample is None or args.target is not None:
+            raise FormatError(f"'learn {args.algorithm}' takes a sample file, not --target")
+        alphabet, rows = read_abbadingo(args.sample)
+        sample = abbadingo_sample(alphabet, rows)
+        start = time.perf_counter()
+        if args.algorithm == "edsm":
+            dfa = edsm(sample, max_states=args.max_states, retries=args.retries, unseen=args.unseen)
+        else:
+            dfa = rpni(sample, max_states=args.max_states, retries=args.retries, unseen=args.unseen)
+        seconds = time.perf_counter() - start
+        stats["words"] = len(sample)
+    stats["states"] = dfa.n_states
+    stats["seconds"] = round(seconds, 6)
+    document = {"stats": stats, "dfa": dfa.to_json()}
+    text = json.dumps(document, indent=2) + "\n"
+    if args.out is not None:
+        _write_atomically(args.out, text)
+    if args.format == "json":
+        out.write(text)
+    else:
+        out.write(
+            f"learned {dfa.n_states} states with {args.algorithm} in {seconds:.3f} s"
+            + (f", written to {args.out}" if args.out else "")
+            + "\n"
+        )
+        for key, value in stats.items():
+            if key not in ("algorithm", "states", "seconds"):
+                out.write(f"  {key.replace('_', ' ')}: {value}\n")
+        _write_table(out, dfa)
+    return 0
+
+
+def _cmd_classify(args: argparse.Namespace, out: TextIO) -> int:
+    from nmrl.learn import read_abbadingo
+
+    dfa = _read_dfa(args.dfa)
+    alphabet, rows = read_abbadingo(args.words)
+    if alphabet != dfa.alphabet:
+        raise FormatError(
+            f"the words have {len(alphabet)} symbols but the DFA's alphabet is "
+            f"{dfa.alphabet.to_json()}",
+            where=args.words,
+        )
+    out.write("".join(f"{int(dfa.accepts(word))}\n" for word, _ in rows))
+    return 0
+
+
 def _cmd_specs(args: argparse.Namespace, out: TextIO) -> int:
     for name in builtin_specs():
         out.write(name + "\n")
@@ -209,6 +343,42 @@ def _parser() -> argparse.ArgumentParser:
     )
     check.add_argument("--format", choices=("text", "json"), default="text")
     check.set_defaults(run=_cmd_check)
+
+    learn_ = commands.add_parser(
+        "learn",
+        help="learn a DFA with L*, Kearns-Vazirani, EDSM or RPNI",
+        description="Learn a DFA: actively (lstar, kv) from a target that answers queries, "
+        "or passively (edsm, rpni) from an Abbadingo-format sample.",
+    )
+    learn_.add_argument("algorithm", choices=_LEARNERS)
+    learn_.add_argument("sample", nargs="?", help="edsm, rpni: the Abbadingo training file")
+    learn_.add_argument(
+        "--target", help="lstar, kv: the target, a DFA JSON file or a spec (with --reward)"
+    )
+    learn_.add_argument("--reward", help="the reward of a spec target")
+    learn_.add_argument(
+        "--prefix-answers",
+        action="store_true",
+        help="lstar, kv: each membership query also labels the word's prefixes, as an "
+        "episode would (counts queries as resets)",
+    )
+    learn_.add_argument("--max-states", type=int, help="edsm, rpni: fail beyond this many states")
+    learn_.add_argument(
+        "--retries", type=int, default=0, help="edsm, rpni: halve the negatives this often"
+    )
+    learn_.add_argument("--unseen", choices=("sink", "self-loop"), default="sink")
+    learn_.add_argument("--out", help="also write the DFA and statistics (JSON) to this file")
+    learn_.add_argument("--format", choices=("text", "json"), default="text")
+    learn_.set_defaults(run=_cmd_learn)
+
+    classify = commands.add_parser(
+        "classify",
+        help="label words with a DFA",
+        description="Print 1 or 0 for each word of an Abbadingo file: whether the DFA accepts it.",
+    )
+    classify.add_argument("dfa", help="a DFA JSON file (or the output of 'nmrl learn')")
+    classify.add_argument("words", help="an Abbadingo-format file (labels are ignored)")
+    classify.set_defaults(run=_cmd_classify)
 
     specs = commands.add_parser("specs", help="list the shipped specs")
     specs.set_defaults(run=_cmd_specs)
