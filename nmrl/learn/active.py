@@ -143,6 +143,8 @@ class ActiveLearner:
         self._algorithm: Algorithm = self._run()
         self._step: Step | None = None
         self._missing: list[IWord] = []
+        self._cursor = 0
+        self._handed: tuple[MembershipQuery | None, IWord] = (None, ())
         self._reply: IWord | None = None
         self._done = False
         self._hypothesis = DFA.empty(alphabet)
@@ -229,15 +231,17 @@ class ActiveLearner:
                     return
                 # Longest first: one answer that labels its prefixes too (an
                 # episode, a prefix-answering teacher) then settles the rest.
-                self._missing = sorted(set(self._step), key=lambda w: (-len(w), w))
+                cache = self._cache
+                needed = {w for w in self._step if w not in cache}
+                self._missing = sorted(needed, key=lambda w: (-len(w), w))
+                self._cursor = 0
             if isinstance(self._step, _Conjecture):
                 return
-            while self._missing and self._known(self._missing[0]):
-                self._missing.pop(0)
-            if self._missing:
-                self._missing = [w for w in self._missing if not self._known(w)]
-                if self._missing:
-                    return
+            missing = self._missing
+            while self._cursor < len(missing) and self._known(missing[self._cursor]):
+                self._cursor += 1
+            if self._cursor < len(missing):
+                return
             self._step = None
 
     @property
@@ -261,7 +265,10 @@ class ActiveLearner:
             return None
         if isinstance(self._step, _Conjecture):
             return self._step.query
-        return MembershipQuery(self._alphabet.decode(self._missing[0]))
+        word = self._missing[self._cursor]
+        query = MembershipQuery(self._alphabet.decode(word))
+        self._handed = (query, word)
+        return query
 
     def pending(self) -> tuple[Query, ...]:
         """Every query the learner waits for now; they may be answered in any order."""
@@ -270,7 +277,11 @@ class ActiveLearner:
             return ()
         if isinstance(self._step, _Conjecture):
             return (self._step.query,)
-        return tuple(MembershipQuery(self._alphabet.decode(w)) for w in self._missing)
+        return tuple(
+            MembershipQuery(self._alphabet.decode(w))
+            for w in self._missing[self._cursor :]
+            if not self._known(w)
+        )
 
     def answer(self, query: Query, value: bool | Sequence[Symbol | Iterable[str]] | None) -> None:
         """Take the answer to a query.
@@ -294,7 +305,9 @@ class ActiveLearner:
         if isinstance(query, MembershipQuery):
             if not isinstance(value, (bool, np.bool_)):
                 raise LearningError(f"a membership answer is a bool, not {value!r}")
-            word = tuple(self._alphabet.encode(query.word).tolist())
+            handed, word = self._handed
+            if query is not handed:
+                word = tuple(self._alphabet.encode(query.word).tolist())
             known = self._cache.get(word)
             if known is not None:
                 if known != bool(value):

@@ -48,11 +48,16 @@ class DFATeacher:
         self.target = target
         self.store = store
         self.reward = reward
+        self._delta = target.delta.tolist()
+        self._accepting = target.accepting.tolist()
 
     def membership(self, word: Iterable[Symbol | Iterable[str]]) -> bool:
         """Whether the target accepts ``word``."""
         if self.store is None:
-            return self.target.accepts(word)
+            state, delta, index = self.target.initial, self._delta, self.target.alphabet.index
+            for symbol in word:
+                state = delta[state][index(symbol)]
+            return bool(self._accepting[state])
         word = tuple(word)
         states = self.target.trace(word)
         accepting = self.target.accepting
