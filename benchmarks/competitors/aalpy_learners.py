@@ -30,7 +30,7 @@ def to_aalpy(dfa_json):
         for i in range(dfa_json["states"])
     ]
     for i, row in enumerate(dfa_json["delta"]):
-        for a, t in zip(symbols, row):
+        for a, t in zip(symbols, row, strict=True):
             states[i].transitions[a] = states[t]
     return Dfa(states[dfa_json["initial"]], states), symbols
 
