@@ -256,6 +256,8 @@ def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
     else:
         if args.sample is None or args.target is not None:
             raise FormatError(f"'learn {args.algorithm}' takes a sample file, not --target")
+        if args.search and args.algorithm != "edsm":
+            raise FormatError("--search applies to edsm only")
         alphabet, rows = read_abbadingo(args.sample)
         sample = abbadingo_sample(alphabet, rows)
         start = time.perf_counter()
@@ -367,6 +369,13 @@ def _parser() -> argparse.ArgumentParser:
         "--retries", type=int, default=0, help="edsm, rpni: halve the negatives this often"
     )
     learn_.add_argument("--unseen", choices=("sink", "self-loop"), default="sink")
+    learn_.add_argument(
+        "--search",
+        type=int,
+        default=0,
+        help="edsm: also try other choices at the first SEARCH merge decisions (slower, "
+        "solves sparser samples)",
+    )
     learn_.add_argument("--out", help="also write the DFA and statistics (JSON) to this file")
     learn_.add_argument("--format", choices=("text", "json"), default="text")
     learn_.set_defaults(run=_cmd_learn)

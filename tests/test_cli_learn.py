@@ -77,6 +77,10 @@ def test_edsm_bound_and_errors_exit_2(capsys, tmp_path, problem):
     train = tmp_path / "train.abbadingo"
     status, _, err = run(capsys, "learn", "edsm", train, "--max-states", "2")
     assert status == 2 and "max_states=2" in err
+    status, out, _ = run(capsys, "learn", "edsm", train, "--search", "3")
+    assert status == 0 and "learned" in out
+    status, _, err = run(capsys, "learn", "rpni", train, "--search", "3")
+    assert status == 2 and "edsm only" in err
     status, _, err = run(capsys, "learn", "edsm", tmp_path / "missing")
     assert status == 2 and "cannot read" in err
     status, _, err = run(capsys, "learn", "edsm", "--target", tmp_path / "target.json")

@@ -163,3 +163,22 @@ def test_edsm_solves_a_dense_abbadingo_problem():
     assert problem.accuracy(dfa) >= 0.99
     assert problem.sample.inconsistency(dfa) is None
     assert isinstance(dfa, DFA)
+
+
+@given(drawn=samples())
+def test_search_is_consistent_and_never_larger_than_greedy(drawn):
+    _, sample = drawn
+    greedy = edsm(sample)
+    searched = edsm(sample, search=4)
+    assert sample.inconsistency(searched) is None
+    assert searched.n_states <= greedy.n_states
+    assert edsm(sample, search=4) == searched
+
+
+def test_search_solves_what_greedy_edsm_does_not():
+    problem = abbadingo_problem(16, 150, n_test=500, seed=0)
+    greedy, searched = edsm(problem.sample), edsm(problem.sample, search=10)
+    assert searched.n_states < greedy.n_states
+    assert problem.accuracy(greedy) < 0.9 and problem.accuracy(searched) >= 0.99
+    with pytest.raises(LearningError, match="search"):
+        edsm(problem.sample, search=-1)

@@ -76,7 +76,7 @@ def _fold(trans, pos, neg, red, blue, stack, log_kind, log_index, log_old, n_log
 
 
 @njit(cache=True)
-def blue_fringe(trans, pos, neg, order, weighted, max_red):  # type: ignore[no-untyped-def]
+def blue_fringe(trans, pos, neg, order, weighted, max_red, plan):  # type: ignore[no-untyped-def]
     """Red/blue state merging on a prefix tree, in place.
 
     ``trans`` (the child table), ``pos`` and ``neg`` are modified. With order
@@ -86,6 +86,11 @@ def blue_fringe(trans, pos, neg, order, weighted, max_red):  # type: ignore[no-u
     order RPNI the first blue node merges with the first red it is compatible
     with, or is promoted. Returns the red nodes in promotion order, or an
     empty array if more than ``max_red`` were needed.
+
+    ``plan[d]`` (for the merge decisions d < len(plan), counted from 0) can
+    send a decision another way: 1 takes the second-best merge, 2 promotes
+    the best merge's blue node instead; 0 is the greedy choice. These are the
+    moves of the search in :func:`nmrl.learn.edsm`.
     """
     n, k = trans.shape
     is_red = np.zeros(n, dtype=np.bool_)
@@ -101,6 +106,7 @@ def blue_fringe(trans, pos, neg, order, weighted, max_red):  # type: ignore[no-u
     blue = np.empty(n * k + 1, dtype=np.int64)
     blue_parent = np.empty(n * k + 1, dtype=np.int64)
     blue_symbol = np.empty(n * k + 1, dtype=np.int64)
+    decision = 0
     while True:
         n_blue = 0
         for i in range(n_red):
@@ -116,6 +122,7 @@ def blue_fringe(trans, pos, neg, order, weighted, max_red):  # type: ignore[no-u
             break
         by_node = np.argsort(blue[:n_blue], kind="mergesort")
         best_score, best_blue, best_red = -1, -1, -1
+        second_score, second_blue, second_red = -1, -1, -1
         promote = -1
         for j in range(n_blue):
             bi = by_node[j]
@@ -132,7 +139,10 @@ def blue_fringe(trans, pos, neg, order, weighted, max_red):  # type: ignore[no-u
                 if score >= 0:
                     mergeable = True
                     if score > best_score:
+                        second_score, second_blue, second_red = best_score, best_blue, best_red
                         best_score, best_blue, best_red = score, bi, r
+                    elif score > second_score:
+                        second_score, second_blue, second_red = score, bi, r
                     if order == RPNI:
                         break
             if not mergeable:
@@ -140,6 +150,13 @@ def blue_fringe(trans, pos, neg, order, weighted, max_red):  # type: ignore[no-u
                 break
             if order == RPNI:
                 break
+        if promote < 0:
+            move = plan[decision] if decision < plan.size else 0
+            if move == 1 and second_blue >= 0:
+                best_blue, best_red = second_blue, second_red
+            elif move == 2:
+                promote = blue[best_blue]
+            decision += 1
         if promote >= 0:
             is_red[promote] = True
             red[n_red] = promote
@@ -156,4 +173,8 @@ def blue_fringe(trans, pos, neg, order, weighted, max_red):  # type: ignore[no-u
 def warm_up() -> None:
     """Compile the kernels (or load them from numba's cache) on a tiny input."""
     trans = np.array([[1, -1], [-1, -1]], dtype=np.int64)
-    blue_fringe(trans, np.array([0, 1]), np.array([1, 0]), EDSM, True, 10)
+    blue_fringe(trans, np.array([0, 1]), np.array([1, 0]), EDSM, True, 10, GREEDY)
+
+
+#: The plan of a purely greedy run.
+GREEDY = np.zeros(0, dtype=np.int8)

@@ -27,6 +27,7 @@ def edsm(
     retries: int = 0,
     unseen: Unseen = "sink",
     weighted: bool = True,
+    search: int = 0,
 ) -> DFA:
     """Learn a DFA from a labelled sample by evidence-driven state merging.
 
@@ -59,6 +60,15 @@ def edsm(
         Where transitions that no sample word takes go.
     weighted : bool
         Weigh the evidence by the counts of the merged states.
+    search : int
+        If positive, search beyond greedy EDSM: among the first ``search``
+        merge decisions, try taking the second-best merge or promoting the
+        blue state instead, keep the change that gives the fewest states, and
+        repeat from there until no single change helps (hill climbing, at
+        most ``search`` rounds). Every run is cut off once it needs as many
+        states as the best so far. An early wrong merge is what makes greedy
+        EDSM fail on sparse samples; this undoes some of them, at the cost of
+        up to 2·search runs per round.
 
     Returns
     -------
@@ -87,7 +97,9 @@ def edsm(
     >>> dfa.n_states, dfa.accepts(("b", "a", "b", "b"))
     (2, True)
     """
-    return _learn(sample, _merging.EDSM, max_states, retries, unseen, weighted)
+    if search < 0:
+        raise LearningError(f"search must be >= 0, not {search}")
+    return _learn(sample, _merging.EDSM, max_states, retries, unseen, weighted, search)
 
 
 def rpni(
@@ -117,7 +129,7 @@ def rpni(
     >>> [dfa.accepts(("a",) * n) for n in range(5)]
     [True, False, True, False, True]
     """
-    return _learn(sample, _merging.RPNI, max_states, retries, unseen, weighted=False)
+    return _learn(sample, _merging.RPNI, max_states, retries, unseen, False, 0)
 
 
 def _learn(
@@ -127,6 +139,7 @@ def _learn(
     retries: int,
     unseen: Unseen,
     weighted: bool,
+    search: int,
 ) -> DFA:
     if unseen not in ("sink", "self-loop"):
         raise LearningError(f"unseen must be 'sink' or 'self-loop', not {unseen!r}")
@@ -140,11 +153,10 @@ def _learn(
     bound = sample.n_nodes if max_states is None else max_states
     negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
     for attempt in range(retries + 1):
-        trans = sample.children.copy()
-        pos = sample.positive.copy()
-        neg = sample.negative.copy()
-        red = _merging.blue_fringe(trans, pos, neg, order, weighted, bound)
+        red, trans, pos = _run(sample, order, weighted, bound, _merging.GREEDY)
         if red.size:
+            if search:
+                red, trans, pos = _search(sample, weighted, search, red, trans, pos)
             return _automaton(sample, trans, pos, red, unseen)
         log.info(
             "state merging needed more than %d states (attempt %d of %d)",
@@ -159,6 +171,44 @@ def _learn(
         f"state merging needed more than max_states={max_states} states"
         + (f" after {retries} retries" if retries else "")
     )
+
+
+def _run(
+    sample: Sample, order: int, weighted: bool, bound: int, plan: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    trans = sample.children.copy()
+    pos = sample.positive.copy()
+    neg = sample.negative.copy()
+    red = _merging.blue_fringe(trans, pos, neg, order, weighted, bound, plan)
+    return red, trans, pos
+
+
+def _search(
+    sample: Sample,
+    weighted: bool,
+    depth: int,
+    red: np.ndarray,
+    trans: np.ndarray,
+    pos: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hill climbing over plans that divert some of the first merge decisions."""
+    plan = np.zeros(depth, dtype=np.int8)
+    best = (red, trans, pos)
+    for _ in range(depth):
+        improved: tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
+        for decision in np.flatnonzero(plan == 0):
+            for move in (1, 2):
+                candidate = plan.copy()
+                candidate[decision] = move
+                bound = (improved[1] if improved else best)[0].size - 1
+                result = _run(sample, _merging.EDSM, weighted, bound, candidate)
+                if result[0].size:
+                    improved = (candidate, result)
+        if improved is None:
+            break
+        plan, best = improved
+        log.info("EDSM search: %d states with plan %s", best[0].size, plan.tolist())
+    return best
 
 
 def _automaton(
