@@ -17,8 +17,10 @@ benchmarks/RESULTS.md). Three parts:
    cache counts). Seconds exclude the equivalence oracle, for both tools.
 2. EDSM on Abbadingo-style problems (64- and 128-state targets, several
    training-set sizes, ``--seeds`` problems each): problems solved (test
-   accuracy >= 99 %), learned states, seconds. AALpy's EDSM is slow, so it runs
-   on the first ``--aalpy-edsm`` problems of each column only.
+   accuracy >= 99 %), learned states, seconds; also EDSM with its search
+   option (``--search``, on targets up to ``--search-max-target`` states).
+   AALpy's EDSM is slow, so it runs on the first ``--aalpy-edsm`` problems of
+   each column only.
 3. The paper's bandit rewards: L* and KV queries, and the episodes of uniformly
    random 20-step play after which EDSM returns exactly the reward's DFA.
 """
@@ -137,12 +139,13 @@ def edsm_part(args: argparse.Namespace) -> None:
     print("## EDSM on Abbadingo-style problems\n")
     print(
         "| target | training words | nmrl solved | nmrl states (target) | nmrl s "
-        "| AALpy solved | AALpy s |"
+        f"| nmrl search={args.search} solved | search s | AALpy solved | AALpy s |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n, sizes in ABBADINGO.items():
         for m in sizes:
             solved, states, targets, seconds = 0, [], [], []
+            s_solved, s_seconds, s_runs = 0, [], 0
             a_solved, a_seconds, a_runs = 0, [], 0
             for seed in range(args.seeds):
                 problem = abbadingo_problem(n, m, seed=seed)
@@ -154,6 +157,13 @@ def edsm_part(args: argparse.Namespace) -> None:
                 solved += problem.accuracy(dfa) >= 0.99
                 states.append(dfa.n_states)
                 targets.append(problem.target.n_states)
+                if n <= args.search_max_target:
+                    start = time.perf_counter()
+                    searched = edsm(sample, search=args.search)
+                    s_seconds.append(time.perf_counter() - start)
+                    assert sample.inconsistency(searched) is None
+                    s_runs += 1
+                    s_solved += problem.accuracy(searched) >= 0.99
                 if args.aalpy_python and seed < args.aalpy_edsm:
                     job = {
                         "kind": "edsm",
@@ -165,10 +175,11 @@ def edsm_part(args: argparse.Namespace) -> None:
                     a_solved += result["accuracy"] >= 0.99
                     a_seconds.append(result["seconds"])
             aalpy = f"{a_solved}/{a_runs} | {mean(a_seconds):.1f}" if a_runs else "- | -"
+            search = f"{s_solved}/{s_runs} | {mean(s_seconds):.1f}" if s_runs else "- | -"
             print(
                 f"| {n} | {m} | {solved}/{args.seeds} "
                 f"| {' '.join(f'{s}({t})' for s, t in zip(states, targets, strict=True))} "
-                f"| {mean(seconds):.3f} | {aalpy} |",
+                f"| {mean(seconds):.3f} | {search} | {aalpy} |",
                 flush=True,
             )
     print()
@@ -179,7 +190,7 @@ def episodes_for_exact_edsm(dfa, reward: str, seed: int, horizon: int = 20) -> i
     rng = np.random.default_rng(seed)
     store = TraceStore(dfa.alphabet)
     accepting = dfa.accepting
-    episodes, checkpoint = 0, 8
+    episodes, checkpoint = 0, 16
     while episodes < 1 << 16:
         trace = rng.integers(0, len(dfa.alphabet), size=horizon)
         states = [dfa.initial]
@@ -190,7 +201,7 @@ def episodes_for_exact_edsm(dfa, reward: str, seed: int, horizon: int = 20) -> i
         if episodes == checkpoint:
             if edsm(store.sample(reward)) == dfa:
                 return episodes
-            checkpoint = int(checkpoint * 1.25) + 1
+            checkpoint = int(checkpoint * 1.5)
     return None
 
 
@@ -226,6 +237,10 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5, help="targets or problems per row")
     parser.add_argument("--aalpy-edsm", type=int, default=1, help="AALpy EDSM runs per column")
     parser.add_argument("--sizes", type=int, nargs="+", default=[20, 50, 100, 200])
+    parser.add_argument("--search", type=int, default=20, help="EDSM search depth")
+    parser.add_argument(
+        "--search-max-target", type=int, default=64, help="run EDSM search up to this target size"
+    )
     parser.add_argument("--parts", nargs="+", default=["active", "edsm", "bandit"])
     args = parser.parse_args()
     print(f"# nmrl learners benchmark: {platform.processor() or platform.machine()}, ", end="")

@@ -71,9 +71,7 @@ class Sample:
             raise LearningError("a sample's node arrays must be one-dimensional, of one length")
         if par[0] != -1 or (par[1:] < 0).any() or (par[1:] >= np.arange(1, par.size)).any():
             raise LearningError("node 0 must be the root and every parent must precede its child")
-        depth = np.zeros(par.size, dtype=np.int64)
-        for node in range(1, par.size):
-            depth[node] = depth[par[node]] + 1
+        depth = _depths(par)
         self._alphabet = alphabet
         self._parent, self._symbol, self._depth, self._positive, self._negative = _compact(
             par, sym, depth, pos, neg
@@ -283,6 +281,18 @@ def _node_label(pos: int, neg: int, sample: Sample, node: int) -> bool | None:
     return None
 
 
+def _depths(parent: IntArray) -> IntArray:
+    """Each node's depth, one vectorised pass per level (parents precede children)."""
+    depth = np.zeros(parent.size, dtype=np.int64)
+    if parent.size > 1:
+        while True:
+            nxt = depth[parent[1:]] + 1
+            if np.array_equal(nxt, depth[1:]):
+                break
+            depth[1:] = nxt
+    return depth
+
+
 def _compact(
     parent: IntArray, symbol: IntArray, depth: IntArray, positive: IntArray, negative: IntArray
 ) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray]:
@@ -295,9 +305,10 @@ def _compact(
     keep = (positive > 0) | (negative > 0)
     keep[0] = True
     order = np.argsort(depth, kind="stable")
-    for node in order[::-1]:  # deepest first: a kept node keeps its parent
-        if keep[node] and node:
-            keep[parent[node]] = True
+    bounds = np.searchsorted(depth[order], np.arange(int(depth.max(initial=0)) + 2))
+    for d in range(len(bounds) - 2, 0, -1):  # deepest first: a kept node keeps its parent
+        level = order[bounds[d] : bounds[d + 1]]
+        keep[parent[level[keep[level]]]] = True
     new_id = np.full(n, -1, dtype=np.int64)
     new_id[0] = 0
     kept_by_depth = order[keep[order]]
