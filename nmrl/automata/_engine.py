@@ -376,8 +376,9 @@ def _moore_rounds_small(
     count = len(set(blocks))
     for _ in range(max_rounds):
         numbering: dict[tuple[int, ...], int] = {}
+        get = blocks.__getitem__
         refined = [
-            numbering.setdefault((b, *(blocks[t] for t in row)), len(numbering))
+            numbering.setdefault((b, *map(get, row)), len(numbering))
             for b, row in zip(blocks, rows, strict=True)
         ]
         if len(numbering) == count:

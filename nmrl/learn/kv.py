@@ -66,6 +66,9 @@ class KV(ActiveLearner):
         access: list[IWord] = []
         leaf_of: list[int] = []
         target: list[list[int]] = []
+        # The transitions that point at each leaf, and those still sifting.
+        arrived: dict[int, list[tuple[int, int]]] = {}
+        sifting: list[tuple[int, int]] = []
 
         def new_state(word: IWord, parent: int, side: int) -> int:
             leaf = len(suffix)
@@ -73,6 +76,8 @@ class KV(ActiveLearner):
             child.append([-1, -1])
             state_at.append(len(access))
             child[parent][side] = leaf
+            arrived[leaf] = []
+            sifting.extend((len(access), a) for a in range(k))
             leaf_of.append(leaf)
             access.append(word)
             target.append([0] * k)
@@ -82,15 +87,9 @@ class KV(ActiveLearner):
         new_state((), 0, int(label[()]))
         counterexample: IWord | None = None
         while True:
-            while True:
-                open_ = [
-                    (q, a)
-                    for q in range(len(access))
-                    for a in range(k)
-                    if state_at[target[q][a]] < 0
-                ]
-                if not open_:
-                    break
+            while sifting:
+                open_ = sorted(sifting)
+                sifting.clear()
                 words = [(*access[q], a) for q, a in open_]
                 yield tuple(
                     w + suffix[target[q][a]]  # type: ignore[operator]
@@ -100,7 +99,13 @@ class KV(ActiveLearner):
                     node = target[q][a]
                     side = int(label[w + suffix[node]])  # type: ignore[operator]
                     nxt = child[node][side]
-                    target[q][a] = nxt if nxt >= 0 else new_state(w, node, side)
+                    if nxt < 0:
+                        nxt = new_state(w, node, side)
+                    target[q][a] = nxt
+                    if state_at[nxt] < 0:
+                        sifting.append((q, a))
+                    else:
+                        arrived[nxt].append((q, a))
             delta = np.array(
                 [[state_at[target[q][a]] for a in range(k)] for q in range(len(access))],
                 dtype=np.int64,
@@ -123,10 +128,12 @@ class KV(ActiveLearner):
             suffix[leaf] = distinguisher
             state_at[leaf] = -1
             child[leaf] = [-1, -1]
+            sifting.extend(arrived.pop(leaf))
             old_leaf = len(suffix)
             suffix.append(None)
             child.append([-1, -1])
             state_at.append(old)
+            arrived[old_leaf] = []
             leaf_of[old] = old_leaf
             old_side = int(label[access[old] + distinguisher])
             new_side = int(label[word + distinguisher])
