@@ -182,3 +182,21 @@ def test_search_solves_what_greedy_edsm_does_not():
     assert problem.accuracy(greedy) < 0.9 and problem.accuracy(searched) >= 0.99
     with pytest.raises(LearningError, match="search"):
         edsm(problem.sample, search=-1)
+
+
+@pytest.mark.parametrize("learner", LEARNERS)
+@given(
+    target=dfas(AB, max_states=6),
+    traces=st.lists(words(AB, min_size=1, max_size=10), min_size=1, max_size=20),
+)
+def test_output_agrees_with_every_stored_prefix(learner, target, traces):
+    store = TraceStore(AB, max_negatives=10)
+    for trace in traces:
+        store.add(
+            trace, ["r" if target.accepts(trace[: i + 1]) else None for i in range(len(trace))]
+        )
+    dfa = learner(store.sample("r"))
+    for trace in traces:
+        for i in range(1, len(trace) + 1):
+            label = store.label(trace[:i], "r")
+            assert label is None or dfa.accepts(trace[:i]) == label

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
+
+IntArray = npt.NDArray[np.int64]
+LogKinds = npt.NDArray[np.int8]
 
 # What the undo log records: which array an entry changed.
 _TRANS, _POS, _NEG = 0, 1, 2
@@ -13,7 +17,16 @@ EDSM, RPNI = 0, 1
 
 
 @njit(cache=True)
-def _undo(trans, pos, neg, log_kind, log_index, log_old, n_log, keep):  # type: ignore[no-untyped-def]
+def _undo(
+    trans: IntArray,
+    pos: IntArray,
+    neg: IntArray,
+    log_kind: LogKinds,
+    log_index: IntArray,
+    log_old: IntArray,
+    n_log: int,
+    keep: int,
+) -> int:
     k = trans.shape[1]
     for i in range(n_log - 1, keep - 1, -1):
         kind, index, old = log_kind[i], log_index[i], log_old[i]
@@ -27,7 +40,19 @@ def _undo(trans, pos, neg, log_kind, log_index, log_old, n_log, keep):  # type: 
 
 
 @njit(cache=True)
-def _fold(trans, pos, neg, red, blue, stack, log_kind, log_index, log_old, n_log, weighted):  # type: ignore[no-untyped-def]
+def _fold(
+    trans: IntArray,
+    pos: IntArray,
+    neg: IntArray,
+    red: int,
+    blue: int,
+    stack: IntArray,
+    log_kind: LogKinds,
+    log_index: IntArray,
+    log_old: IntArray,
+    n_log: int,
+    weighted: bool,
+) -> tuple[int, int]:
     """Fold the tree hanging at ``blue`` into the automaton from ``red``.
 
     Returns the evidence score (-1 on a conflict) and the new log length; the
@@ -76,7 +101,15 @@ def _fold(trans, pos, neg, red, blue, stack, log_kind, log_index, log_old, n_log
 
 
 @njit(cache=True)
-def blue_fringe(trans, pos, neg, order, weighted, max_red, plan):  # type: ignore[no-untyped-def]
+def blue_fringe(
+    trans: IntArray,
+    pos: IntArray,
+    neg: IntArray,
+    order: int,
+    weighted: bool,
+    max_red: int,
+    plan: LogKinds,
+) -> IntArray:
     """Red/blue state merging on a prefix tree, in place.
 
     ``trans`` (the child table), ``pos`` and ``neg`` are modified. With order
