@@ -11,6 +11,7 @@ Examples
 True
 """
 
+from nmrl import envs
 from nmrl.automata import DFA, Alphabet
 from nmrl.errors import NmrlError
 from nmrl.spec import Reward, Spec, load_spec, parse_spec
@@ -24,6 +25,7 @@ __all__ = [
     "Reward",
     "Spec",
     "__version__",
+    "envs",
     "load_spec",
     "parse_spec",
 ]

@@ -1,0 +1,228 @@
+"""Wrappers that pay non-Markovian rewards and expose the reward automata's states."""
+
+from __future__ import annotations
+
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from nmrl.automata import DFA
+from nmrl.errors import NmrlError
+from nmrl.spec import Spec, load_spec, parse_spec
+
+__all__ = ["NMRReward", "ProductObservation", "spec_from"]
+
+
+def spec_from(reward_spec: str | Spec) -> Spec:
+    """A spec from its text, a path, or a shipped name (``"bandit/reward1"``).
+
+    Text is recognised by its braces; anything else is a path or a name.
+
+    Examples
+    --------
+    >>> spec_from("bandit/reward3").alphabet.names
+    ('a1', 'a2', 'a3', 'a4')
+    >>> list(spec_from("alphabet events { a b } reward r = 1 regex { a b }").rewards)
+    ['r']
+    """
+    if isinstance(reward_spec, Spec):
+        return reward_spec
+    if "{" in reward_spec:
+        return parse_spec(reward_spec)
+    return load_spec(reward_spec)
+
+
+class _Automata:
+    """The reward DFAs run side by side on the labels."""
+
+    def __init__(self, spec: Spec) -> None:
+        self.spec = spec
+        rewards = list(spec.rewards.values())
+        self.names = tuple(r.name for r in rewards)
+        self.values = np.array([r.value for r in rewards], dtype=np.float64)
+        self.dfas: tuple[DFA, ...] = tuple(r.dfa for r in rewards)
+        self._delta = [d.delta.tolist() for d in self.dfas]
+        self._accepting = [d.accepting.tolist() for d in self.dfas]
+        self._index = spec.alphabet.index
+        self.states = [d.initial for d in self.dfas]
+
+    def reset(self) -> None:
+        self.states = [d.initial for d in self.dfas]
+
+    def read(self, label: Any) -> tuple[str, ...]:
+        """Advance on one label; the reward types whose DFA now accepts."""
+        try:
+            symbol = self._index(label)
+        except NmrlError as exc:
+            raise NmrlError(
+                f"the environment emitted a label the spec does not know: {exc}"
+            ) from None
+        fired = []
+        for i, delta in enumerate(self._delta):
+            q = delta[self.states[i]][symbol]
+            self.states[i] = q
+            if self._accepting[i][q]:
+                fired.append(self.names[i])
+        return tuple(fired)
+
+
+def _label_of(info: dict[str, Any], where: str) -> Any:
+    if "label" not in info:
+        raise NmrlError(f"the environment's info has no 'label' at {where}: it emits no labels")
+    return info["label"]
+
+
+class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
+    """Pay the rewards of a spec from its DFAs run on the environment's labels.
+
+    Each step the DFAs read ``info["label"]``; every reward whose DFA then
+    accepts is paid its value. The step's reward is the environment's own
+    reward plus those values. ``info`` gets ``env_reward`` (the environment's
+    own), ``nmr_reward`` (the sum paid), ``nmr`` (the names of the rewards
+    paid) and ``automaton_states`` (each DFA's state). If ``reset`` emits a
+    label, the DFAs read it (nothing is paid for it).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        An environment that puts its labels in ``info["label"]``.
+    reward_spec : str
+        The spec: its text, a path, or a shipped name. Kept as given, so
+        ``env.spec`` records it and ``gym.make(env.spec)`` rebuilds the wrapper.
+
+    Examples
+    --------
+    >>> from nmrl.envs import NonMarkovianBandit
+    >>> env = NMRReward(NonMarkovianBandit(), "bandit/reward3")  # a3 a3 a2
+    >>> _ = env.reset(seed=0)
+    >>> [env.step(a)[1] for a in (2, 2, 1)]
+    [0.0, 0.0, 1.0]
+    >>> env.step(0)[4]["nmr"]
+    ()
+    """
+
+    def __init__(self, env: gym.Env[Any, Any], reward_spec: str) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, reward_spec=reward_spec)
+        gym.Wrapper.__init__(self, env)
+        self.reward_spec = reward_spec
+        self.nmr_spec = spec_from(reward_spec)
+        self._automata = _Automata(self.nmr_spec)
+
+    @property
+    def automata(self) -> tuple[DFA, ...]:
+        """The reward DFAs, in the spec's order."""
+        return self._automata.dfas
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._automata.reset()
+        if "label" in info:
+            self._automata.read(info["label"])
+        info["automaton_states"] = tuple(self._automata.states)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        fired = self._automata.read(_label_of(info, "step"))
+        paid = float(sum(self._automata.values[self._automata.names.index(n)] for n in fired))
+        info["env_reward"] = float(reward)
+        info["nmr_reward"] = paid
+        info["nmr"] = fired
+        info["automaton_states"] = tuple(self._automata.states)
+        return obs, float(reward) + paid, terminated, truncated, info
+
+
+class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
+    """Append the reward DFAs' states to the observation: the oracle agents' view.
+
+    The observation becomes ``(obs, q1, …, qn)`` (a ``Tuple`` space), or with
+    ``flatten=True`` one ``Discrete`` index of the product, for a
+    ``Discrete`` or ``MultiDiscrete`` inner space: ``obs_index * Q + q`` with
+    the DFA states in mixed radix.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        An environment that emits labels in ``info["label"]``.
+    reward_spec : str, optional
+        The spec whose DFAs to track; by default that of the
+        :class:`NMRReward` wrapper below.
+    flatten : bool
+        Return one ``Discrete`` index instead of a tuple.
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> import nmrl
+    >>> bandit = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+    >>> env = ProductObservation(bandit)
+    >>> env.reset(seed=0)[0]
+    (0, 0)
+    >>> env.step(2)[0]
+    (0, 1)
+    >>> ProductObservation(env.env, flatten=True).observation_space
+    Discrete(4)
+    """
+
+    def __init__(
+        self, env: gym.Env[Any, Any], reward_spec: str | None = None, *, flatten: bool = False
+    ) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, reward_spec=reward_spec, flatten=flatten)
+        gym.Wrapper.__init__(self, env)
+        if reward_spec is None:
+            try:
+                reward_spec = env.get_wrapper_attr("reward_spec")
+            except AttributeError:
+                raise NmrlError(
+                    "ProductObservation needs a reward_spec, or an NMRReward wrapper below it"
+                ) from None
+        self.reward_spec = reward_spec
+        self._automata = _Automata(spec_from(reward_spec))
+        self.flatten = flatten
+        sizes = [d.n_states for d in self._automata.dfas]
+        inner = env.observation_space
+        if flatten:
+            if isinstance(inner, spaces.Discrete):
+                self._radix = [int(inner.n)]
+            elif isinstance(inner, spaces.MultiDiscrete):
+                self._radix = [int(n) for n in np.asarray(inner.nvec).ravel()]
+            else:
+                raise NmrlError(
+                    f"flatten=True needs a Discrete or MultiDiscrete observation space, not {inner}"
+                )
+            self._radix += sizes
+            self.observation_space = spaces.Discrete(int(np.prod(self._radix)))
+        else:
+            self.observation_space = spaces.Tuple([inner, *(spaces.Discrete(n) for n in sizes)])
+
+    @property
+    def automata(self) -> tuple[DFA, ...]:
+        """The DFAs whose states are appended."""
+        return self._automata.dfas
+
+    def _product(self, obs: Any) -> Any:
+        if not self.flatten:
+            return (obs, *self._automata.states)
+        digits = [int(v) for v in np.asarray(obs).ravel()] + list(self._automata.states)
+        index = 0
+        for digit, radix in zip(digits, self._radix, strict=True):
+            index = index * radix + digit
+        return index
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._automata.reset()
+        if "label" in info:
+            self._automata.read(info["label"])
+        return self._product(obs), info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._automata.read(_label_of(info, "step"))
+        return self._product(obs), reward, terminated, truncated, info

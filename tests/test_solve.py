@@ -1,0 +1,123 @@
+"""Exact values: value iteration and policy evaluation on product MDPs."""
+
+import functools
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+from nmrl.envs import ACTIONS, NMRReward, NonMarkovianBandit, RobotWorld
+from nmrl.errors import NmrlError
+from nmrl.solve import GreedyPolicy, optimal_value, policy_value, product, value_iteration
+from nmrl.spec import load_spec
+from nmrl.testing import spec_texts
+
+GAMMA = 0.99
+
+
+def bandit_optimum(spec, horizon=20, gamma=GAMMA):
+    """An independent dynamic program over the reward DFAs' joint state."""
+    rewards = list(spec.rewards.values())
+
+    @functools.cache
+    def value(t, states):
+        if t == horizon:
+            return 0.0
+        best = -np.inf
+        for a in range(len(spec.alphabet)):
+            nxt = tuple(int(r.dfa.delta[q, a]) for r, q in zip(rewards, states, strict=True))
+            paid = sum(r.value for r, q in zip(rewards, nxt, strict=True) if r.dfa.accepting[q])
+            best = max(best, paid + gamma * value(t + 1, nxt))
+        return best
+
+    return value(0, tuple(r.dfa.initial for r in rewards))
+
+
+@pytest.mark.parametrize("i", range(1, 5))
+def test_bandit_optimal_values(i):
+    env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec=f"bandit/reward{i}")
+    expected = {
+        1: sum(GAMMA ** (t - 1) for t in (5, 10, 15, 20)),
+        2: sum(GAMMA ** (t - 1) for t in (8, 13, 18)),
+        3: sum(GAMMA ** (t - 1) for t in range(3, 21, 3)),
+    }.get(i, bandit_optimum(load_spec(f"bandit/reward{i}")))
+    assert optimal_value(env) == pytest.approx(expected, abs=1e-9)
+
+
+@settings(max_examples=40)
+@given(text=spec_texts(load_spec("bandit/reward1").alphabet, max_rewards=2, max_leaves=5))
+def test_value_iteration_agrees_with_an_independent_program(text):
+    env = NMRReward(NonMarkovianBandit(horizon=8), text)
+    assert optimal_value(env) == pytest.approx(bandit_optimum(env.nmr_spec, horizon=8), abs=1e-9)
+
+
+def test_greedy_oracle_policy_is_optimal_on_the_bandit():
+    env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward4")
+    spec = env.get_wrapper_attr("nmr_spec")
+    dfas = [r.dfa for r in spec.rewards.values()]
+    mdp = product(env.unwrapped.tabular_model(), dfas, [r.value for r in spec.rewards.values()])
+    _, q = value_iteration(mdp, GAMMA)
+    greedy = GreedyPolicy(q.argmax(axis=1), automata=tuple(dfas))
+    assert policy_value(env, greedy) == pytest.approx(optimal_value(env), abs=1e-9)
+    always_a3 = GreedyPolicy(np.full(1, 2))  # vanilla: one state
+    assert policy_value(env, always_a3) == 0.0
+
+
+def test_policy_value_matches_monte_carlo_on_robot_world():
+    env = NMRReward(RobotWorld(layout_seed=4), "robot_world/reward4")
+    env.reset(seed=0)
+    rng = np.random.default_rng(7)
+    # A fixed policy on the robot's state alone: clean, pick and put where they
+    # work, otherwise a random move (slips make the episodes differ).
+    world = env.unwrapped
+    actions = rng.choice(4, size=900, p=[0.2, 0.3, 0.2, 0.3])
+    for s in range(900):
+        x, y, stains, fruits = world._decode(s)
+        for action in ("clean", "pick", "put"):
+            if world._legal((x, y, stains, fruits), action):
+                actions[s] = ACTIONS.index(action)
+    policy = GreedyPolicy(actions)
+    gamma = 0.95
+    exact = policy_value(env, policy, gamma=gamma)
+    returns = []
+    for episode in range(3000):
+        obs, _ = env.reset(seed=episode)
+        total, discount, done = 0.0, 1.0, False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(
+                int(actions[env.unwrapped.encode(obs)])
+            )
+            total += discount * reward
+            discount *= gamma
+            done = terminated or truncated
+        returns.append(total)
+    se = np.std(returns) / np.sqrt(len(returns))
+    assert se > 0.05  # the episodes really differ
+    assert abs(np.mean(returns) - exact) < 4 * se
+    assert exact <= optimal_value(env, gamma=gamma) + 1e-9
+
+
+def test_all_eight_optimal_values_are_finite_and_ordered():
+    for i in range(1, 5):
+        env = NMRReward(RobotWorld(layout_seed=0), f"robot_world/reward{i}")
+        env.reset(seed=0)
+        value = optimal_value(env)
+        assert np.isfinite(value)
+        if i == 4:
+            one = optimal_value(NMRReward(RobotWorld(layout_seed=0), "robot_world/reward1"))
+            assert value >= one - 1e-9  # reward 4 pays reward 1 and more
+
+
+def test_errors():
+    env = RobotWorld(layout_seed=0)
+    with pytest.raises(NmrlError, match="NMRReward"):
+        optimal_value(env)
+    bandit = NMRReward(NonMarkovianBandit(), "bandit/reward1")
+    with pytest.raises(NmrlError, match="entries"):
+        policy_value(bandit, GreedyPolicy(np.zeros(3, dtype=np.int64)))
+    model = NonMarkovianBandit().tabular_model()
+    with pytest.raises(NmrlError, match="over"):
+        product(model, [load_spec("robot_world/reward1").rewards["pick_after_cleaning"].dfa])
+    with pytest.raises(NmrlError, match="gamma"):
+        value_iteration(product(model, []), 1.5)
