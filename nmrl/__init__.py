@@ -11,7 +11,7 @@ Examples
 True
 """
 
-from nmrl import envs
+from nmrl import agents, envs, solve
 from nmrl.automata import DFA, Alphabet
 from nmrl.errors import NmrlError
 from nmrl.spec import Reward, Spec, load_spec, parse_spec
@@ -25,7 +25,9 @@ __all__ = [
     "Reward",
     "Spec",
     "__version__",
+    "agents",
     "envs",
     "load_spec",
     "parse_spec",
+    "solve",
 ]

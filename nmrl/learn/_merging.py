@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
+
+from nmrl._jit import jit
 
 IntArray = npt.NDArray[np.int64]
 LogKinds = npt.NDArray[np.int8]
@@ -16,7 +17,7 @@ _TRANS, _POS, _NEG = 0, 1, 2
 EDSM, RPNI = 0, 1
 
 
-@njit(cache=True)
+@jit
 def _undo(
     trans: IntArray,
     pos: IntArray,
@@ -39,7 +40,7 @@ def _undo(
     return keep
 
 
-@njit(cache=True)
+@jit
 def _fold(
     trans: IntArray,
     pos: IntArray,
@@ -100,7 +101,7 @@ def _fold(
     return score, n_log
 
 
-@njit(cache=True)
+@jit
 def blue_fringe(
     trans: IntArray,
     pos: IntArray,

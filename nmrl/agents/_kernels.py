@@ -1,0 +1,406 @@
+"""Compiled pieces of the tabular agents, shared by their Python and fast paths.
+
+The agents' decisions and updates are these functions in both paths, so the
+two agree step for step: the Python path calls them once per step around a
+real ``env.step``; the fast path runs whole stretches of steps in one call,
+sampling the environment from its tabular model with the environment's own
+random generator, in the same way the environment's ``step`` does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from nmrl._jit import jit
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+
+@jit
+def epsilon_at(step: int, start: float, end: float, decay: float) -> float:
+    """The exploration rate after ``step`` steps: linear from start to end."""
+    return max(end, start - decay * step)
+
+
+@jit
+def greedy(values: FloatArray) -> int:
+    """The first action of highest value."""
+    best = 0
+    for a in range(1, values.shape[0]):
+        if values[a] > values[best]:
+            best = a
+    return best
+
+
+@jit
+def choose(q: FloatArray, x: int, epsilon: float, rng: np.random.Generator) -> int:
+    """ε-greedy: with probability ε a uniformly random action, else the greedy one."""
+    if rng.random() < epsilon:
+        return int(rng.random() * q.shape[1])
+    return greedy(q[x])
+
+
+@jit
+def q_update(
+    q: FloatArray,
+    x: int,
+    a: int,
+    reward: float,
+    x2: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+) -> None:
+    """One Q-learning update; no bootstrap from a terminal state."""
+    target = reward
+    if not terminated:
+        target += gamma * q[x2].max()
+    q[x, a] += alpha * (target - q[x, a])
+
+
+@jit
+def sample_outcome(probabilities: FloatArray, u_source: np.random.Generator) -> int:
+    """The outcome index a built-in environment's step picks.
+
+    A step with one possible outcome draws nothing; otherwise one uniform u
+    is drawn and the first outcome whose cumulative probability exceeds u is
+    taken, which is how the built-in environments sample their steps.
+    """
+    n_possible = 0
+    first = -1
+    for j in range(probabilities.shape[0]):
+        if probabilities[j] > 0.0:
+            n_possible += 1
+            if first < 0:
+                first = j
+    if n_possible <= 1:
+        return first
+    u = u_source.random()
+    total = 0.0
+    for j in range(probabilities.shape[0]):
+        total += probabilities[j]
+        if u < total:
+            return j
+    return int(probabilities.shape[0] - 1)
+
+
+@jit
+def joint_index(states: IntArray, sizes: IntArray) -> int:
+    """The joint state of several DFAs in mixed radix (first most significant)."""
+    index = 0
+    for i in range(states.shape[0]):
+        index = index * sizes[i] + states[i]
+    return index
+
+
+@jit
+def step_automata(
+    states: IntArray,
+    label: int,
+    delta: IntArray,
+    accepting: npt.NDArray[np.bool_],
+    values: FloatArray,
+) -> float:
+    """Advance every reward DFA on a label (in place); the reward they pay."""
+    paid = 0.0
+    for i in range(states.shape[0]):
+        states[i] = delta[i, states[i], label]
+        if accepting[i, states[i]]:
+            paid += values[i]
+    return paid
+
+
+@jit
+def qlearning_run(
+    q: FloatArray,
+    n_steps: int,
+    step0: int,
+    episode: IntArray,
+    automaton: IntArray,
+    automaton_initial: IntArray,
+    successors: IntArray,
+    probabilities: FloatArray,
+    rewards: FloatArray,
+    labels: IntArray,
+    terminal: npt.NDArray[np.bool_],
+    initial: int,
+    horizon: int,
+    delta: IntArray,
+    accepting: npt.NDArray[np.bool_],
+    values: FloatArray,
+    sizes: IntArray,
+    observe_automata: bool,
+    alpha: float,
+    gamma: float,
+    bootstrap_truncated: bool,
+    eps_start: float,
+    eps_end: float,
+    eps_decay: float,
+    env_rng: np.random.Generator,
+    agent_rng: np.random.Generator,
+) -> int:
+    """Q-learning on a tabular model with reward DFAs, for ``n_steps`` steps.
+
+    ``episode`` holds ``[state, steps taken]`` and ``automaton`` the DFAs'
+    states (``automaton_initial`` at each reset); both are updated in place
+    so that a later call continues. The
+    agent sees ``state * Q + joint DFA state`` if ``observe_automata`` (the
+    oracle), else the state alone. Returns the number of episodes finished.
+    """
+    n_q = 1
+    for i in range(sizes.shape[0]):
+        n_q *= sizes[i]
+    finished = 0
+    s, t = episode[0], episode[1]
+    for k in range(n_steps):
+        x = s * n_q + joint_index(automaton, sizes) if observe_automata else s
+        a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
+        j = sample_outcome(probabilities[s, a], env_rng)
+        s2 = successors[s, a, j]
+        reward = rewards[s, a, j] + step_automata(
+            automaton, labels[s, a, j], delta, accepting, values
+        )
+        t += 1
+        terminated = terminal[s2]
+        truncated = (not terminated) and horizon > 0 and t >= horizon
+        x2 = s2 * n_q + joint_index(automaton, sizes) if observe_automata else s2
+        q_update(
+            q, x, a, reward, x2, terminated or (truncated and not bootstrap_truncated), alpha, gamma
+        )
+        if terminated or truncated:
+            finished += 1
+            s, t = initial, 0
+            automaton[:] = automaton_initial
+        else:
+            s = s2
+    episode[0], episode[1] = s, t
+    return finished
+
+
+@jit
+def rmax_record(
+    successors: IntArray,
+    counts: IntArray,
+    visits: IntArray,
+    reward_sums: FloatArray,
+    ends: npt.NDArray[np.bool_],
+    visited: IntArray,
+    schedule: IntArray,
+    x: int,
+    a: int,
+    reward: float,
+    x2: int,
+    terminated: bool,
+) -> int:
+    """Count one transition of the pair (x, a) into x2.
+
+    A state acted in for the first time is appended to ``visited``
+    (``schedule[3]`` counts them). Returns -1 if the pair has no room for
+    another distinct successor (the caller grows the arrays), otherwise the
+    pair's new visit count.
+    """
+    m = successors.shape[2]
+    for j in range(m):
+        if successors[x, a, j] == x2:
+            counts[x, a, j] += 1
+            break
+        if successors[x, a, j] < 0:
+            successors[x, a, j] = x2
+            counts[x, a, j] = 1
+            break
+    else:
+        return -1
+    if visits[x].sum() == 0:
+        visited[schedule[3]] = x
+        schedule[3] += 1
+    visits[x, a] += 1
+    reward_sums[x, a] += reward
+    if terminated:
+        ends[x2] = True
+    return int(visits[x, a])
+
+
+@jit
+def rmax_plan(
+    q: FloatArray,
+    successors: IntArray,
+    counts: IntArray,
+    visits: IntArray,
+    reward_sums: FloatArray,
+    ends: npt.NDArray[np.bool_],
+    visited: IntArray,
+    n_visited: int,
+    known: int,
+    v_max: float,
+    gamma: float,
+    horizon: int,
+    max_sweeps: int,
+    tolerance: float,
+) -> int:
+    """Plan on the known model; ``q`` is overwritten with the action values.
+
+    With a horizon H (episodic tasks), H sweeps of finite-horizon dynamic
+    programming from zero: the values of the best H-step policy. Without
+    one, value iteration warm-started from ``q`` until the largest change is
+    at most ``tolerance`` (or ``max_sweeps``). Only the states the agent has
+    acted in (``visited``) are swept; the others keep their optimistic
+    values. Unknown pairs (fewer than ``known`` visits) are worth ``v_max``;
+    states reached by a terminating step are worth 0. Returns the sweeps done.
+    """
+    n_actions, m = successors.shape[1], successors.shape[2]
+    values = np.empty(successors.shape[0])
+    for x in range(successors.shape[0]):
+        values[x] = 0.0 if ends[x] else (q[x].max() if horizon <= 0 else v_max)
+    if horizon > 0:
+        for i in range(n_visited):
+            values[visited[i]] = 0.0
+    sweeps = horizon if horizon > 0 else max_sweeps
+    new_values = values.copy()
+    for sweep in range(sweeps):
+        change = 0.0
+        for i in range(n_visited):
+            x = visited[i]
+            best = -np.inf
+            for a in range(n_actions):
+                v = visits[x, a]
+                if v < known:
+                    new = v_max
+                else:
+                    total = 0.0
+                    for j in range(m):
+                        s = successors[x, a, j]
+                        if s < 0:
+                            break
+                        total += counts[x, a, j] * values[s]
+                    new = (reward_sums[x, a] + gamma * total) / v
+                diff = abs(new - q[x, a])
+                if diff > change:
+                    change = diff
+                q[x, a] = new
+                if new > best:
+                    best = new
+            new_values[x] = 0.0 if ends[x] else best
+        values[:] = new_values
+        if horizon <= 0 and change <= tolerance:
+            return sweep + 1
+    return sweeps
+
+
+@jit
+def rmax_run(
+    q: FloatArray,
+    n_steps: int,
+    step0: int,
+    episode: IntArray,
+    schedule: IntArray,
+    automaton: IntArray,
+    automaton_initial: IntArray,
+    successors: IntArray,
+    probabilities: FloatArray,
+    rewards: FloatArray,
+    labels: IntArray,
+    terminal: npt.NDArray[np.bool_],
+    initial: int,
+    horizon: int,
+    delta: IntArray,
+    accepting: npt.NDArray[np.bool_],
+    values: FloatArray,
+    sizes: IntArray,
+    observe_automata: bool,
+    model_successors: IntArray,
+    model_counts: IntArray,
+    model_visits: IntArray,
+    model_rewards: FloatArray,
+    model_ends: npt.NDArray[np.bool_],
+    visited: IntArray,
+    known: int,
+    v_max: float,
+    gamma: float,
+    planning_horizon: int,
+    max_sweeps: int,
+    tolerance: float,
+    replan_interval: int,
+    eps_start: float,
+    eps_end: float,
+    eps_decay: float,
+    env_rng: np.random.Generator,
+    agent_rng: np.random.Generator,
+) -> int:
+    """R-max on a tabular model with reward DFAs, for ``n_steps`` steps.
+
+    ``schedule`` holds ``[pairs newly known since the last plan, steps since
+    the last plan, plans made, states visited]``. Returns the episodes finished, or -1 if a
+    pair needs more successor slots (cannot happen with the model's own
+    branching).
+    """
+    n_q = 1
+    for i in range(sizes.shape[0]):
+        n_q *= sizes[i]
+    finished = 0
+    s, t = episode[0], episode[1]
+    for k in range(n_steps):
+        x = s * n_q + joint_index(automaton, sizes) if observe_automata else s
+        a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
+        j = sample_outcome(probabilities[s, a], env_rng)
+        s2 = successors[s, a, j]
+        reward = rewards[s, a, j] + step_automata(
+            automaton, labels[s, a, j], delta, accepting, values
+        )
+        t += 1
+        terminated = terminal[s2]
+        truncated = (not terminated) and horizon > 0 and t >= horizon
+        x2 = s2 * n_q + joint_index(automaton, sizes) if observe_automata else s2
+        count = rmax_record(
+            model_successors, model_counts, model_visits, model_rewards, model_ends,
+            visited, schedule, x, a, reward, x2, terminated,
+        )  # fmt: skip
+        if count < 0:
+            return -1
+        rmax_after_step(
+            q, count, schedule, model_successors, model_counts, model_visits, model_rewards,
+            model_ends, visited, known, v_max, gamma, planning_horizon, max_sweeps, tolerance,
+            replan_interval,
+        )  # fmt: skip
+        if terminated or truncated:
+            finished += 1
+            s, t = initial, 0
+            automaton[:] = automaton_initial
+        else:
+            s = s2
+    episode[0], episode[1] = s, t
+    return finished
+
+
+@jit
+def rmax_after_step(
+    q: FloatArray,
+    count: int,
+    schedule: IntArray,
+    successors: IntArray,
+    counts: IntArray,
+    visits: IntArray,
+    reward_sums: FloatArray,
+    ends: npt.NDArray[np.bool_],
+    visited: IntArray,
+    known: int,
+    v_max: float,
+    gamma: float,
+    planning_horizon: int,
+    max_sweeps: int,
+    tolerance: float,
+    replan_interval: int,
+) -> None:
+    """Batched replanning: after ``replan_interval`` steps, if some pair became known."""
+    if count == known:
+        schedule[0] += 1
+    schedule[1] += 1
+    if schedule[0] > 0 and schedule[1] >= replan_interval:
+        rmax_plan(
+            q, successors, counts, visits, reward_sums, ends, visited, schedule[3], known,
+            v_max, gamma, planning_horizon, max_sweeps, tolerance,
+        )  # fmt: skip
+        schedule[0] = 0
+        schedule[1] = 0
+        schedule[2] += 1
