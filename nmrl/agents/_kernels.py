@@ -61,55 +61,23 @@ def q_update(
 
 
 @jit
-def sample_outcome(probabilities: FloatArray, u_source: np.random.Generator) -> int:
+def sample_outcome(cumulative: FloatArray, single: int, u_source: np.random.Generator) -> int:
     """The outcome index a built-in environment's step picks.
 
-    A step with one possible outcome draws nothing; otherwise one uniform u
-    is drawn and the first outcome whose cumulative probability exceeds u is
-    taken, which is how the built-in environments sample their steps.
+    ``single`` is the only possible outcome, or -1 when there are several:
+    then one uniform u is drawn and the first outcome whose cumulative
+    probability exceeds u is taken, which is how the built-in environments
+    sample their steps (one ``random()`` per step with several outcomes,
+    none otherwise).
     """
-    n_possible = 0
-    first = -1
-    for j in range(probabilities.shape[0]):
-        if probabilities[j] > 0.0:
-            n_possible += 1
-            if first < 0:
-                first = j
-    if n_possible <= 1:
-        return first
+    if single >= 0:
+        return single
     u = u_source.random()
-    total = 0.0
-    for j in range(probabilities.shape[0]):
-        total += probabilities[j]
-        if u < total:
-            return j
-    return int(probabilities.shape[0] - 1)
-
-
-@jit
-def joint_index(states: IntArray, sizes: IntArray) -> int:
-    """The joint state of several DFAs in mixed radix (first most significant)."""
-    index = 0
-    for i in range(states.shape[0]):
-        index = index * sizes[i] + states[i]
-    return index
-
-
-@jit
-def step_automata(
-    states: IntArray,
-    label: int,
-    delta: IntArray,
-    accepting: npt.NDArray[np.bool_],
-    values: FloatArray,
-) -> float:
-    """Advance every reward DFA on a label (in place); the reward they pay."""
-    paid = 0.0
-    for i in range(states.shape[0]):
-        states[i] = delta[i, states[i], label]
-        if accepting[i, states[i]]:
-            paid += values[i]
-    return paid
+    last = cumulative.shape[0] - 1
+    j = 0
+    while j < last and u >= cumulative[j]:
+        j += 1
+    return j
 
 
 @jit
@@ -118,19 +86,17 @@ def qlearning_run(
     n_steps: int,
     step0: int,
     episode: IntArray,
-    automaton: IntArray,
-    automaton_initial: IntArray,
     successors: IntArray,
-    probabilities: FloatArray,
+    cumulative: FloatArray,
+    single: IntArray,
     rewards: FloatArray,
     labels: IntArray,
     terminal: npt.NDArray[np.bool_],
     initial: int,
     horizon: int,
-    delta: IntArray,
-    accepting: npt.NDArray[np.bool_],
-    values: FloatArray,
-    sizes: IntArray,
+    joint_delta: IntArray,
+    joint_paid: FloatArray,
+    joint_initial: int,
     observe_automata: bool,
     alpha: float,
     gamma: float,
@@ -143,39 +109,36 @@ def qlearning_run(
 ) -> int:
     """Q-learning on a tabular model with reward DFAs, for ``n_steps`` steps.
 
-    ``episode`` holds ``[state, steps taken]`` and ``automaton`` the DFAs'
-    states (``automaton_initial`` at each reset); both are updated in place
-    so that a later call continues. The
-    agent sees ``state * Q + joint DFA state`` if ``observe_automata`` (the
-    oracle), else the state alone. Returns the number of episodes finished.
+    The reward DFAs run as one joint automaton (``joint_delta``, which pays
+    ``joint_paid`` on entering a state). ``episode`` holds ``[state, steps
+    taken, joint DFA state]``, updated in place so that a later call
+    continues. The agent sees ``state * n_q + DFA state`` if
+    ``observe_automata`` (the oracle), else the state alone. Returns the
+    number of episodes finished.
     """
-    n_q = 1
-    for i in range(sizes.shape[0]):
-        n_q *= sizes[i]
+    n_q = joint_delta.shape[0]
     finished = 0
-    s, t = episode[0], episode[1]
+    s, t, d = episode[0], episode[1], episode[2]
+    x = s * n_q + d if observe_automata else s
     for k in range(n_steps):
-        x = s * n_q + joint_index(automaton, sizes) if observe_automata else s
         a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
-        j = sample_outcome(probabilities[s, a], env_rng)
+        j = sample_outcome(cumulative[s, a], single[s, a], env_rng)
         s2 = successors[s, a, j]
-        reward = rewards[s, a, j] + step_automata(
-            automaton, labels[s, a, j], delta, accepting, values
-        )
+        d2 = joint_delta[d, labels[s, a, j]]
+        reward = rewards[s, a, j] + joint_paid[d2]
         t += 1
         terminated = terminal[s2]
         truncated = (not terminated) and horizon > 0 and t >= horizon
-        x2 = s2 * n_q + joint_index(automaton, sizes) if observe_automata else s2
-        q_update(
-            q, x, a, reward, x2, terminated or (truncated and not bootstrap_truncated), alpha, gamma
-        )
+        x2 = s2 * n_q + d2 if observe_automata else s2
+        stop = terminated or (truncated and not bootstrap_truncated)
+        q_update(q, x, a, reward, x2, stop, alpha, gamma)
         if terminated or truncated:
             finished += 1
-            s, t = initial, 0
-            automaton[:] = automaton_initial
+            s, t, d = initial, 0, joint_initial
+            x = s * n_q + d if observe_automata else s
         else:
-            s = s2
-    episode[0], episode[1] = s, t
+            s, d, x = s2, d2, x2
+    episode[0], episode[1], episode[2] = s, t, d
     return finished
 
 
@@ -295,19 +258,17 @@ def rmax_run(
     step0: int,
     episode: IntArray,
     schedule: IntArray,
-    automaton: IntArray,
-    automaton_initial: IntArray,
     successors: IntArray,
-    probabilities: FloatArray,
+    cumulative: FloatArray,
+    single: IntArray,
     rewards: FloatArray,
     labels: IntArray,
     terminal: npt.NDArray[np.bool_],
     initial: int,
     horizon: int,
-    delta: IntArray,
-    accepting: npt.NDArray[np.bool_],
-    values: FloatArray,
-    sizes: IntArray,
+    joint_delta: IntArray,
+    joint_paid: FloatArray,
+    joint_initial: int,
     observe_automata: bool,
     model_successors: IntArray,
     model_counts: IntArray,
@@ -330,28 +291,25 @@ def rmax_run(
 ) -> int:
     """R-max on a tabular model with reward DFAs, for ``n_steps`` steps.
 
-    ``schedule`` holds ``[pairs newly known since the last plan, steps since
-    the last plan, plans made, states visited]``. Returns the episodes finished, or -1 if a
-    pair needs more successor slots (cannot happen with the model's own
-    branching).
+    As :func:`qlearning_run`; ``schedule`` holds ``[pairs newly known since
+    the last plan, steps since the last plan, plans made, states visited]``.
+    Returns the episodes finished, or -1 if a pair needs more successor slots
+    (cannot happen with the model's own branching).
     """
-    n_q = 1
-    for i in range(sizes.shape[0]):
-        n_q *= sizes[i]
+    n_q = joint_delta.shape[0]
     finished = 0
-    s, t = episode[0], episode[1]
+    s, t, d = episode[0], episode[1], episode[2]
+    x = s * n_q + d if observe_automata else s
     for k in range(n_steps):
-        x = s * n_q + joint_index(automaton, sizes) if observe_automata else s
         a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
-        j = sample_outcome(probabilities[s, a], env_rng)
+        j = sample_outcome(cumulative[s, a], single[s, a], env_rng)
         s2 = successors[s, a, j]
-        reward = rewards[s, a, j] + step_automata(
-            automaton, labels[s, a, j], delta, accepting, values
-        )
+        d2 = joint_delta[d, labels[s, a, j]]
+        reward = rewards[s, a, j] + joint_paid[d2]
         t += 1
         terminated = terminal[s2]
         truncated = (not terminated) and horizon > 0 and t >= horizon
-        x2 = s2 * n_q + joint_index(automaton, sizes) if observe_automata else s2
+        x2 = s2 * n_q + d2 if observe_automata else s2
         count = rmax_record(
             model_successors, model_counts, model_visits, model_rewards, model_ends,
             visited, schedule, x, a, reward, x2, terminated,
@@ -365,11 +323,11 @@ def rmax_run(
         )  # fmt: skip
         if terminated or truncated:
             finished += 1
-            s, t = initial, 0
-            automaton[:] = automaton_initial
+            s, t, d = initial, 0, joint_initial
+            x = s * n_q + d if observe_automata else s
         else:
-            s = s2
-    episode[0], episode[1] = s, t
+            s, d, x = s2, d2, x2
+    episode[0], episode[1], episode[2] = s, t, d
     return finished
 
 

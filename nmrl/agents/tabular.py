@@ -61,17 +61,32 @@ def _digits(observation: Any) -> list[int]:
 
 @dataclass
 class _Fast:
-    """What the compiled path needs: the model and the reward DFAs, packed."""
+    """What the compiled path needs: the model and the reward DFAs as one joint automaton."""
 
     model: TabularModel
     dfas: tuple[DFA, ...]
     observe_automata: bool
-    delta: npt.NDArray[np.int64]
-    accepting: npt.NDArray[np.bool_]
-    values: npt.NDArray[np.float64]
-    sizes: npt.NDArray[np.int64]
-    automaton_initial: npt.NDArray[np.int64]
+    cumulative: npt.NDArray[np.float64]
+    single: npt.NDArray[np.int64]
+    joint_delta: npt.NDArray[np.int64]
+    joint_paid: npt.NDArray[np.float64]
+    joint_initial: int
     initial: int
+
+
+def _joint(
+    dfas: tuple[DFA, ...], values: list[float], n_symbols: int
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], int]:
+    """The DFAs run side by side: joint state in mixed radix, first DFA most significant."""
+    delta = np.zeros((1, n_symbols), dtype=np.int64)
+    paid = np.zeros(1)
+    initial = 0
+    for dfa, value in zip(dfas, values, strict=True):
+        n = dfa.n_states
+        delta = (delta[:, None, :] * n + dfa.delta[None, :, :]).reshape(-1, n_symbols)
+        paid = (paid[:, None] + value * dfa.accepting[None, :]).reshape(-1)
+        initial = initial * n + dfa.initial
+    return delta, paid, initial
 
 
 def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
@@ -101,23 +116,19 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
     if initial.size != 1:
         return None
     dfas: tuple[DFA, ...] = nmr.automata if nmr is not None else ()
-    spec_values = [r.value for r in nmr.nmr_spec.rewards.values()] if nmr is not None else []
-    n_states = max([d.n_states for d in dfas], default=1)
-    k = len(model.alphabet)
-    delta = np.zeros((len(dfas), n_states, k), dtype=np.int64)
-    accepting = np.zeros((len(dfas), n_states), dtype=bool)
-    for i, dfa in enumerate(dfas):
-        delta[i, : dfa.n_states] = dfa.delta
-        accepting[i, : dfa.n_states] = dfa.accepting
+    values = [r.value for r in nmr.nmr_spec.rewards.values()] if nmr is not None else []
+    joint_delta, joint_paid, joint_initial = _joint(dfas, values, len(model.alphabet))
+    possible = model.probabilities > 0
+    single = np.where(possible.sum(axis=2) == 1, possible.argmax(axis=2), -1)
     return _Fast(
         model=model,
         dfas=dfas,
         observe_automata=product is not None,
-        delta=delta,
-        accepting=accepting,
-        values=np.array(spec_values, dtype=np.float64),
-        sizes=np.array([d.n_states for d in dfas], dtype=np.int64),
-        automaton_initial=np.array([d.initial for d in dfas], dtype=np.int64),
+        cumulative=np.cumsum(model.probabilities, axis=2),
+        single=single.astype(np.int64),
+        joint_delta=joint_delta,
+        joint_paid=joint_paid,
+        joint_initial=joint_initial,
         initial=int(initial[0]),
     )
 
@@ -168,11 +179,9 @@ class TabularAgent:
         self.fast = _fast_structure(env) if compiled is not False else None
         if compiled and self.fast is None:
             raise NmrlError("compiled=True needs a built-in environment with its reward spec")
-        self._episode = np.zeros(2, dtype=np.int64)
-        self._automaton = np.zeros(0, dtype=np.int64)
+        self._episode = np.zeros(3, dtype=np.int64)
         if self.fast is not None:
-            self._episode[:] = (self.fast.initial, 0)
-            self._automaton = self.fast.automaton_initial.copy()
+            self._episode[:] = (self.fast.initial, 0, self.fast.joint_initial)
 
     @property
     def compiled(self) -> bool:
@@ -232,16 +241,16 @@ class TabularAgent:
         m = f.model
         return (
             m.successors,
-            m.probabilities,
+            f.cumulative,
+            f.single,
             m.rewards,
             m.labels,
             m.terminal,
             f.initial,
             m.horizon or 0,
-            f.delta,
-            f.accepting,
-            f.values,
-            f.sizes,
+            f.joint_delta,
+            f.joint_paid,
+            f.joint_initial,
             f.observe_automata,
         )
 
@@ -336,8 +345,6 @@ class QLearning(TabularAgent):
             total_steps,
             self.steps,
             self._episode,
-            self._automaton,
-            self.fast.automaton_initial,
             *self._model_args(),
             self.alpha,
             self.gamma,
@@ -493,8 +500,6 @@ class RMax(TabularAgent):
             self.steps,
             self._episode,
             self._schedule,
-            self._automaton,
-            self.fast.automaton_initial,
             *self._model_args(),
             self.successors,
             self.counts,
