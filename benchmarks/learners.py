@@ -237,7 +237,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5, help="targets or problems per row")
     parser.add_argument("--aalpy-edsm", type=int, default=1, help="AALpy EDSM runs per column")
     parser.add_argument("--sizes", type=int, nargs="+", default=[20, 50, 100, 200])
-    parser.add_argument("--search", type=int, default=20, help="EDSM search depth")
+    parser.add_argument("--search", type=int, default=8, help="EDSM search depth")
     parser.add_argument(
         "--search-max-target", type=int, default=64, help="run EDSM search up to this target size"
     )

@@ -48,8 +48,11 @@ class _Automata:
         self._index = spec.alphabet.index
         self.states = [d.initial for d in self.dfas]
 
-    def reset(self) -> None:
+    def start(self, info: dict[str, Any]) -> None:
+        """Back to the initial states; read the reset's label if the environment emits one."""
         self.states = [d.initial for d in self.dfas]
+        if "label" in info:
+            self.read(info["label"])
 
     def read(self, label: Any) -> tuple[str, ...]:
         """Advance on one label; the reward types whose DFA now accepts."""
@@ -119,9 +122,7 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
-        self._automata.reset()
-        if "label" in info:
-            self._automata.read(info["label"])
+        self._automata.start(info)
         info["automaton_states"] = tuple(self._automata.states)
         return obs, info
 
@@ -217,9 +218,7 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
-        self._automata.reset()
-        if "label" in info:
-            self._automata.read(info["label"])
+        self._automata.start(info)
         return self._product(obs), info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
