@@ -14,7 +14,8 @@ benchmarks/RESULTS.md). Three parts:
    counterexample. Membership queries are counted two ways: *words* (distinct
    words asked, the textbook count; counterexamples not included) and *resets* (queries
    asked when each answer also labels the word's prefixes, which is how AALpy's
-   cache counts). Seconds exclude the equivalence oracle, for both tools.
+   cache counts). Seconds exclude the equivalence oracle, for both tools, and
+   are the best of 3 runs per target, averaged over the targets.
 2. EDSM on Abbadingo-style problems (64- and 128-state targets, several
    training-set sizes, ``--seeds`` problems each): problems solved (test
    accuracy >= 99 %), learned states, seconds; also EDSM with its search
@@ -61,13 +62,15 @@ class TimedTeacher(DFATeacher):
             self.equivalence_seconds += time.perf_counter() - start
 
 
-def run_nmrl_active(learner_class, target):  # type: ignore[no-untyped-def]
-    teacher = TimedTeacher(target)
-    learner = learner_class(target.alphabet)
-    start = time.perf_counter()
-    dfa = learn(learner, teacher)
-    seconds = time.perf_counter() - start - teacher.equivalence_seconds
-    assert dfa == target.minimize()
+def run_nmrl_active(learner_class, target, repeat: int = 3):  # type: ignore[no-untyped-def]
+    best = float("inf")
+    for _ in range(repeat):
+        teacher = TimedTeacher(target)
+        learner = learner_class(target.alphabet)
+        start = time.perf_counter()
+        dfa = learn(learner, teacher)
+        best = min(best, time.perf_counter() - start - teacher.equivalence_seconds)
+        assert dfa == target.minimize()
     store = TraceStore(target.alphabet)
     resets = learner_class(target.alphabet, store=store, reward="target")
     assert learn(resets, DFATeacher(target, store=store)) == dfa
@@ -75,7 +78,7 @@ def run_nmrl_active(learner_class, target):  # type: ignore[no-untyped-def]
         "words": learner.stats.membership_queries,
         "resets": resets.stats.membership_queries,
         "equivalence_queries": learner.stats.equivalence_queries,
-        "seconds": seconds,
+        "seconds": best,
     }
 
 
@@ -114,7 +117,12 @@ def active_part(args: argparse.Namespace) -> None:
                 if args.aalpy_python:
                     algorithm = "lstar" if cls is LStar else "kv"
                     for t in targets:
-                        job = {"kind": "active", "algorithm": algorithm, "dfa": t.to_json()}
+                        job = {
+                            "kind": "active",
+                            "algorithm": algorithm,
+                            "dfa": t.to_json(),
+                            "repeat": 3,
+                        }
                         theirs.append(run_aalpy(args.aalpy_python, job))
                         assert theirs[-1]["states"] == t.n_states
                 states = mean([t.n_states for t in targets])

@@ -2,7 +2,7 @@
 
 Reads one job as JSON on standard input and prints one JSON result:
 
-- ``{"kind": "active", "algorithm": "lstar" | "kv", "dfa": {...}}``: L* (Rivest-Schapire
+- ``{"kind": "active", "algorithm": "lstar" | "kv", "dfa": {...}, "repeat": n}``: L* (Rivest-Schapire
   counterexample processing, AALpy's defaults otherwise) or KV against a teacher
   that answers equivalence queries with a shortest counterexample (first in
   alphabet order, as nmrl's teacher). Prints AALpy's query counts (one per
@@ -67,22 +67,25 @@ class ShortestCounterexample(Oracle):
 
 
 def active(job):
-    target, symbols = to_aalpy(job["dfa"])
-    sul = AutomatonSUL(target)
-    oracle = ShortestCounterexample(symbols, sul, target)
     run = run_Lstar if job["algorithm"] == "lstar" else run_KV
     options = {"cex_processing": "rs", "return_data": True, "print_level": 0}
-    start = time.perf_counter()
-    model, data = run(symbols, sul, oracle, "dfa", **options)
-    total = time.perf_counter() - start
-    return {
-        "states": model.size,
-        "membership_queries": data["queries_learning"],
-        "steps": data["steps_learning"],
-        "equivalence_queries": data["learning_rounds"],
-        "seconds": total - oracle.seconds,
-        "seconds_total": total,
-    }
+    best = None
+    for _ in range(job.get("repeat", 1)):
+        target, symbols = to_aalpy(job["dfa"])
+        sul = AutomatonSUL(target)
+        oracle = ShortestCounterexample(symbols, sul, target)
+        start = time.perf_counter()
+        model, data = run(symbols, sul, oracle, "dfa", **options)
+        seconds = time.perf_counter() - start - oracle.seconds
+        if best is None or seconds < best["seconds"]:
+            best = {
+                "states": model.size,
+                "membership_queries": data["queries_learning"],
+                "steps": data["steps_learning"],
+                "equivalence_queries": data["learning_rounds"],
+                "seconds": seconds,
+            }
+    return best
 
 
 def edsm(job):

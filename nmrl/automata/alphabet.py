@@ -217,7 +217,7 @@ class Alphabet:
         >>> Alphabet.events(["x", "y"]).decode([1, 1, 0])
         ('y', 'y', 'x')
         """
-        return tuple(self._symbols[int(i)] for i in indices)
+        return tuple(map(self._symbols.__getitem__, map(int, indices)))
 
     def propositions_of(self, i: int) -> frozenset[str]:
         """The set of propositions true in the ``i``-th symbol.

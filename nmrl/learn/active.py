@@ -18,8 +18,10 @@ from __future__ import annotations
 
 from collections.abc import Generator, Iterable, Sequence
 from dataclasses import asdict, dataclass
+from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 
 from nmrl.automata import DFA, Alphabet, Symbol, Word
 from nmrl.errors import LearningError
@@ -37,8 +39,7 @@ __all__ = [
 IWord = tuple[int, ...]
 
 
-@dataclass(frozen=True)
-class MembershipQuery:
+class MembershipQuery(NamedTuple):
     """Is ``word`` in the target language? Answer with a bool.
 
     Examples
@@ -50,8 +51,7 @@ class MembershipQuery:
     word: Word
 
 
-@dataclass(frozen=True)
-class EquivalenceQuery:
+class EquivalenceQuery(NamedTuple):
     """Is ``hypothesis`` the target? Answer with a counterexample word, or None.
 
     A counterexample is a word on which the hypothesis and the target differ.
@@ -148,6 +148,7 @@ class ActiveLearner:
         self._reply: IWord | None = None
         self._done = False
         self._hypothesis = DFA.empty(alphabet)
+        self._identity = np.arange(self._k)
 
     # -- what subclasses write -----------------------------------------------
 
@@ -157,6 +158,14 @@ class ActiveLearner:
     def _label(self, word: IWord) -> bool:
         """The label of a word the algorithm has had answered (its cache)."""
         return self._cache[word]
+
+    def _minimal(self, delta: npt.NDArray[np.int64], accepting: npt.NDArray[np.bool_]) -> DFA:
+        """The minimal canonical DFA of a hypothesis table (initial state 0).
+
+        Symbol classes are skipped: a learner's table rarely has two symbols
+        with equal columns, and minimising over all columns gives the same DFA.
+        """
+        return DFA._from_classes(self._alphabet, delta, accepting, self._identity)
 
     def _conjecture(self, dfa: DFA) -> _Conjecture:
         self._hypothesis = dfa

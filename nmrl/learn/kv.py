@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from nmrl.automata import DFA
 from nmrl.errors import LearningError
 from nmrl.learn.active import ActiveLearner, Algorithm, IWord
 
@@ -111,7 +110,7 @@ class KV(ActiveLearner):
                 dtype=np.int64,
             )
             accepting = np.array([label[u] for u in access], dtype=bool)
-            hypothesis = DFA._make(self._alphabet, delta, 0, accepting).minimize()
+            hypothesis = self._minimal(delta, accepting)
             if counterexample is None or not self._is_counterexample(counterexample, hypothesis):
                 counterexample = yield self._conjecture(hypothesis)
                 if counterexample is None:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from nmrl.automata import DFA
 from nmrl.learn.active import ActiveLearner, Algorithm, IWord
 
 __all__ = ["LStar"]
@@ -82,7 +81,7 @@ class LStar(ActiveLearner):
                 [[state_of_row[rows[(*u, a)]] for a in range(k)] for u in access], dtype=np.int64
             )
             accepting = np.array([rows[u][0] for u in access], dtype=bool)
-            hypothesis = DFA._make(self._alphabet, delta, 0, accepting).minimize()
+            hypothesis = self._minimal(delta, accepting)
             if counterexample is None or not self._is_counterexample(counterexample, hypothesis):
                 counterexample = yield self._conjecture(hypothesis)
                 if counterexample is None:
