@@ -269,6 +269,20 @@ class ActiveLearner:
 
         Asking again without answering returns the same query.
         """
+        # The common case first: the current batch still has a word open.
+        if self._store is None and self._step is not None:
+            missing, cursor, cache = self._missing, self._cursor, self._cache
+            while cursor < len(missing) and missing[cursor] in cache:
+                cursor += 1
+            self._cursor = cursor
+            if cursor < len(missing):
+                word = missing[cursor]
+                handed = self._handed
+                if handed[1] is word and handed[0] is not None:
+                    return handed[0]
+                query = MembershipQuery(self._alphabet.decode(word))
+                self._handed = (query, word)
+                return query
         self._advance()
         if self._done:
             return None
@@ -312,7 +326,7 @@ class ActiveLearner:
             query that is not outstanding, or is of the wrong type.
         """
         if isinstance(query, MembershipQuery):
-            if not isinstance(value, (bool, np.bool_)):
+            if value is not True and value is not False and not isinstance(value, np.bool_):
                 raise LearningError(f"a membership answer is a bool, not {value!r}")
             handed, word = self._handed
             if query is not handed:

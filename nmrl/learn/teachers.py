@@ -50,13 +50,17 @@ class DFATeacher:
         self.reward = reward
         self._delta = target.delta.tolist()
         self._accepting = target.accepting.tolist()
+        self._symbol_index = {symbol: i for i, symbol in enumerate(target.alphabet.symbols)}
 
     def membership(self, word: Iterable[Symbol | Iterable[str]]) -> bool:
         """Whether the target accepts ``word``."""
         if self.store is None:
-            state, delta, index = self.target.initial, self._delta, self.target.alphabet.index
-            for symbol in word:
-                state = delta[state][index(symbol)]
+            state, delta = self.target.initial, self._delta
+            try:
+                for i in map(self._symbol_index.__getitem__, word):
+                    state = delta[state][i]
+            except (KeyError, TypeError):
+                return self.target.accepts(word)  # not plain symbols: let the DFA check them
             return bool(self._accepting[state])
         word = tuple(word)
         states = self.target.trace(word)
