@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 from nmrl.automata import DFA, Symbol, Word
 from nmrl.errors import LearningError
@@ -50,7 +51,8 @@ class DFATeacher:
         self.reward = reward
         self._delta = target.delta.tolist()
         self._accepting = target.accepting.tolist()
-        self._symbol_index = {symbol: i for i, symbol in enumerate(target.alphabet.symbols)}
+        # Keyed by symbol; anything else (a set of propositions given as a list) misses.
+        self._symbol_index: dict[Any, int] = {s: i for i, s in enumerate(target.alphabet.symbols)}
 
     def membership(self, word: Iterable[Symbol | Iterable[str]]) -> bool:
         """Whether the target accepts ``word``."""
