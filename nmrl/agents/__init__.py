@@ -10,6 +10,7 @@ Examples
 0.0
 """
 
+from nmrl.agents.nmr import AGENTS, LStarAgent, make
 from nmrl.agents.tabular import QLearning, RMax, TabularAgent
 
-__all__ = ["QLearning", "RMax", "TabularAgent"]
+__all__ = ["AGENTS", "LStarAgent", "QLearning", "RMax", "TabularAgent", "make"]

@@ -70,6 +70,17 @@ class NonMarkovianBandit(gym.Env[int, Any]):
         info = {"label": self.alphabet.names[int(action)], "effect": True}
         return 0, 0.0, False, self._t >= self.horizon, info
 
+    def action_for_label(self, label: str) -> int | None:
+        """The action that emits ``label`` (the arm of that name), or None.
+
+        Examples
+        --------
+        >>> NonMarkovianBandit().action_for_label("a3")
+        2
+        """
+        names = self.alphabet.names
+        return names.index(label) if label in names else None
+
     def encode(self, observation: Any) -> int:
         """The index of an observation in the tabular model (always 0)."""
         return int(observation)

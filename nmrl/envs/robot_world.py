@@ -160,6 +160,14 @@ class RobotWorld(gym.Env[np.ndarray, Any]):
         x, y = divmod(index, SIZE)
         return (x, y, (bool(s1), bool(s2)), (f1, f2))
 
+    def action_for_label(self, label: str) -> int | None:
+        """The action to try for ``label``: the action of that name (None for ``noop``).
+
+        The action emits its label only when it has an effect, so a learner
+        acting out a word may fail and must try again.
+        """
+        return ACTIONS.index(label) if label in ACTIONS else None
+
     @property
     def paper_alphabet(self) -> Alphabet:
         """The paper's labels: every (state, action) pair, as ``s{state}_{action}``."""

@@ -1,0 +1,60 @@
+"""Agents that learn their reward automata with L* (Algorithm 2), and the agent factory."""
+
+import gymnasium as gym
+import pytest
+
+from nmrl.agents import AGENTS, LStarAgent, QLearning, RMax, make
+from nmrl.errors import NmrlError
+from nmrl.solve import optimal_value, policy_value
+
+BANDIT = "nmrl/NonMarkovianBandit-v0"
+# Q-learning needs optimistic values to find the optimum of reward 2 (see the agents docs).
+OPTIONS = {
+    "rmax+lstar": ({"epsilon_decay": 5e-6, "replan_interval": 2_000}, 100_000),
+    "qlearning+lstar": ({"epsilon_decay": 5e-6, "initial_value": 100.0}, 300_000),
+}
+
+
+@pytest.mark.parametrize("name", sorted(OPTIONS))
+@pytest.mark.parametrize("i", range(1, 5))
+def test_lstar_agents_learn_the_spec_and_reach_the_optimum_on_the_bandit(name, i):
+    env = gym.make(BANDIT, reward_spec=f"bandit/reward{i}")
+    options, steps = OPTIONS[name]
+    agent = make(name, env, seed=0, **options).learn(steps)
+    spec = env.get_wrapper_attr("nmr_spec")
+    for learned, reward in zip(agent.automata, spec.rewards.values(), strict=True):
+        assert learned.counterexample(reward.dfa) is None, reward.name
+    assert policy_value(env, agent.greedy_policy()) == pytest.approx(optimal_value(env))
+
+
+def test_both_schedules_learn_two_rewards():
+    for schedule in ("prioritised", "interleaved"):
+        env = gym.make(BANDIT, reward_spec="bandit/reward4")
+        agent = LStarAgent(env, rl="rmax", seed=1, schedule=schedule, epsilon_decay=1e-5)
+        agent.learn(60_000)
+        spec = env.get_wrapper_attr("nmr_spec")
+        assert all(
+            a.equivalent(r.dfa) for a, r in zip(agent.automata, spec.rewards.values(), strict=True)
+        )
+        assert agent.hypothesis_changes >= 2
+
+
+def test_stored_traces_agree_with_the_hypotheses_once_learned():
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    agent = LStarAgent(env, seed=2, epsilon_decay=1e-4).learn(20_000)
+    sample = agent.store.sample("three_three_two")
+    assert sample.inconsistency(agent.automata[0]) is None
+
+
+def test_make_knows_every_agent():
+    env = gym.make(BANDIT, reward_spec="bandit/reward1")
+    kinds = {name: type(make(name, env, seed=0)) for name in AGENTS}
+    assert kinds["qlearning"] is QLearning and kinds["rmax+oracle"] is RMax
+    assert kinds["qlearning+lstar"] is LStarAgent
+    assert make("qlearning+oracle", env).greedy_policy().automata  # the true DFAs
+    with pytest.raises(NmrlError, match="no agent"):
+        make("sarsa", env)
+    with pytest.raises(NmrlError, match="schedule"):
+        LStarAgent(env, schedule="random")
+    with pytest.raises(NmrlError, match="reward types"):
+        LStarAgent(gym.make(BANDIT))
