@@ -58,3 +58,26 @@ def test_make_knows_every_agent():
         LStarAgent(env, schedule="random")
     with pytest.raises(NmrlError, match="reward types"):
         LStarAgent(gym.make(BANDIT))
+
+
+@pytest.mark.parametrize("name", ["qlearning+edsm", "rmax+edsm"])
+@pytest.mark.parametrize("i", range(1, 5))
+def test_edsm_agents_learn_automata_consistent_with_their_traces(name, i):
+    env = gym.make(BANDIT, reward_spec=f"bandit/reward{i}")
+    agent = make(name, env, seed=0, epsilon_decay=2e-5, relearn_every=50, min_positive=5)
+    agent.learn(40_000)
+    assert agent.hypothesis_changes >= 1
+    for reward, automaton in zip(agent.rewards, agent.automata, strict=True):
+        assert agent.samples[reward].inconsistency(automaton) is None
+        assert automaton.n_states <= agent.max_states + 1  # and the sink
+
+
+def test_edsm_agents_keep_the_paper_limits_as_options():
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-4, max_negatives=200)
+    agent.learn(10_000)
+    assert agent.store.max_length == 2 * agent.store.shortest_positive_prefix
+    assert agent.store.n_traces - agent.store.n_positive_traces <= 200
+    loose = make("qlearning+edsm", env, seed=0, length_factor=None, max_negatives=None)
+    loose.learn(10_000)
+    assert loose.store.max_length is None

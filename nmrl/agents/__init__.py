@@ -10,7 +10,16 @@ Examples
 0.0
 """
 
-from nmrl.agents.nmr import AGENTS, LStarAgent, make
+from nmrl.agents.nmr import AGENTS, AutomatonAgent, EDSMAgent, LStarAgent, make
 from nmrl.agents.tabular import QLearning, RMax, TabularAgent
 
-__all__ = ["AGENTS", "LStarAgent", "QLearning", "RMax", "TabularAgent", "make"]
+__all__ = [
+    "AGENTS",
+    "AutomatonAgent",
+    "EDSMAgent",
+    "LStarAgent",
+    "QLearning",
+    "RMax",
+    "TabularAgent",
+    "make",
+]

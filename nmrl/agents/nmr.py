@@ -1,4 +1,4 @@
-"""Agents that learn the reward automata while they learn the policy (Algorithm 2: L*)."""
+"""Agents that learn the reward automata while they learn the policy (Algorithms 1 and 2)."""
 
 from __future__ import annotations
 
@@ -16,11 +16,11 @@ from nmrl.agents import _kernels as K
 from nmrl.agents.tabular import QLearning, RMax, TabularAgent, _Indexer
 from nmrl.automata import DFA, Alphabet
 from nmrl.envs.wrappers import NMRReward, ProductObservation
-from nmrl.errors import NmrlError
-from nmrl.learn import EquivalenceQuery, LStar, MembershipQuery, TraceStore
+from nmrl.errors import LearningError, NmrlError
+from nmrl.learn import EquivalenceQuery, LStar, MembershipQuery, Sample, TraceStore, edsm
 from nmrl.solve import GreedyPolicy
 
-__all__ = ["AGENTS", "LStarAgent", "make"]
+__all__ = ["AGENTS", "AutomatonAgent", "EDSMAgent", "LStarAgent", "make"]
 
 log = logging.getLogger(__name__)
 
@@ -116,22 +116,18 @@ def _label_alphabet(env: gym.Env[Any, Any]) -> Alphabet:
     return alphabet
 
 
-class LStarAgent:
-    """Q-learning or R-max on the product with automata that L* learns as it goes.
+class AutomatonAgent:
+    """What the agents that learn reward automata share.
 
-    Algorithm 2 of Gaon & Brafman (2020). One L* learner per reward type is
-    driven by the agent: its membership queries are answered from the trace
-    store when it can, otherwise by acting the query word out in the
-    environment (choosing, at each step, the action that emits the next label)
-    for up to ``attempts`` episodes, after which the word is answered
-    negative, as in the paper; when the trace deviates, the episode goes on
-    with the exploration policy. Equivalence queries are answered by the first
-    stored word the hypothesis gets wrong, and otherwise by the first such word
-    in a later episode. The RL algorithm learns all the while on the product
-    of the environment's states with the current hypotheses; when a hypothesis
-    changes, the table is rebuilt and every stored episode replayed through the
-    new automata (section 4: Q-learning reinitialises and replays; R-max
-    rebuilds its counts from the same transitions).
+    The RL algorithm (Q-learning or R-max) learns on the product of the
+    environment's states with the current automata, one per reward type.
+    Every episode is stored: its labels and paid reward types in a
+    :class:`~nmrl.learn.TraceStore`, its transitions for replay. When an
+    automaton changes, the table is rebuilt and every stored episode replayed
+    through the new automata (Gaon & Brafman, section 4: Q-learning
+    reinitialises and replays the traces; R-max rebuilds its counts from the
+    same transitions, with the automata's δ). Subclasses decide when the
+    automata change and what an episode tries to act out.
 
     The agent is told which reward types fired at each step (``info["nmr"]``)
     and nothing else about the rewards.
@@ -144,11 +140,6 @@ class LStarAgent:
         The RL algorithm.
     seed : int
         Seeds the agent and the environment's first reset.
-    attempts : int
-        Episodes spent trying to act out one membership query.
-    schedule : {"prioritised", "interleaved"}
-        With several reward types: serve the first learner's queries first, or
-        take turns.
     rewards : sequence of str, optional
         The reward types (by default, those of the env's NMRReward spec).
     alphabet : Alphabet, optional
@@ -160,16 +151,6 @@ class LStarAgent:
     **options
         For Q-learning ``alpha``, ``initial_value``; for R-max
         ``known_threshold``, ``v_max``, ``replan_interval``.
-
-    Examples
-    --------
-    >>> import gymnasium as gym
-    >>> import nmrl
-    >>> env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
-    >>> agent = LStarAgent(env, seed=0, epsilon_decay=1e-4).learn(30_000)
-    >>> spec = env.get_wrapper_attr("nmr_spec")
-    >>> agent.automata[0].equivalent(spec.rewards["three_three_two"].dfa)
-    True
     """
 
     def __init__(
@@ -178,8 +159,6 @@ class LStarAgent:
         *,
         rl: RL = "qlearning",
         seed: int = 0,
-        attempts: int = 5,
-        schedule: Literal["prioritised", "interleaved"] = "prioritised",
         rewards: Sequence[str] | None = None,
         alphabet: Alphabet | None = None,
         replay_episodes: int = 100_000,
@@ -187,21 +166,16 @@ class LStarAgent:
         epsilon_start: float = 0.9,
         epsilon_end: float = 0.1,
         epsilon_decay: float = 1e-6,
+        store: TraceStore | None = None,
         **options: Any,
     ) -> None:
         if rl not in ("qlearning", "rmax"):
             raise NmrlError(f"rl must be 'qlearning' or 'rmax', not {rl!r}")
-        if schedule not in ("prioritised", "interleaved"):
-            raise NmrlError(f"schedule must be 'prioritised' or 'interleaved', not {schedule!r}")
-        if attempts < 1:
-            raise NmrlError(f"attempts must be at least 1, not {attempts}")
         if not isinstance(env.action_space, spaces.Discrete):
             raise NmrlError(f"the agent needs a Discrete action space, not {env.action_space}")
         self.env = env
         self.rl = rl
         self.seed = seed
-        self.attempts = attempts
-        self.schedule = schedule
         self.rewards = tuple(rewards) if rewards is not None else _reward_names(env)
         self.alphabet = alphabet if alphabet is not None else _label_alphabet(env)
         self.gamma = float(
@@ -211,8 +185,7 @@ class LStarAgent:
         self.indexer = _Indexer(env.observation_space)
         self.n_actions = int(env.action_space.n)
         self.rng = np.random.default_rng(seed)
-        self.store = TraceStore(self.alphabet, self.rewards)
-        self.learners = {r: LStar(self.alphabet, store=self.store, reward=r) for r in self.rewards}
+        self.store = store if store is not None else TraceStore(self.alphabet, self.rewards)
         self._action_for: Callable[[str], int | None] = getattr(
             env.unwrapped, "action_for_label", lambda label: None
         )
@@ -222,18 +195,29 @@ class LStarAgent:
             self._options.setdefault("horizon", horizon)
             if "v_max" not in self._options:
                 span = horizon or 1.0 / max(1e-9, 1.0 - self.gamma)
-                values = _reward_values(env)
-                self._options["v_max"] = max(1.0, values) * span
+                self._options["v_max"] = max(1.0, _reward_values(env)) * span
         self._episodes: deque[_Episode] = deque(maxlen=replay_episodes)
-        self._tried: dict[tuple[int, ...], int] = {}
-        self._store_checked: dict[str, DFA] = {}
-        self._turn = 0
         self.steps = 0
         self.episodes = 0
         self.hypothesis_changes = 0
         self._observation = env.reset(seed=seed)[0]
-        self._automata = tuple(learner.hypothesis() for learner in self.learners.values())
+        self._automata: tuple[DFA, ...] = tuple(DFA.empty(self.alphabet) for _ in self.rewards)
         self._build()
+
+    def _switch(self, automata: tuple[DFA, ...]) -> None:
+        """Move to the product with new automata (if any changed)."""
+        if any(a is not b for a, b in zip(automata, self._automata, strict=True)):
+            self._automata = automata
+            self.hypothesis_changes += 1
+            log.info("new automata: %s states", [d.n_states for d in automata])
+            self._build()
+
+    def _target(self) -> tuple[int, ...] | None:
+        """A word to act out in the next episode; none by default."""
+        return None
+
+    def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
+        """Update the automata after an episode; subclasses decide how."""
 
     # -- the product with the hypotheses ---------------------------------------
 
@@ -267,76 +251,9 @@ class LStarAgent:
             index = index * size + state
         return index
 
-    # -- the learners ----------------------------------------------------------
-
-    def _pump(self, episode_word: tuple[int, ...], paid: list[frozenset[str]]) -> None:
-        """Answer what can be answered now; rebuild if a hypothesis changed."""
-        for reward, learner in self.learners.items():
-            while True:
-                query = learner.next_query()
-                if query is None:
-                    break
-                if isinstance(query, MembershipQuery):
-                    word = tuple(self.alphabet.encode(query.word).tolist())
-                    if not word:  # never paid before the first step
-                        learner.answer(query, False)
-                        continue
-                    if self._tried.get(word, 0) >= self.attempts:
-                        learner.answer(query, False)
-                        continue
-                    break
-                cex = self._counterexample(reward, query, episode_word, paid)
-                if cex is None:
-                    break
-                learner.answer(query, self.alphabet.decode(cex))
-        current = tuple(learner.hypothesis() for learner in self.learners.values())
-        if any(a is not b for a, b in zip(current, self._automata, strict=True)):
-            self._automata = current
-            self.hypothesis_changes += 1
-            log.info("new hypotheses: %s states", [d.n_states for d in current])
-            self._build()
-
-    def _counterexample(
-        self,
-        reward: str,
-        query: EquivalenceQuery,
-        episode_word: tuple[int, ...],
-        paid: list[frozenset[str]],
-    ) -> tuple[int, ...] | None:
-        """A word ``query.hypothesis`` gets wrong: first from the whole store (once
-        per hypothesis), then from each new episode."""
-        dfa = query.hypothesis
-        if dfa is not self._store_checked.get(reward):
-            self._store_checked[reward] = dfa
-            wrong = self.store.sample(reward).inconsistency(dfa)
-            if wrong is not None:
-                return tuple(self.alphabet.encode(wrong).tolist())
-            return None
-        state = dfa.initial
-        accepting, delta = dfa.accepting, dfa.delta
-        for t, symbol in enumerate(episode_word):
-            state = int(delta[state, symbol])
-            if bool(accepting[state]) != (reward in paid[t]):
-                return episode_word[: t + 1]
-        return None
-
-    def _target(self) -> tuple[int, ...] | None:
-        """The membership query word to act out in the next episode, if any."""
-        waiting = []
-        for learner in self.learners.values():
-            query = learner.next_query()
-            if isinstance(query, MembershipQuery):
-                waiting.append(tuple(self.alphabet.encode(query.word).tolist()))
-        if not waiting:
-            return None
-        if self.schedule == "interleaved":
-            self._turn += 1
-            return waiting[self._turn % len(waiting)]
-        return waiting[0]
-
     # -- learning --------------------------------------------------------------
 
-    def learn(self, total_steps: int) -> LStarAgent:
+    def learn(self, total_steps: int) -> AutomatonAgent:
         """Run at least ``total_steps`` more environment steps (whole episodes)."""
         if total_steps < 0:
             raise NmrlError(f"total_steps must be >= 0, not {total_steps}")
@@ -389,12 +306,249 @@ class LStarAgent:
         self._observation = self.env.reset()[0]
         self.store.add_indices(labels, paid)
         if target is not None and tuple(labels[: len(target)]) != target:
-            self._tried[target] = self._tried.get(target, 0) + 1
-        self._pump(tuple(labels), paid)
+            self._failed(target)
+        self._after_episode(tuple(labels), paid)
+
+    def _failed(self, target: tuple[int, ...]) -> None:
+        """An episode tried to act out ``target`` and deviated."""
 
     def greedy_policy(self) -> GreedyPolicy:
         """The greedy policy on the product with the current hypotheses."""
         return GreedyPolicy(np.argmax(self.table.q, axis=1).astype(np.int64), self._automata)
+
+
+class LStarAgent(AutomatonAgent):
+    """Q-learning or R-max on the product with automata that L* learns as it goes.
+
+    Algorithm 2 of Gaon & Brafman (2020). One L* learner per reward type is
+    driven by the agent: its membership queries are answered from the trace
+    store when it can, otherwise by acting the query word out in the
+    environment (choosing, at each step, the action that emits the next label)
+    for up to ``attempts`` episodes, after which the word is answered
+    negative, as in the paper; when the trace deviates, the episode goes on
+    with the exploration policy. Equivalence queries are answered by the first
+    stored word the hypothesis gets wrong, and otherwise by the first such word
+    in a later episode. See :class:`AutomatonAgent` for the rest.
+
+    Parameters
+    ----------
+    env, rl, seed, rewards, alphabet, replay_episodes, gamma, epsilon_start, epsilon_end, \
+epsilon_decay, **options
+        As for :class:`AutomatonAgent`.
+    attempts : int
+        Episodes spent trying to act out one membership query.
+    schedule : {"prioritised", "interleaved"}
+        With several reward types: serve the first learner's queries first, or
+        take turns.
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> import nmrl
+    >>> env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+    >>> agent = LStarAgent(env, seed=0, epsilon_decay=1e-4).learn(30_000)
+    >>> spec = env.get_wrapper_attr("nmr_spec")
+    >>> agent.automata[0].equivalent(spec.rewards["three_three_two"].dfa)
+    True
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        *,
+        attempts: int = 5,
+        schedule: Literal["prioritised", "interleaved"] = "prioritised",
+        **kwargs: Any,
+    ) -> None:
+        if schedule not in ("prioritised", "interleaved"):
+            raise NmrlError(f"schedule must be 'prioritised' or 'interleaved', not {schedule!r}")
+        if attempts < 1:
+            raise NmrlError(f"attempts must be at least 1, not {attempts}")
+        self.attempts = attempts
+        self.schedule = schedule
+        self._tried: dict[tuple[int, ...], int] = {}
+        self._store_checked: dict[str, DFA] = {}
+        self._turn = 0
+        super().__init__(env, **kwargs)
+        self.learners = {r: LStar(self.alphabet, store=self.store, reward=r) for r in self.rewards}
+        self._automata = tuple(learner.hypothesis() for learner in self.learners.values())
+
+    def _failed(self, target: tuple[int, ...]) -> None:
+        self._tried[target] = self._tried.get(target, 0) + 1
+
+    def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
+        self._pump(labels, paid)
+
+    # -- the learners ----------------------------------------------------------
+
+    def _pump(self, episode_word: tuple[int, ...], paid: list[frozenset[str]]) -> None:
+        """Answer what can be answered now; rebuild if a hypothesis changed."""
+        for reward, learner in self.learners.items():
+            while True:
+                query = learner.next_query()
+                if query is None:
+                    break
+                if isinstance(query, MembershipQuery):
+                    word = tuple(self.alphabet.encode(query.word).tolist())
+                    if not word:  # never paid before the first step
+                        learner.answer(query, False)
+                        continue
+                    if self._tried.get(word, 0) >= self.attempts:
+                        learner.answer(query, False)
+                        continue
+                    break
+                cex = self._counterexample(reward, query, episode_word, paid)
+                if cex is None:
+                    break
+                learner.answer(query, self.alphabet.decode(cex))
+        self._switch(tuple(learner.hypothesis() for learner in self.learners.values()))
+
+    def _counterexample(
+        self,
+        reward: str,
+        query: EquivalenceQuery,
+        episode_word: tuple[int, ...],
+        paid: list[frozenset[str]],
+    ) -> tuple[int, ...] | None:
+        """A word ``query.hypothesis`` gets wrong: first from the whole store (once
+        per hypothesis), then from each new episode."""
+        dfa = query.hypothesis
+        if dfa is not self._store_checked.get(reward):
+            self._store_checked[reward] = dfa
+            wrong = self.store.sample(reward).inconsistency(dfa)
+            if wrong is not None:
+                return tuple(self.alphabet.encode(wrong).tolist())
+            return None
+        state = dfa.initial
+        accepting, delta = dfa.accepting, dfa.delta
+        for t, symbol in enumerate(episode_word):
+            state = int(delta[state, symbol])
+            if bool(accepting[state]) != (reward in paid[t]):
+                return episode_word[: t + 1]
+        return None
+
+    def _target(self) -> tuple[int, ...] | None:
+        """The membership query word to act out in the next episode, if any."""
+        waiting = []
+        for learner in self.learners.values():
+            query = learner.next_query()
+            if isinstance(query, MembershipQuery):
+                waiting.append(tuple(self.alphabet.encode(query.word).tolist()))
+        if not waiting:
+            return None
+        if self.schedule == "interleaved":
+            self._turn += 1
+            return waiting[self._turn % len(waiting)]
+        return waiting[0]
+
+
+class EDSMAgent(AutomatonAgent):
+    """Q-learning or R-max on the product with automata that EDSM learns from stored traces.
+
+    Algorithm 1 of Gaon & Brafman (2020). Every ``relearn_every`` episodes, once
+    at least ``min_positive`` stored traces paid some reward, one DFA per
+    reward type is learned with :func:`nmrl.learn.edsm` from the stored
+    prefixes, and the agent moves to the product with them (see
+    :class:`AutomatonAgent`). The paper's practical limits are options, on by
+    default: at most ``max_states`` states (more is a failure, and the old
+    automaton stays), ``retries`` with halved negative lengths, a FIFO of at
+    most ``max_negatives`` negative traces, and stored traces cut at the
+    length of the shortest positive prefix times ``length_factor`` (None: no
+    cut).
+
+    Parameters
+    ----------
+    env, rl, seed, rewards, alphabet, replay_episodes, gamma, epsilon_start, epsilon_end, \
+epsilon_decay, **options
+        As for :class:`AutomatonAgent`.
+    relearn_every : int
+        Episodes between learning attempts (a batch of trials).
+    min_positive : int
+        Positive traces needed before the first attempt.
+    max_states, retries : int
+        Passed to :func:`nmrl.learn.edsm`.
+    max_negatives : int, optional
+        The FIFO bound on stored negative traces.
+    length_factor : float, optional
+        Cut stored traces at this multiple of the shortest positive prefix.
+    search : int
+        Passed to :func:`nmrl.learn.edsm` (0: greedy EDSM).
+
+    Attributes
+    ----------
+    samples : dict of str to Sample
+        Per reward type, the sample the current automaton was learned from
+        (after the retries' cuts); the automaton is consistent with it.
+    failures : int
+        Learning attempts that needed more than ``max_states`` states.
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> import nmrl
+    >>> env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+    >>> agent = EDSMAgent(env, seed=0, epsilon_decay=1e-4).learn(20_000)
+    >>> agent.automata[0].n_states > 1
+    True
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        *,
+        relearn_every: int = 100,
+        min_positive: int = 10,
+        max_states: int = 20,
+        retries: int = 20,
+        max_negatives: int | None = 5000,
+        length_factor: float | None = 2.0,
+        search: int = 0,
+        **kwargs: Any,
+    ) -> None:
+        if relearn_every < 1:
+            raise NmrlError(f"relearn_every must be at least 1, not {relearn_every}")
+        self.relearn_every = relearn_every
+        self.min_positive = min_positive
+        self.max_states = max_states
+        self.retries = retries
+        self.length_factor = length_factor
+        self.search = search
+        self.failures = 0
+        self.samples: dict[str, Sample] = {}
+        super().__init__(env, **kwargs)
+        self.store.max_negatives = max_negatives
+
+    def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
+        if self.episodes % self.relearn_every or self.store.n_positive_traces < self.min_positive:
+            return
+        first = self.store.shortest_positive_prefix
+        if self.length_factor is not None and first is not None:
+            self.store.max_length = max(first, int(np.ceil(first * self.length_factor)))
+        automata = list(self._automata)
+        for i, reward in enumerate(self.rewards):
+            learned = self._learn(reward)
+            if learned is None:
+                self.failures += 1
+                continue
+            # The same DFA again keeps the table as it is.
+            automata[i] = self._automata[i] if learned == self._automata[i] else learned
+        self._switch(tuple(automata))
+
+    def _learn(self, reward: str) -> DFA | None:
+        """EDSM with the retry policy; remembers the sample that succeeded."""
+        sample = self.store.sample(reward)
+        negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
+        for attempt in range(self.retries + 1):
+            try:
+                dfa = edsm(sample, max_states=self.max_states, search=self.search)
+            except LearningError as exc:
+                log.info("EDSM for %s, attempt %d: %s", reward, attempt + 1, exc)
+                negative_length //= 2
+                sample = sample.restricted(max_negative_length=negative_length)
+                continue
+            self.samples[reward] = sample
+            return dfa
+        return None
 
 
 def _reward_values(env: gym.Env[Any, Any]) -> float:
@@ -408,11 +562,11 @@ def _reward_values(env: gym.Env[Any, Any]) -> float:
 
 def make(name: str, env: gym.Env[Any, Any], *, seed: int = 0, **options: Any) -> Any:
     """An agent by name: ``qlearning``, ``rmax``, ``qlearning+oracle``, ``rmax+oracle``,
-    ``qlearning+lstar``, ``rmax+lstar``.
+    ``qlearning+lstar``, ``rmax+lstar``, ``qlearning+edsm``, ``rmax+edsm``.
 
     The vanilla agents see the environment's state, the oracle agents the
-    product with the true reward DFAs, the L* agents the product with the
-    automata they learn.
+    product with the true reward DFAs, the L* and EDSM agents the product with
+    the automata they learn.
     """
     if name not in AGENTS:
         raise NmrlError(f"no agent {name!r}; the agents are {', '.join(AGENTS)}")
@@ -422,7 +576,8 @@ def make(name: str, env: gym.Env[Any, Any], *, seed: int = 0, **options: Any) ->
         return cls(env, seed=seed, **options)
     if automata == "oracle":
         return cls(ProductObservation(env, flatten=True), seed=seed, **options)
-    return LStarAgent(env, rl=rl, seed=seed, **options)  # type: ignore[arg-type]
+    learner = LStarAgent if automata == "lstar" else EDSMAgent
+    return learner(env, rl=rl, seed=seed, **options)
 
 
 #: The agents :func:`make` knows.
@@ -433,4 +588,6 @@ AGENTS = (
     "rmax+oracle",
     "qlearning+lstar",
     "rmax+lstar",
+    "qlearning+edsm",
+    "rmax+edsm",
 )

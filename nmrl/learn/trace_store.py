@@ -83,6 +83,7 @@ class TraceStore:
         self._n_traces = 0
         self._n_positive_traces = 0
         self._shortest_positive: int | None = None
+        self._first_paid: int | None = None
         for reward in rewards:
             self._reward_counts(reward)
 
@@ -165,10 +166,12 @@ class TraceStore:
             visits[node] += 1
             path.append(node)
         positive = False
-        for node, rewards in zip(path, paid, strict=True):
+        for step, (node, rewards) in enumerate(zip(path, paid, strict=True), start=1):
             for reward in sorted(rewards):
                 self._reward_counts(reward)[node] += 1
                 positive = True
+            if rewards and (self._first_paid is None or step < self._first_paid):
+                self._first_paid = step
         self._n_traces += 1
         if positive:
             self._n_positive_traces += 1
@@ -208,6 +211,11 @@ class TraceStore:
     def shortest_positive(self) -> int | None:
         """The length of the shortest stored trace in which a reward was paid."""
         return self._shortest_positive
+
+    @property
+    def shortest_positive_prefix(self) -> int | None:
+        """The earliest step at which any stored trace was paid a reward."""
+        return self._first_paid
 
     @property
     def n_nodes(self) -> int:
