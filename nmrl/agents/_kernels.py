@@ -84,6 +84,7 @@ def sample_outcome(cumulative: FloatArray, single: int, u_source: np.random.Gene
 def qlearning_run(
     q: FloatArray,
     n_steps: int,
+    max_episodes: int,
     step0: int,
     episode: IntArray,
     successors: IntArray,
@@ -94,10 +95,13 @@ def qlearning_run(
     terminal: npt.NDArray[np.bool_],
     initial: int,
     horizon: int,
-    joint_delta: IntArray,
-    joint_paid: FloatArray,
-    joint_initial: int,
-    observe_automata: bool,
+    reward_delta: IntArray,
+    reward_paid: FloatArray,
+    reward_initial: int,
+    view_delta: IntArray,
+    view_initial: int,
+    log: IntArray,
+    log_rewards: FloatArray,
     alpha: float,
     gamma: float,
     bootstrap_truncated: bool,
@@ -107,39 +111,99 @@ def qlearning_run(
     env_rng: np.random.Generator,
     agent_rng: np.random.Generator,
 ) -> int:
-    """Q-learning on a tabular model with reward DFAs, for ``n_steps`` steps.
+    """Q-learning on a tabular model with reward DFAs, for at most ``n_steps`` steps.
 
-    The reward DFAs run as one joint automaton (``joint_delta``, which pays
-    ``joint_paid`` on entering a state). ``episode`` holds ``[state, steps
-    taken, joint DFA state]``, updated in place so that a later call
-    continues. The agent sees ``state * n_q + DFA state`` if
-    ``observe_automata`` (the oracle), else the state alone. Returns the
-    number of episodes finished.
+    The reward DFAs run as one joint automaton (``reward_delta``, which pays
+    ``reward_paid`` on entering a state); the agent sees ``state * n_view +
+    view state``, where the view automaton is the reward automaton itself
+    (an oracle), the automata the agent learned, or one state (vanilla).
+    ``episode`` holds ``[state, steps taken, reward state, view state,
+    episodes finished]``, updated in place so that a later call continues.
+    The run also stops once ``max_episodes`` episodes have finished (if
+    positive). With a non-empty ``log`` each step is written to its row
+    ``[state, action, label, next state, end, reward state]`` (end: 0, 1
+    truncated, 2 terminated) and its reward to ``log_rewards``. Returns the
+    steps run.
     """
-    n_q = joint_delta.shape[0]
-    finished = 0
-    s, t, d = episode[0], episode[1], episode[2]
-    x = s * n_q + d if observe_automata else s
+    n_view = view_delta.shape[0]
+    logging = log.shape[0] > 0
+    s, t, d, v = episode[0], episode[1], episode[2], episode[3]
+    x = s * n_view + v
     for k in range(n_steps):
         a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
         j = sample_outcome(cumulative[s, a], single[s, a], env_rng)
         s2 = successors[s, a, j]
-        d2 = joint_delta[d, labels[s, a, j]]
-        reward = rewards[s, a, j] + joint_paid[d2]
+        label = labels[s, a, j]
+        d2 = reward_delta[d, label]
+        v2 = view_delta[v, label]
+        reward = rewards[s, a, j] + reward_paid[d2]
         t += 1
         terminated = terminal[s2]
         truncated = (not terminated) and horizon > 0 and t >= horizon
-        x2 = s2 * n_q + d2 if observe_automata else s2
+        x2 = s2 * n_view + v2
         stop = terminated or (truncated and not bootstrap_truncated)
         q_update(q, x, a, reward, x2, stop, alpha, gamma)
+        if logging:
+            log[k, 0], log[k, 1], log[k, 2], log[k, 3] = s, a, label, s2
+            log[k, 4] = 2 if terminated else (1 if truncated else 0)
+            log[k, 5] = d2
+            log_rewards[k] = reward
         if terminated or truncated:
-            finished += 1
-            s, t, d = initial, 0, joint_initial
-            x = s * n_q + d if observe_automata else s
+            episode[4] += 1
+            s, t, d, v = initial, 0, reward_initial, view_initial
+            x = s * n_view + v
+            if max_episodes > 0 and episode[4] >= max_episodes:
+                episode[0], episode[1], episode[2], episode[3] = s, t, d, v
+                return k + 1
         else:
-            s, d, x = s2, d2, x2
-    episode[0], episode[1], episode[2] = s, t, d
-    return finished
+            s, d, v, x = s2, d2, v2, x2
+    episode[0], episode[1], episode[2], episode[3] = s, t, d, v
+    return n_steps
+
+
+@jit
+def replay(
+    q: FloatArray,
+    log: IntArray,
+    log_rewards: FloatArray,
+    view_delta: IntArray,
+    view_initial: int,
+    alpha: float,
+    gamma: float,
+    bootstrap_truncated: bool,
+    successors: IntArray,
+    counts: IntArray,
+    visits: IntArray,
+    reward_sums: FloatArray,
+    ends: npt.NDArray[np.bool_],
+    visited: IntArray,
+    schedule: IntArray,
+    rmax: bool,
+) -> int:
+    """Replay logged steps (rows as :func:`qlearning_run` writes them) through a view.
+
+    Each episode starts in ``view_initial``. Q-learning updates ``q``; R-max
+    (``rmax``) counts the transitions into its model instead, without
+    planning. Returns -1 if an R-max pair needs more successor slots, else 0.
+    """
+    n_view = view_delta.shape[0]
+    v = view_initial
+    for k in range(log.shape[0]):
+        s, a, label, s2, end = log[k, 0], log[k, 1], log[k, 2], log[k, 3], log[k, 4]
+        v2 = view_delta[v, label]
+        x, x2 = s * n_view + v, s2 * n_view + v2
+        if rmax:
+            count = rmax_record(
+                successors, counts, visits, reward_sums, ends, visited, schedule,
+                x, a, log_rewards[k], x2, end == 2,
+            )  # fmt: skip
+            if count < 0:
+                return -1
+        else:
+            stop = end == 2 or (end == 1 and not bootstrap_truncated)
+            q_update(q, x, a, log_rewards[k], x2, stop, alpha, gamma)
+        v = view_initial if end else v2
+    return 0
 
 
 @jit
@@ -255,6 +319,7 @@ def rmax_plan(
 def rmax_run(
     q: FloatArray,
     n_steps: int,
+    max_episodes: int,
     step0: int,
     episode: IntArray,
     schedule: IntArray,
@@ -266,10 +331,13 @@ def rmax_run(
     terminal: npt.NDArray[np.bool_],
     initial: int,
     horizon: int,
-    joint_delta: IntArray,
-    joint_paid: FloatArray,
-    joint_initial: int,
-    observe_automata: bool,
+    reward_delta: IntArray,
+    reward_paid: FloatArray,
+    reward_initial: int,
+    view_delta: IntArray,
+    view_initial: int,
+    log: IntArray,
+    log_rewards: FloatArray,
     model_successors: IntArray,
     model_counts: IntArray,
     model_visits: IntArray,
@@ -289,27 +357,29 @@ def rmax_run(
     env_rng: np.random.Generator,
     agent_rng: np.random.Generator,
 ) -> int:
-    """R-max on a tabular model with reward DFAs, for ``n_steps`` steps.
+    """R-max on a tabular model with reward DFAs, for at most ``n_steps`` steps.
 
     As :func:`qlearning_run`; ``schedule`` holds ``[pairs newly known since
     the last plan, steps since the last plan, plans made, states visited]``.
-    Returns the episodes finished, or -1 if a pair needs more successor slots
-    (cannot happen with the model's own branching).
+    Returns the steps run, or -1 if a pair needs more successor slots (cannot
+    happen with the model's own branching).
     """
-    n_q = joint_delta.shape[0]
-    finished = 0
-    s, t, d = episode[0], episode[1], episode[2]
-    x = s * n_q + d if observe_automata else s
+    n_view = view_delta.shape[0]
+    logging = log.shape[0] > 0
+    s, t, d, v = episode[0], episode[1], episode[2], episode[3]
+    x = s * n_view + v
     for k in range(n_steps):
         a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
         j = sample_outcome(cumulative[s, a], single[s, a], env_rng)
         s2 = successors[s, a, j]
-        d2 = joint_delta[d, labels[s, a, j]]
-        reward = rewards[s, a, j] + joint_paid[d2]
+        label = labels[s, a, j]
+        d2 = reward_delta[d, label]
+        v2 = view_delta[v, label]
+        reward = rewards[s, a, j] + reward_paid[d2]
         t += 1
         terminated = terminal[s2]
         truncated = (not terminated) and horizon > 0 and t >= horizon
-        x2 = s2 * n_q + d2 if observe_automata else s2
+        x2 = s2 * n_view + v2
         count = rmax_record(
             model_successors, model_counts, model_visits, model_rewards, model_ends,
             visited, schedule, x, a, reward, x2, terminated,
@@ -321,14 +391,22 @@ def rmax_run(
             model_ends, visited, known, v_max, gamma, planning_horizon, max_sweeps, tolerance,
             replan_interval,
         )  # fmt: skip
+        if logging:
+            log[k, 0], log[k, 1], log[k, 2], log[k, 3] = s, a, label, s2
+            log[k, 4] = 2 if terminated else (1 if truncated else 0)
+            log[k, 5] = d2
+            log_rewards[k] = reward
         if terminated or truncated:
-            finished += 1
-            s, t, d = initial, 0, joint_initial
-            x = s * n_q + d if observe_automata else s
+            episode[4] += 1
+            s, t, d, v = initial, 0, reward_initial, view_initial
+            x = s * n_view + v
+            if max_episodes > 0 and episode[4] >= max_episodes:
+                episode[0], episode[1], episode[2], episode[3] = s, t, d, v
+                return k + 1
         else:
-            s, d, x = s2, d2, x2
-    episode[0], episode[1], episode[2] = s, t, d
-    return finished
+            s, d, v, x = s2, d2, v2, x2
+    episode[0], episode[1], episode[2], episode[3] = s, t, d, v
+    return n_steps
 
 
 @jit

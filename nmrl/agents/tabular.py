@@ -68,9 +68,11 @@ class _Fast:
     observe_automata: bool
     cumulative: npt.NDArray[np.float64]
     single: npt.NDArray[np.int64]
-    joint_delta: npt.NDArray[np.int64]
-    joint_paid: npt.NDArray[np.float64]
-    joint_initial: int
+    reward_delta: npt.NDArray[np.int64]
+    reward_paid: npt.NDArray[np.float64]
+    reward_initial: int
+    view_delta: npt.NDArray[np.int64]
+    view_initial: int
     initial: int
 
 
@@ -117,7 +119,11 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
         return None
     dfas: tuple[DFA, ...] = nmr.automata if nmr is not None else ()
     values = [r.value for r in nmr.nmr_spec.rewards.values()] if nmr is not None else []
-    joint_delta, joint_paid, joint_initial = _joint(dfas, values, len(model.alphabet))
+    reward_delta, reward_paid, reward_initial = _joint(dfas, values, len(model.alphabet))
+    if product is not None:
+        view_delta, view_initial = reward_delta, reward_initial
+    else:
+        view_delta, view_initial = np.zeros((1, len(model.alphabet)), dtype=np.int64), 0
     possible = model.probabilities > 0
     single = np.where(possible.sum(axis=2) == 1, possible.argmax(axis=2), -1)
     return _Fast(
@@ -126,11 +132,17 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
         observe_automata=product is not None,
         cumulative=np.cumsum(model.probabilities, axis=2),
         single=single.astype(np.int64),
-        joint_delta=joint_delta,
-        joint_paid=joint_paid,
-        joint_initial=joint_initial,
+        reward_delta=reward_delta,
+        reward_paid=reward_paid,
+        reward_initial=reward_initial,
+        view_delta=view_delta,
+        view_initial=view_initial,
         initial=int(initial[0]),
     )
+
+
+_NO_LOG = np.zeros((0, 6), dtype=np.int64)
+_NO_LOG_REWARDS = np.zeros(0)
 
 
 class TabularAgent:
@@ -179,9 +191,10 @@ class TabularAgent:
         self.fast = _fast_structure(env) if compiled is not False else None
         if compiled and self.fast is None:
             raise NmrlError("compiled=True needs a built-in environment with its reward spec")
-        self._episode = np.zeros(3, dtype=np.int64)
+        self._episode = np.zeros(5, dtype=np.int64)
         if self.fast is not None:
-            self._episode[:] = (self.fast.initial, 0, self.fast.joint_initial)
+            f = self.fast
+            self._episode[:] = (f.initial, 0, f.reward_initial, f.view_initial, 0)
 
     @property
     def compiled(self) -> bool:
@@ -248,10 +261,13 @@ class TabularAgent:
             m.terminal,
             f.initial,
             m.horizon or 0,
-            f.joint_delta,
-            f.joint_paid,
-            f.joint_initial,
-            f.observe_automata,
+            f.reward_delta,
+            f.reward_paid,
+            f.reward_initial,
+            f.view_delta,
+            f.view_initial,
+            _NO_LOG,
+            _NO_LOG_REWARDS,
         )
 
 
@@ -343,6 +359,7 @@ class QLearning(TabularAgent):
         args: tuple[Any, ...] = (
             self.q,
             total_steps,
+            -1,
             self.steps,
             self._episode,
             *self._model_args(),
@@ -353,9 +370,8 @@ class QLearning(TabularAgent):
             self.env.unwrapped.np_random,
             self.rng,
         )
-        episodes = K.qlearning_run(*args)
-        self.steps += total_steps
-        self.episodes += int(episodes)
+        self.steps += K.qlearning_run(*args)
+        self.episodes = int(self._episode[4])
 
 
 class RMax(TabularAgent):
@@ -497,6 +513,7 @@ class RMax(TabularAgent):
         args: tuple[Any, ...] = (
             self.q,
             total_steps,
+            -1,
             self.steps,
             self._episode,
             self._schedule,
@@ -513,8 +530,8 @@ class RMax(TabularAgent):
             self.env.unwrapped.np_random,
             self.rng,
         )
-        episodes = K.rmax_run(*args)
-        if episodes < 0:
+        steps = K.rmax_run(*args)
+        if steps < 0:
             raise NmrlError("R-max met more successors than the model has outcomes")
-        self.steps += total_steps
-        self.episodes += int(episodes)
+        self.steps += steps
+        self.episodes = int(self._episode[4])
