@@ -81,3 +81,25 @@ def test_edsm_agents_keep_the_paper_limits_as_options():
     loose = make("qlearning+edsm", env, seed=0, length_factor=None, max_negatives=None)
     loose.learn(10_000)
     assert loose.store.max_length is None
+
+
+@pytest.mark.parametrize("name", ["qlearning+edsm", "rmax+edsm", "qlearning+lstar", "rmax+lstar"])
+@pytest.mark.parametrize(
+    ("env_id", "spec"), [(BANDIT, "bandit/reward4"), ("nmrl/RobotWorld-v0", "robot_world/reward4")]
+)
+def test_compiled_and_python_paths_agree_for_learning_agents(name, env_id, spec):
+    options = {"seed": 3, "epsilon_decay": 1e-4}
+    if "rmax" in name:
+        options["replan_interval"] = 500
+    if "edsm" in name:
+        options.update(relearn_every=20, min_positive=2)
+    fast = make(name, gym.make(env_id, reward_spec=spec), compiled=True, **options)
+    slow = make(name, gym.make(env_id, reward_spec=spec), compiled=False, **options)
+    for chunk in (6_000, 4_000):
+        fast.learn(chunk)
+        slow.learn(chunk)
+        assert fast.fast is not None and slow.fast is None
+        assert (fast.steps, fast.episodes) == (slow.steps, slow.episodes)
+        assert fast.hypothesis_changes == slow.hypothesis_changes
+        assert all(a == b for a, b in zip(fast.automata, slow.automata, strict=True))
+        assert (fast.table.q == slow.table.q).all()

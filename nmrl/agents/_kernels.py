@@ -85,6 +85,7 @@ def qlearning_run(
     q: FloatArray,
     n_steps: int,
     max_episodes: int,
+    whole_episodes: bool,
     step0: int,
     episode: IntArray,
     successors: IntArray,
@@ -120,16 +121,18 @@ def qlearning_run(
     ``episode`` holds ``[state, steps taken, reward state, view state,
     episodes finished]``, updated in place so that a later call continues.
     The run also stops once ``max_episodes`` episodes have finished (if
-    positive). With a non-empty ``log`` each step is written to its row
-    ``[state, action, label, next state, end, reward state]`` (end: 0, 1
-    truncated, 2 terminated) and its reward to ``log_rewards``. Returns the
-    steps run.
+    positive); with ``whole_episodes`` it runs past ``n_steps`` to the end of
+    the episode (the log needs ``n_steps + horizon`` rows then). With a
+    non-empty ``log`` each step is written to its row ``[state, action,
+    label, next state, end, reward state]`` (end: 0, 1 truncated, 2
+    terminated) and its reward to ``log_rewards``. Returns the steps run.
     """
     n_view = view_delta.shape[0]
     logging = log.shape[0] > 0
     s, t, d, v = episode[0], episode[1], episode[2], episode[3]
     x = s * n_view + v
-    for k in range(n_steps):
+    bound = n_steps + horizon if whole_episodes else n_steps
+    for k in range(bound):
         a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
         j = sample_outcome(cumulative[s, a], single[s, a], env_rng)
         s2 = successors[s, a, j]
@@ -152,13 +155,15 @@ def qlearning_run(
             episode[4] += 1
             s, t, d, v = initial, 0, reward_initial, view_initial
             x = s * n_view + v
-            if max_episodes > 0 and episode[4] >= max_episodes:
+            if (max_episodes > 0 and episode[4] >= max_episodes) or (
+                whole_episodes and k + 1 >= n_steps
+            ):
                 episode[0], episode[1], episode[2], episode[3] = s, t, d, v
                 return k + 1
         else:
             s, d, v, x = s2, d2, v2, x2
     episode[0], episode[1], episode[2], episode[3] = s, t, d, v
-    return n_steps
+    return bound
 
 
 @jit
@@ -320,6 +325,7 @@ def rmax_run(
     q: FloatArray,
     n_steps: int,
     max_episodes: int,
+    whole_episodes: bool,
     step0: int,
     episode: IntArray,
     schedule: IntArray,
@@ -368,7 +374,8 @@ def rmax_run(
     logging = log.shape[0] > 0
     s, t, d, v = episode[0], episode[1], episode[2], episode[3]
     x = s * n_view + v
-    for k in range(n_steps):
+    bound = n_steps + horizon if whole_episodes else n_steps
+    for k in range(bound):
         a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
         j = sample_outcome(cumulative[s, a], single[s, a], env_rng)
         s2 = successors[s, a, j]
@@ -400,13 +407,15 @@ def rmax_run(
             episode[4] += 1
             s, t, d, v = initial, 0, reward_initial, view_initial
             x = s * n_view + v
-            if max_episodes > 0 and episode[4] >= max_episodes:
+            if (max_episodes > 0 and episode[4] >= max_episodes) or (
+                whole_episodes and k + 1 >= n_steps
+            ):
                 episode[0], episode[1], episode[2], episode[3] = s, t, d, v
                 return k + 1
         else:
             s, d, v, x = s2, d2, v2, x2
     episode[0], episode[1], episode[2], episode[3] = s, t, d, v
-    return n_steps
+    return bound
 
 
 @jit

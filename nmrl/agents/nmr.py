@@ -5,15 +5,16 @@ from __future__ import annotations
 import logging
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 from gymnasium import spaces
 
 from nmrl.agents import _kernels as K
-from nmrl.agents.tabular import QLearning, RMax, TabularAgent, _Indexer
+from nmrl.agents.tabular import QLearning, RMax, TabularAgent, _fast_structure, _Indexer, _joint
 from nmrl.automata import DFA, Alphabet
 from nmrl.envs.wrappers import NMRReward, ProductObservation
 from nmrl.errors import LearningError, NmrlError
@@ -62,16 +63,53 @@ class _Table:
             )  # fmt: skip
             if count >= 0:
                 break
-            self.successors = np.concatenate(
-                [self.successors, np.full_like(self.successors, -1)], axis=2
-            )
-            self.counts = np.concatenate([self.counts, np.zeros_like(self.counts)], axis=2)
+            self.grow()
         args: tuple[Any, ...] = (
             self.q, count, self.schedule, self.successors, self.counts, self.visits,
             self.reward_sums, self.ends, self.visited, self.known, self.v_max, self.gamma,
             self.horizon, 1000, 1e-9 * max(1.0, self.v_max), self.replan_interval,
         )  # fmt: skip
         K.rmax_after_step(*args)
+
+    def replay(
+        self,
+        log: npt.NDArray[np.int64],
+        rewards: npt.NDArray[np.float64],
+        view_delta: npt.NDArray[np.int64],
+        view_initial: int,
+    ) -> None:
+        """Replay logged steps through a view automaton (compiled)."""
+        if self.rl == "qlearning":
+            K.replay(
+                self.q, log, rewards, view_delta, view_initial, self.alpha, self.gamma, True,
+                *_NO_MODEL, False,
+            )  # fmt: skip
+            return
+        while True:
+            args: tuple[Any, ...] = (
+                self.q, log, rewards, view_delta, view_initial, 0.0, self.gamma, True,
+                self.successors, self.counts, self.visits, self.reward_sums, self.ends,
+                self.visited, self.schedule, True,
+            )  # fmt: skip
+            if K.replay(*args) == 0:
+                return
+            self.grow()  # the replay is redone on a wider model
+            self.reset_counts()
+
+    def grow(self) -> None:
+        """Room for twice as many distinct successors per pair."""
+        self.successors = np.concatenate(
+            [self.successors, np.full_like(self.successors, -1)], axis=2
+        )
+        self.counts = np.concatenate([self.counts, np.zeros_like(self.counts)], axis=2)
+
+    def reset_counts(self) -> None:
+        self.successors[:] = -1
+        self.counts[:] = 0
+        self.visits[:] = 0
+        self.reward_sums[:] = 0.0
+        self.ends[:] = False
+        self.schedule[:] = 0
 
     def plan(self) -> None:
         """Plan now (R-max after a replay); nothing for Q-learning."""
@@ -84,15 +122,24 @@ class _Table:
             self.schedule[:2] = 0
 
 
-@dataclass
-class _Episode:
-    """One stored episode: what replay needs to rebuild the table on new automata."""
+_NO_MODEL = (
+    np.zeros((0, 0, 0), dtype=np.int64),
+    np.zeros((0, 0, 0), dtype=np.int64),
+    np.zeros((0, 0), dtype=np.int64),
+    np.zeros((0, 0)),
+    np.zeros(0, dtype=bool),
+    np.zeros(0, dtype=np.int64),
+    np.zeros(4, dtype=np.int64),
+)
 
-    states: list[int] = field(default_factory=list)
-    actions: list[int] = field(default_factory=list)
-    rewards: list[float] = field(default_factory=list)
-    labels: list[int] = field(default_factory=list)
-    terminated: bool = False
+
+@dataclass
+class _Chunk:
+    """Stored steps for replay: rows ``[state, action, label, next state, end, reward state]``."""
+
+    log: npt.NDArray[np.int64]
+    rewards: npt.NDArray[np.float64]
+    episodes: int
 
 
 def _reward_names(env: gym.Env[Any, Any]) -> tuple[str, ...]:
@@ -167,6 +214,7 @@ class AutomatonAgent:
         epsilon_end: float = 0.1,
         epsilon_decay: float = 1e-6,
         store: TraceStore | None = None,
+        compiled: bool | None = None,
         **options: Any,
     ) -> None:
         if rl not in ("qlearning", "rmax"):
@@ -196,11 +244,21 @@ class AutomatonAgent:
             if "v_max" not in self._options:
                 span = horizon or 1.0 / max(1e-9, 1.0 - self.gamma)
                 self._options["v_max"] = max(1.0, _reward_values(env)) * span
-        self._episodes: deque[_Episode] = deque(maxlen=replay_episodes)
+        self.replay_episodes = replay_episodes
+        self._chunks: deque[_Chunk] = deque()
+        self._stored_episodes = 0
         self.steps = 0
         self.episodes = 0
         self.hypothesis_changes = 0
         self._observation = env.reset(seed=seed)[0]
+        self.fast = _fast_structure(env) if compiled is not False else None
+        if self.fast is not None and tuple(self.fast.spec_names) != self.rewards:
+            self.fast = None
+        if compiled and self.fast is None:
+            raise NmrlError("compiled=True needs a built-in environment with its reward spec")
+        if self.fast is not None:
+            f = self.fast
+            self._episode_state = np.array([f.initial, 0, f.reward_initial, 0, 0], dtype=np.int64)
         self._automata: tuple[DFA, ...] = tuple(DFA.empty(self.alphabet) for _ in self.rewards)
         self._build()
 
@@ -228,28 +286,22 @@ class AutomatonAgent:
 
     def _build(self) -> None:
         """A fresh table on the product with the current automata, then replay."""
-        self._sizes = [d.n_states for d in self._automata]
-        self._n_q = int(np.prod(self._sizes, dtype=np.int64))
-        self._delta = [d.delta.tolist() for d in self._automata]
+        values = [0.0] * len(self._automata)
+        self._view_delta, _, self._view_initial = _joint(self._automata, values, len(self.alphabet))
+        self._n_q = int(self._view_delta.shape[0])
         self.table = _Table(
             self.rl, self.indexer.n * self._n_q, self.n_actions, self.gamma, self._options
         )
-        for episode in self._episodes:
-            q = [d.initial for d in self._automata]
-            x = episode.states[0] * self._n_q + self._joint(q)
-            for t, a in enumerate(episode.actions):
-                q = [delta[qi][episode.labels[t]] for delta, qi in zip(self._delta, q, strict=True)]
-                x2 = episode.states[t + 1] * self._n_q + self._joint(q)
-                last = t == len(episode.actions) - 1
-                self.table.update(x, a, episode.rewards[t], x2, last and episode.terminated)
-                x = x2
+        for chunk in self._chunks:
+            self.table.replay(chunk.log, chunk.rewards, self._view_delta, self._view_initial)
         self.table.plan()
 
-    def _joint(self, states: list[int]) -> int:
-        index = 0
-        for state, size in zip(states, self._sizes, strict=True):
-            index = index * size + state
-        return index
+    def _keep(self, chunk: _Chunk) -> None:
+        """Store steps for replay, dropping the oldest beyond ``replay_episodes``."""
+        self._chunks.append(chunk)
+        self._stored_episodes += chunk.episodes
+        while self._stored_episodes - self._chunks[0].episodes >= self.replay_episodes:
+            self._stored_episodes -= self._chunks.popleft().episodes
 
     # -- learning --------------------------------------------------------------
 
@@ -259,17 +311,79 @@ class AutomatonAgent:
             raise NmrlError(f"total_steps must be >= 0, not {total_steps}")
         end = self.steps + total_steps
         while self.steps < end:
-            self._episode()
+            target = self._target()
+            if self.fast is not None and target is None:
+                self._segment(end - self.steps)
+            else:
+                self._episode(target)
         return self
 
-    def _episode(self) -> None:
-        target = self._target()
+    def _until_hook(self) -> int:
+        """Episodes that can run before the automata may change (1: after each)."""
+        return 1
+
+    def _segment(self, steps: int) -> None:
+        """Episodes on the compiled path, up to the next point the automata may change."""
+        assert self.fast is not None
+        f, m = self.fast, self.fast.model
+        horizon = m.horizon or 0
+        episodes = self._until_hook()
+        size = steps + horizon
+        rows = np.zeros((size, 6), dtype=np.int64)
+        rewards = np.zeros(size)
+        state = self._episode_state
+        state[3] = self._view_initial
+        before = int(state[4])
+        common = (
+            m.successors, f.cumulative, f.single, m.rewards, m.labels, m.terminal, f.initial,
+            horizon, f.reward_delta, f.reward_paid, f.reward_initial, self._view_delta,
+            self._view_initial, rows, rewards,
+        )  # fmt: skip
+        t = self.table
+        if self.rl == "qlearning":
+            args: tuple[Any, ...] = (
+                t.q, steps, before + episodes, True, self.steps, state, *common, t.alpha,
+                t.gamma, True, *self.epsilon, self.env.unwrapped.np_random, self.rng,
+            )  # fmt: skip
+            done = K.qlearning_run(*args)
+        else:
+            args = (
+                t.q, steps, before + episodes, True, self.steps, state, t.schedule, *common,
+                t.successors, t.counts, t.visits, t.reward_sums, t.ends, t.visited, t.known,
+                t.v_max, t.gamma, t.horizon, 1000, 1e-9 * max(1.0, t.v_max),
+                t.replan_interval, *self.epsilon, self.env.unwrapped.np_random, self.rng,
+            )  # fmt: skip
+            done = K.rmax_run(*args)
+        self.steps += done
+        finished = int(state[4]) - before
+        self.episodes += finished
+        rows, rewards = rows[:done], rewards[:done]
+        ends = np.flatnonzero(rows[:, 4] > 0) + 1
+        if not ends.size:  # only without a step limit: an episode still running
+            raise NmrlError("the compiled path needs an environment with a step limit")
+        for labels, reward_states in zip(
+            np.split(rows[: ends[-1], 2], ends[:-1]),
+            np.split(rows[: ends[-1], 5], ends[:-1]),
+            strict=True,
+        ):
+            paid = [f.fired[r] for r in reward_states.tolist()]
+            self.store.add_indices(labels.tolist(), paid)
+        self._keep(_Chunk(rows[: ends[-1]].copy(), rewards[: ends[-1]].copy(), finished))
+        if finished:
+            self._after_episode(tuple(labels.tolist()), paid)
+
+    def _episode(self, target: tuple[int, ...] | None) -> None:
+        """One episode on the Python path (through ``env.step``), acting out ``target``."""
+        if self.fast is not None:  # keep the compiled path's state in step
+            self._episode_state[4] += 1
         following = target is not None
-        episode = _Episode(states=[self.indexer(self._observation)])
-        q = [d.initial for d in self._automata]
-        x = episode.states[0] * self._n_q + self._joint(q)
+        s = self.indexer(self._observation)
+        v = self._view_initial
+        x = s * self._n_q + v
         labels: list[int] = []
         paid: list[frozenset[str]] = []
+        rows: list[list[int]] = []
+        rewards: list[float] = []
         start, stop, decay = self.epsilon
         while True:
             action = None
@@ -289,20 +403,18 @@ class AutomatonAgent:
                 following = False
             if following and target is not None and len(labels) == len(target):
                 following = False
-            q = [delta[qi][label] for delta, qi in zip(self._delta, q, strict=True)]
+            v = int(self._view_delta[v, label])
             s2 = self.indexer(observation)
-            x2 = s2 * self._n_q + self._joint(q)
+            x2 = s2 * self._n_q + v
             self.table.update(x, action, float(reward), x2, bool(terminated))
-            episode.states.append(s2)
-            episode.actions.append(action)
-            episode.rewards.append(float(reward))
-            episode.labels.append(label)
-            x = x2
+            end = 2 if terminated else 1 if truncated else 0
+            rows.append([s, action, label, s2, end, 0])
+            rewards.append(float(reward))
+            s, x = s2, x2
             if terminated or truncated:
-                episode.terminated = bool(terminated)
                 break
         self.episodes += 1
-        self._episodes.append(episode)
+        self._keep(_Chunk(np.array(rows, dtype=np.int64), np.array(rewards), 1))
         self._observation = self.env.reset()[0]
         self.store.add_indices(labels, paid)
         if target is not None and tuple(labels[: len(target)]) != target:
@@ -517,6 +629,9 @@ epsilon_decay, **options
         self.samples: dict[str, Sample] = {}
         super().__init__(env, **kwargs)
         self.store.max_negatives = max_negatives
+
+    def _until_hook(self) -> int:
+        return self.relearn_every - self.episodes % self.relearn_every
 
     def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
         if self.episodes % self.relearn_every or self.store.n_positive_traces < self.min_positive:

@@ -74,6 +74,8 @@ class _Fast:
     view_delta: npt.NDArray[np.int64]
     view_initial: int
     initial: int
+    spec_names: tuple[str, ...]
+    fired: list[frozenset[str]]
 
 
 def _joint(
@@ -89,6 +91,16 @@ def _joint(
         paid = (paid[:, None] + value * dfa.accepting[None, :]).reshape(-1)
         initial = initial * n + dfa.initial
     return delta, paid, initial
+
+
+def _fired(dfas: tuple[DFA, ...], names: tuple[str, ...]) -> list[frozenset[str]]:
+    """For each joint state (mixed radix, as in :func:`_joint`), the rewards it pays."""
+    fired: list[frozenset[str]] = [frozenset()]
+    for dfa, name in zip(dfas, names, strict=True):
+        fired = [
+            f | ({name} if dfa.accepting[q] else set()) for f in fired for q in range(dfa.n_states)
+        ]
+    return fired
 
 
 def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
@@ -119,6 +131,7 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
         return None
     dfas: tuple[DFA, ...] = nmr.automata if nmr is not None else ()
     values = [r.value for r in nmr.nmr_spec.rewards.values()] if nmr is not None else []
+    names = tuple(nmr.nmr_spec.rewards) if nmr is not None else ()
     reward_delta, reward_paid, reward_initial = _joint(dfas, values, len(model.alphabet))
     if product is not None:
         view_delta, view_initial = reward_delta, reward_initial
@@ -138,6 +151,8 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
         view_delta=view_delta,
         view_initial=view_initial,
         initial=int(initial[0]),
+        spec_names=names,
+        fired=_fired(dfas, names),
     )
 
 
@@ -360,6 +375,7 @@ class QLearning(TabularAgent):
             self.q,
             total_steps,
             -1,
+            False,
             self.steps,
             self._episode,
             *self._model_args(),
@@ -514,6 +530,7 @@ class RMax(TabularAgent):
             self.q,
             total_steps,
             -1,
+            False,
             self.steps,
             self._episode,
             self._schedule,
