@@ -36,6 +36,7 @@ from nmrl.errors import NmrlError
 __all__ = [
     "GreedyPolicy",
     "ProductMDP",
+    "joint_automaton",
     "optimal_value",
     "policy_value",
     "product",
@@ -70,6 +71,36 @@ class ProductMDP:
         return int(self.successors.shape[0])
 
 
+def joint_automaton(
+    dfas: Sequence[DFA], values: Sequence[float], n_symbols: int
+) -> tuple[IntArray, FloatArray, int]:
+    """Several DFAs over one alphabet run side by side, as one automaton.
+
+    The joint state numbers the DFAs' states in mixed radix, the first DFA
+    most significant. Returns the joint transition table, the reward paid on
+    entering each joint state (``values[i]`` for each DFA that accepts), and
+    the joint initial state. With no DFAs: one state that pays nothing.
+
+    Examples
+    --------
+    >>> from nmrl.automata import Alphabet
+    >>> ab = Alphabet.events("ab")
+    >>> ends_a = DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1])
+    >>> delta, paid, initial = joint_automaton([ends_a, ends_a], [1.0, 2.0], 2)
+    >>> delta.tolist(), paid.tolist(), initial
+    ([[3, 0], [3, 0], [3, 0], [3, 0]], [0.0, 2.0, 1.0, 3.0], 0)
+    """
+    delta = np.zeros((1, n_symbols), dtype=np.int64)
+    paid = np.zeros(1)
+    initial = 0
+    for dfa, value in zip(dfas, values, strict=True):
+        n = dfa.n_states
+        delta = (delta[:, None, :] * n + dfa.delta[None, :, :]).reshape(-1, n_symbols)
+        paid = (paid[:, None] + value * dfa.accepting[None, :]).reshape(-1)
+        initial = initial * n + dfa.initial
+    return delta, paid, initial
+
+
 def product(
     model: TabularModel, dfas: Sequence[DFA], values: Sequence[float] | None = None
 ) -> ProductMDP:
@@ -89,27 +120,14 @@ def product(
                 f"a reward DFA is over {dfa.alphabet!r}, the model's labels over {model.alphabet!r}"
             )
     sizes = tuple(d.n_states for d in dfas)
-    n_q = int(np.prod(sizes, dtype=np.int64)) if sizes else 1
-    # components[q, i]: DFA i's state in joint state q.
-    components = np.zeros((n_q, len(dfas)), dtype=np.int64)
-    rest = np.arange(n_q)
-    for i in range(len(dfas) - 1, -1, -1):
-        rest, components[:, i] = np.divmod(rest, sizes[i])
-    k = len(model.alphabet)
-    next_q = np.zeros((n_q, k), dtype=np.int64)
-    paid = np.zeros(n_q)
-    for i, dfa in enumerate(dfas):
-        next_q = next_q * sizes[i] + dfa.delta[components[:, i]]
-        paid += values[i] * dfa.accepting[components[:, i]]
+    next_q, paid, initial_q = joint_automaton(dfas, values, len(model.alphabet))
+    n_q = int(next_q.shape[0])
     s = model.successors  # (S, A, B)
     q_next = next_q[:, model.labels]  # (Q, S, A, B)
     x_next = s[None] * n_q + q_next  # (Q, S, A, B)
     successors = np.ascontiguousarray(np.moveaxis(x_next, 0, 1)).reshape(-1, *s.shape[1:])
     rewards = model.rewards[:, None] + paid[np.moveaxis(q_next, 0, 1)]
     probabilities = np.repeat(model.probabilities[:, None], n_q, axis=1)
-    initial_q = 0
-    for i, dfa in enumerate(dfas):
-        initial_q = initial_q * sizes[i] + dfa.initial
     initial = np.zeros(model.n_states * n_q)
     initial[np.arange(model.n_states) * n_q + initial_q] = model.initial
     return ProductMDP(

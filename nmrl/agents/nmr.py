@@ -14,12 +14,12 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from nmrl.agents import _kernels as K
-from nmrl.agents.tabular import QLearning, RMax, TabularAgent, _fast_structure, _Indexer, _joint
+from nmrl.agents.tabular import QLearning, RMax, TabularAgent, _fast_structure, _Indexer
 from nmrl.automata import DFA, Alphabet
 from nmrl.envs.wrappers import NMRReward, ProductObservation
 from nmrl.errors import LearningError, NmrlError
 from nmrl.learn import EquivalenceQuery, LStar, MembershipQuery, Sample, TraceStore, edsm
-from nmrl.solve import GreedyPolicy
+from nmrl.solve import GreedyPolicy, joint_automaton
 
 __all__ = ["AGENTS", "AutomatonAgent", "EDSMAgent", "LStarAgent", "make"]
 
@@ -287,7 +287,9 @@ class AutomatonAgent:
     def _build(self) -> None:
         """A fresh table on the product with the current automata, then replay."""
         values = [0.0] * len(self._automata)
-        self._view_delta, _, self._view_initial = _joint(self._automata, values, len(self.alphabet))
+        self._view_delta, _, self._view_initial = joint_automaton(
+            self._automata, values, len(self.alphabet)
+        )
         self._n_q = int(self._view_delta.shape[0])
         self.table = _Table(
             self.rl, self.indexer.n * self._n_q, self.n_actions, self.gamma, self._options

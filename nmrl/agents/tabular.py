@@ -16,7 +16,7 @@ from nmrl.automata import DFA
 from nmrl.envs.tabular import TabularModel
 from nmrl.envs.wrappers import NMRReward, ProductObservation
 from nmrl.errors import NmrlError
-from nmrl.solve import GreedyPolicy
+from nmrl.solve import GreedyPolicy, joint_automaton
 
 __all__ = ["QLearning", "RMax", "TabularAgent"]
 
@@ -78,23 +78,8 @@ class _Fast:
     fired: list[frozenset[str]]
 
 
-def _joint(
-    dfas: tuple[DFA, ...], values: list[float], n_symbols: int
-) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], int]:
-    """The DFAs run side by side: joint state in mixed radix, first DFA most significant."""
-    delta = np.zeros((1, n_symbols), dtype=np.int64)
-    paid = np.zeros(1)
-    initial = 0
-    for dfa, value in zip(dfas, values, strict=True):
-        n = dfa.n_states
-        delta = (delta[:, None, :] * n + dfa.delta[None, :, :]).reshape(-1, n_symbols)
-        paid = (paid[:, None] + value * dfa.accepting[None, :]).reshape(-1)
-        initial = initial * n + dfa.initial
-    return delta, paid, initial
-
-
 def _fired(dfas: tuple[DFA, ...], names: tuple[str, ...]) -> list[frozenset[str]]:
-    """For each joint state (mixed radix, as in :func:`_joint`), the rewards it pays."""
+    """For each joint state (as in :func:`nmrl.solve.joint_automaton`), the rewards it pays."""
     fired: list[frozenset[str]] = [frozenset()]
     for dfa, name in zip(dfas, names, strict=True):
         fired = [
@@ -132,7 +117,7 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
     dfas: tuple[DFA, ...] = nmr.automata if nmr is not None else ()
     values = [r.value for r in nmr.nmr_spec.rewards.values()] if nmr is not None else []
     names = tuple(nmr.nmr_spec.rewards) if nmr is not None else ()
-    reward_delta, reward_paid, reward_initial = _joint(dfas, values, len(model.alphabet))
+    reward_delta, reward_paid, reward_initial = joint_automaton(dfas, values, len(model.alphabet))
     if product is not None:
         view_delta, view_initial = reward_delta, reward_initial
     else:
