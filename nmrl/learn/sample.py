@@ -24,6 +24,10 @@ def _readonly(array: npt.NDArray[Any]) -> npt.NDArray[Any]:
 class Sample:
     """A weighted, labelled sample: a prefix tree with positive and negative counts.
 
+    The constructor takes the tree as arrays (``parent`` before child; node 0
+    the root with parent -1) and, optionally, each node's ``depth`` when the
+    caller already knows it.
+
     Node 0 is the empty word; nodes are numbered in length-lexicographic order
     of the words they stand for (shorter first, then by symbol index), so the
     numbering depends only on the set of words, never on insertion order. A
@@ -62,6 +66,7 @@ class Sample:
         symbol: npt.ArrayLike,
         positive: npt.ArrayLike,
         negative: npt.ArrayLike,
+        depth: npt.ArrayLike | None = None,
     ) -> None:
         par = np.asarray(parent, dtype=np.int64)
         sym = np.asarray(symbol, dtype=np.int64)
@@ -71,10 +76,12 @@ class Sample:
             raise LearningError("a sample's node arrays must be one-dimensional, of one length")
         if par[0] != -1 or (par[1:] < 0).any() or (par[1:] >= np.arange(1, par.size)).any():
             raise LearningError("node 0 must be the root and every parent must precede its child")
-        depth = _depths(par)
+        depths = _depths(par) if depth is None else np.asarray(depth, dtype=np.int64)
+        if depths.shape != par.shape:
+            raise LearningError("depth must have one entry per node")
         self._alphabet = alphabet
         self._parent, self._symbol, self._depth, self._positive, self._negative = _compact(
-            par, sym, depth, pos, neg
+            par, sym, depths, pos, neg
         )
         self._children: IntArray | None = None
 

@@ -76,6 +76,7 @@ class TraceStore:
         self.drop_no_effect = drop_no_effect
         self._child: dict[int, int] = {}
         self._parent: list[int] = [-1]
+        self._depth: list[int] = [0]
         self._symbol: list[int] = [0]
         self._visits: list[int] = [0]
         self._paid: dict[str, list[int]] = {}
@@ -148,6 +149,7 @@ class TraceStore:
     def _store(self, indices: list[int], paid: list[frozenset[str]]) -> None:
         k = self._k
         child, parent, symbol, visits = self._child, self._parent, self._symbol, self._visits
+        depth = self._depth
         path = []
         node = 0
         for a in indices:
@@ -159,6 +161,7 @@ class TraceStore:
                 nxt = child[key] = len(parent)
                 parent.append(node)
                 symbol.append(a)
+                depth.append(depth[node] + 1)
                 visits.append(0)
                 for counts in self._paid.values():
                     counts.append(0)
@@ -288,7 +291,7 @@ class TraceStore:
         paid = self._paid.get(reward)
         positive = np.asarray(paid, dtype=np.int64) if paid is not None else np.zeros_like(visits)
         negative = visits - positive
-        sample = Sample(self._alphabet, self._parent, self._symbol, positive, negative)
+        sample = Sample(self._alphabet, self._parent, self._symbol, positive, negative, self._depth)
         if max_negative_length is not None:
             sample = sample.restricted(max_negative_length=max_negative_length)
         return sample
