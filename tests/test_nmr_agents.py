@@ -103,3 +103,26 @@ def test_compiled_and_python_paths_agree_for_learning_agents(name, env_id, spec)
         assert fast.hypothesis_changes == slow.hypothesis_changes
         assert all(a == b for a, b in zip(fast.automata, slow.automata, strict=True))
         assert (fast.table.q == slow.table.q).all()
+
+
+def test_relearning_only_on_a_mismatch():
+    env_id, spec = BANDIT, "bandit/reward3"
+    options = {"seed": 1, "epsilon_decay": 1e-4, "relearn_every": 20, "min_positive": 2}
+    lazy = make("rmax+edsm", gym.make(env_id, reward_spec=spec), relearn="on_mismatch", **options)
+    slow = make(
+        "rmax+edsm",
+        gym.make(env_id, reward_spec=spec),
+        relearn="on_mismatch",
+        compiled=False,
+        **options,
+    )
+    eager = make("rmax+edsm", gym.make(env_id, reward_spec=spec), **options)
+    for agent in (lazy, slow, eager):
+        agent.learn(30_000)
+    assert all(a == b for a, b in zip(lazy.automata, slow.automata, strict=True))
+    assert (lazy.table.q == slow.table.q).all()
+    assert 1 <= lazy.hypothesis_changes <= eager.hypothesis_changes
+    sample = lazy.samples["three_three_two"]
+    assert sample.inconsistency(lazy.automata[0]) is None
+    with pytest.raises(NmrlError, match="relearn"):
+        make("rmax+edsm", gym.make(env_id, reward_spec=spec), relearn="never")

@@ -124,8 +124,9 @@ def qlearning_run(
     positive); with ``whole_episodes`` it runs past ``n_steps`` to the end of
     the episode (the log needs ``n_steps + horizon`` rows then). With a
     non-empty ``log`` each step is written to its row ``[state, action,
-    label, next state, end, reward state]`` (end: 0, 1 truncated, 2
-    terminated) and its reward to ``log_rewards``. Returns the steps run.
+    label, next state, end, reward state, view state]`` (end: 0, 1
+    truncated, 2 terminated; the states after the step) and its reward to
+    ``log_rewards``. Returns the steps run.
     """
     n_view = view_delta.shape[0]
     logging = log.shape[0] > 0
@@ -149,7 +150,7 @@ def qlearning_run(
         if logging:
             log[k, 0], log[k, 1], log[k, 2], log[k, 3] = s, a, label, s2
             log[k, 4] = 2 if terminated else (1 if truncated else 0)
-            log[k, 5] = d2
+            log[k, 5], log[k, 6] = d2, v2
             log_rewards[k] = reward
         if terminated or truncated:
             episode[4] += 1
@@ -401,7 +402,7 @@ def rmax_run(
         if logging:
             log[k, 0], log[k, 1], log[k, 2], log[k, 3] = s, a, label, s2
             log[k, 4] = 2 if terminated else (1 if truncated else 0)
-            log[k, 5] = d2
+            log[k, 5], log[k, 6] = d2, v2
             log_rewards[k] = reward
         if terminated or truncated:
             episode[4] += 1

@@ -135,7 +135,7 @@ _NO_MODEL = (
 
 @dataclass
 class _Chunk:
-    """Stored steps for replay: rows ``[state, action, label, next state, end, reward state]``."""
+    """Stored steps for replay: rows as :func:`nmrl.agents._kernels.qlearning_run` logs them."""
 
     log: npt.NDArray[np.int64]
     rewards: npt.NDArray[np.float64]
@@ -195,9 +195,20 @@ class AutomatonAgent:
         How many recent episodes are kept for replay.
     gamma, epsilon_start, epsilon_end, epsilon_decay
         As for :class:`~nmrl.agents.QLearning`.
+    store : TraceStore, optional
+        Start from (and add to) this trace store.
+    compiled : bool, optional
+        Force the compiled path between learner calls (True) or the Python
+        path (False); by default compiled on the built-in environments.
     **options
         For Q-learning ``alpha``, ``initial_value``; for R-max
         ``known_threshold``, ``v_max``, ``replan_interval``.
+
+    Attributes
+    ----------
+    mismatch : bool
+        Whether some step since the automata last changed (or since an
+        :class:`EDSMAgent` last learned) was paid otherwise than they predict.
     """
 
     def __init__(
@@ -245,6 +256,7 @@ class AutomatonAgent:
                 span = horizon or 1.0 / max(1e-9, 1.0 - self.gamma)
                 self._options["v_max"] = max(1.0, _reward_values(env)) * span
         self.replay_episodes = replay_episodes
+        self.mismatch = False
         self._chunks: deque[_Chunk] = deque()
         self._stored_episodes = 0
         self.steps = 0
@@ -266,6 +278,7 @@ class AutomatonAgent:
         """Move to the product with new automata (if any changed)."""
         if any(a is not b for a, b in zip(automata, self._automata, strict=True)):
             self._automata = automata
+            self.mismatch = False
             self.hypothesis_changes += 1
             log.info("new automata: %s states", [d.n_states for d in automata])
             self._build()
@@ -294,9 +307,17 @@ class AutomatonAgent:
         self.table = _Table(
             self.rl, self.indexer.n * self._n_q, self.n_actions, self.gamma, self._options
         )
+        # Which reward types each view state says are paid, as bits in ``rewards`` order.
+        bits = [float(1 << i) for i in range(len(self._automata))]
+        self._view_mask = joint_automaton(self._automata, bits, len(self.alphabet))[1].astype(
+            np.int64
+        )
         for chunk in self._chunks:
             self.table.replay(chunk.log, chunk.rewards, self._view_delta, self._view_initial)
         self.table.plan()
+
+    def _mask(self, paid: frozenset[str]) -> int:
+        return sum(1 << i for i, r in enumerate(self.rewards) if r in paid)
 
     def _keep(self, chunk: _Chunk) -> None:
         """Store steps for replay, dropping the oldest beyond ``replay_episodes``."""
@@ -331,7 +352,7 @@ class AutomatonAgent:
         horizon = m.horizon or 0
         episodes = self._until_hook()
         size = steps + horizon
-        rows = np.zeros((size, 6), dtype=np.int64)
+        rows = np.zeros((size, 7), dtype=np.int64)
         rewards = np.zeros(size)
         state = self._episode_state
         state[3] = self._view_initial
@@ -363,6 +384,9 @@ class AutomatonAgent:
         ends = np.flatnonzero(rows[:, 4] > 0) + 1
         if not ends.size:  # only without a step limit: an episode still running
             raise NmrlError("the compiled path needs an environment with a step limit")
+        masks = np.array([self._mask(p) for p in f.fired], dtype=np.int64)
+        if (masks[rows[:, 5]] != self._view_mask[rows[:, 6]]).any():
+            self.mismatch = True
         for labels, reward_states in zip(
             np.split(rows[: ends[-1], 2], ends[:-1]),
             np.split(rows[: ends[-1], 5], ends[:-1]),
@@ -406,11 +430,13 @@ class AutomatonAgent:
             if following and target is not None and len(labels) == len(target):
                 following = False
             v = int(self._view_delta[v, label])
+            if self._mask(paid[-1]) != self._view_mask[v]:
+                self.mismatch = True
             s2 = self.indexer(observation)
             x2 = s2 * self._n_q + v
             self.table.update(x, action, float(reward), x2, bool(terminated))
             end = 2 if terminated else 1 if truncated else 0
-            rows.append([s, action, label, s2, end, 0])
+            rows.append([s, action, label, s2, end, 0, v])
             rewards.append(float(reward))
             s, x = s2, x2
             if terminated or truncated:
@@ -587,6 +613,11 @@ epsilon_decay, **options
         Cut stored traces at this multiple of the shortest positive prefix.
     search : int
         Passed to :func:`nmrl.learn.edsm` (0: greedy EDSM).
+    relearn : {"always", "on_mismatch"}
+        Learn at every batch, as the paper does, or only when some step since
+        the last learning was paid otherwise than the automata predict (much
+        cheaper once they are right; steps the current automata explain add
+        evidence but no reason to change them).
 
     Attributes
     ----------
@@ -617,8 +648,12 @@ epsilon_decay, **options
         max_negatives: int | None = 5000,
         length_factor: float | None = 2.0,
         search: int = 0,
+        relearn: Literal["always", "on_mismatch"] = "always",
         **kwargs: Any,
     ) -> None:
+        if relearn not in ("always", "on_mismatch"):
+            raise NmrlError(f"relearn must be 'always' or 'on_mismatch', not {relearn!r}")
+        self.relearn = relearn
         if relearn_every < 1:
             raise NmrlError(f"relearn_every must be at least 1, not {relearn_every}")
         self.relearn_every = relearn_every
@@ -638,6 +673,8 @@ epsilon_decay, **options
     def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
         if self.episodes % self.relearn_every or self.store.n_positive_traces < self.min_positive:
             return
+        if self.relearn == "on_mismatch" and not self.mismatch:
+            return
         first = self.store.shortest_positive_prefix
         if self.length_factor is not None and first is not None:
             self.store.max_length = max(first, int(np.ceil(first * self.length_factor)))
@@ -649,6 +686,7 @@ epsilon_decay, **options
                 continue
             # The same DFA again keeps the table as it is.
             automata[i] = self._automata[i] if learned == self._automata[i] else learned
+        self.mismatch = False
         self._switch(tuple(automata))
 
     def _learn(self, reward: str) -> DFA | None:

@@ -141,7 +141,7 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
     )
 
 
-_NO_LOG = np.zeros((0, 6), dtype=np.int64)
+_NO_LOG = np.zeros((0, 7), dtype=np.int64)
 _NO_LOG_REWARDS = np.zeros(0)
 
 
