@@ -126,3 +126,34 @@ def test_relearning_only_on_a_mismatch():
     assert sample.inconsistency(lazy.automata[0]) is None
     with pytest.raises(NmrlError, match="relearn"):
         make("rmax+edsm", gym.make(env_id, reward_spec=spec), relearn="never")
+
+
+class Jumpy(gym.Env):
+    """Ten states; every step jumps to a random one and emits the action's name."""
+
+    observation_space = gym.spaces.Discrete(10)
+    action_space = gym.spaces.Discrete(2)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t = 0
+        return 0, {}
+
+    def step(self, action):
+        self.t += 1
+        obs = int(self.np_random.integers(10))
+        return obs, 0.0, False, self.t >= 10, {"label": "ab"[int(action)]}
+
+    def action_for_label(self, label):
+        return "ab".index(label)
+
+
+def test_learning_agents_run_on_any_labelled_env_and_widen_their_model():
+    from nmrl.envs import NMRReward
+
+    env = NMRReward(Jumpy(), "alphabet events { a b } reward r = 1 regex { any* a b }")
+    agent = make("rmax+lstar", env, seed=0, epsilon_decay=1e-3, replan_interval=200)
+    agent.learn(5_000)
+    assert agent.fast is None and agent.hypothesis_changes >= 1
+    assert agent.automata[0].equivalent(env.nmr_spec.rewards["r"].dfa)
+    assert agent.table.successors.shape[2] >= 8  # ten successors per pair: widened

@@ -77,24 +77,24 @@ class _Table:
         rewards: npt.NDArray[np.float64],
         view_delta: npt.NDArray[np.int64],
         view_initial: int,
-    ) -> None:
-        """Replay logged steps through a view automaton (compiled)."""
+    ) -> bool:
+        """Replay logged steps through a view automaton (compiled).
+
+        Returns False if an R-max pair met more distinct successors than the
+        model has room for: the caller starts again with a wider model.
+        """
         if self.rl == "qlearning":
             K.replay(
                 self.q, log, rewards, view_delta, view_initial, self.alpha, self.gamma, True,
                 *_NO_MODEL, False,
             )  # fmt: skip
-            return
-        while True:
-            args: tuple[Any, ...] = (
-                self.q, log, rewards, view_delta, view_initial, 0.0, self.gamma, True,
-                self.successors, self.counts, self.visits, self.reward_sums, self.ends,
-                self.visited, self.schedule, True,
-            )  # fmt: skip
-            if K.replay(*args) == 0:
-                return
-            self.grow()  # the replay is redone on a wider model
-            self.reset_counts()
+            return True
+        args: tuple[Any, ...] = (
+            self.q, log, rewards, view_delta, view_initial, 0.0, self.gamma, True,
+            self.successors, self.counts, self.visits, self.reward_sums, self.ends,
+            self.visited, self.schedule, True,
+        )  # fmt: skip
+        return bool(K.replay(*args) == 0)
 
     def grow(self) -> None:
         """Room for twice as many distinct successors per pair."""
@@ -102,14 +102,6 @@ class _Table:
             [self.successors, np.full_like(self.successors, -1)], axis=2
         )
         self.counts = np.concatenate([self.counts, np.zeros_like(self.counts)], axis=2)
-
-    def reset_counts(self) -> None:
-        self.successors[:] = -1
-        self.counts[:] = 0
-        self.visits[:] = 0
-        self.reward_sums[:] = 0.0
-        self.ends[:] = False
-        self.schedule[:] = 0
 
     def plan(self) -> None:
         """Plan now (R-max after a replay); nothing for Q-learning."""
@@ -271,6 +263,9 @@ class AutomatonAgent:
         if self.fast is not None:
             f = self.fast
             self._episode_state = np.array([f.initial, 0, f.reward_initial, 0, 0], dtype=np.int64)
+            # A step has at most as many distinct successors as the model has outcomes.
+            width = int(f.model.successors.shape[2])
+            self._options["width"] = max(width, int(self._options.get("width", 4)))
         self._automata: tuple[DFA, ...] = tuple(DFA.empty(self.alphabet) for _ in self.rewards)
         self._build()
 
@@ -304,16 +299,21 @@ class AutomatonAgent:
             self._automata, values, len(self.alphabet)
         )
         self._n_q = int(self._view_delta.shape[0])
-        self.table = _Table(
-            self.rl, self.indexer.n * self._n_q, self.n_actions, self.gamma, self._options
-        )
+        while True:
+            self.table = _Table(
+                self.rl, self.indexer.n * self._n_q, self.n_actions, self.gamma, self._options
+            )
+            if all(
+                self.table.replay(c.log, c.rewards, self._view_delta, self._view_initial)
+                for c in self._chunks
+            ):
+                break
+            self._options["width"] = 2 * int(self._options.get("width", 4))
         # Which reward types each view state says are paid, as bits in ``rewards`` order.
         bits = [float(1 << i) for i in range(len(self._automata))]
         self._view_mask = joint_automaton(self._automata, bits, len(self.alphabet))[1].astype(
             np.int64
         )
-        for chunk in self._chunks:
-            self.table.replay(chunk.log, chunk.rewards, self._view_delta, self._view_initial)
         self.table.plan()
 
     def _mask(self, paid: frozenset[str]) -> int:
@@ -377,6 +377,8 @@ class AutomatonAgent:
                 t.replan_interval, *self.epsilon, self.env.unwrapped.np_random, self.rng,
             )  # fmt: skip
             done = K.rmax_run(*args)
+            if done < 0:
+                raise NmrlError("R-max met more successors than the model has outcomes")
         self.steps += done
         finished = int(state[4]) - before
         self.episodes += finished
