@@ -157,3 +157,34 @@ def test_learning_agents_run_on_any_labelled_env_and_widen_their_model():
     assert agent.fast is None and agent.hypothesis_changes >= 1
     assert agent.automata[0].equivalent(env.nmr_spec.rewards["r"].dfa)
     assert agent.table.successors.shape[2] >= 8  # ten successors per pair: widened
+
+
+@pytest.mark.parametrize("rl", ["qlearning", "rmax"])
+def test_carry_over_keeps_what_an_automaton_change_does_not_touch(rl):
+    """Renumbering the automaton touches no state: every value and count carries over."""
+    import numpy as np
+
+    from nmrl.automata import DFA
+
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    agent = LStarAgent(env, rl=rl, seed=0, epsilon_decay=1e-4, replan_interval=500)
+    agent.learn(20_000)
+    (old,) = agent.automata
+    n = old.n_states
+    perm = np.roll(np.arange(n), 1)  # old state q is new state perm[q]
+    inverse = np.argsort(perm)
+    renumbered = DFA(
+        alphabet=old.alphabet,
+        delta=perm[old.delta[inverse]],
+        initial=int(perm[old.initial]),
+        accepting=old.accepting[inverse],
+    )
+    assert renumbered.equivalent(old) and renumbered != old
+    before = agent.table
+    agent._switch((renumbered,))
+    after = agent.table
+    if rl == "qlearning":
+        assert np.array_equal(after.q[perm], before.q)  # the bandit has one state: x = q
+    else:
+        assert np.array_equal(after.visits[perm], before.visits)
+        assert np.array_equal(after.reward_sums[perm], before.reward_sums)
