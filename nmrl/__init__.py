@@ -11,12 +11,33 @@ Examples
 True
 """
 
-from nmrl import agents, envs, solve
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+from typing import TYPE_CHECKING
+
+from nmrl import envs  # registers the environments with gymnasium
 from nmrl.automata import DFA, Alphabet
 from nmrl.errors import NmrlError
 from nmrl.spec import Reward, Spec, load_spec, parse_spec
 
+if TYPE_CHECKING:
+    from nmrl import agents, solve
+
 __version__ = "0.1.0"
+
+# Imported on first use: the agents bring numba, which the spec tools do not need.
+_LAZY = ("agents", "solve")
+
+
+def __getattr__(name: str) -> ModuleType:
+    if name in _LAZY:
+        module = importlib.import_module(f"nmrl.{name}")
+        globals()[name] = module
+        return module
+    raise AttributeError(f"module 'nmrl' has no attribute {name!r}")
+
 
 __all__ = [
     "DFA",
