@@ -14,12 +14,20 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from nmrl.agents import _kernels as K
-from nmrl.agents.tabular import QLearning, RMax, TabularAgent, _fast_structure, _Indexer
+from nmrl.agents.tabular import (
+    QLearning,
+    RMax,
+    TabularAgent,
+    _fast_structure,
+    _Indexer,
+    optimistic_value,
+)
 from nmrl.automata import DFA, Alphabet
-from nmrl.envs.wrappers import NMRReward, ProductObservation
+from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper
 from nmrl.errors import LearningError, NmrlError
 from nmrl.learn import EquivalenceQuery, LStar, MembershipQuery, Sample, TraceStore, edsm
 from nmrl.solve import GreedyPolicy, joint_automaton
+from nmrl.spec import Spec
 
 __all__ = ["AGENTS", "AutomatonAgent", "EDSMAgent", "LStarAgent", "make"]
 
@@ -134,22 +142,21 @@ class _Chunk:
     episodes: int
 
 
+def _spec_of(env: gym.Env[Any, Any]) -> Spec | None:
+    nmr = find_wrapper(env, NMRReward)
+    return nmr.nmr_spec if nmr is not None else None
+
+
 def _reward_names(env: gym.Env[Any, Any]) -> tuple[str, ...]:
-    current: Any = env
-    while isinstance(current, gym.Wrapper):
-        if isinstance(current, NMRReward):
-            return tuple(current.nmr_spec.rewards)
-        current = current.env
-    raise NmrlError("give the reward types (rewards=...) or an env with an NMRReward wrapper")
+    spec = _spec_of(env)
+    if spec is None:
+        raise NmrlError("give the reward types (rewards=...) or an env with an NMRReward wrapper")
+    return tuple(spec.rewards)
 
 
 def _label_alphabet(env: gym.Env[Any, Any]) -> Alphabet:
-    current: Any = env
-    while isinstance(current, gym.Wrapper):
-        if isinstance(current, NMRReward):
-            return current.nmr_spec.alphabet
-        current = current.env
-    alphabet = getattr(current, "alphabet", None)
+    spec = _spec_of(env)
+    alphabet = spec.alphabet if spec is not None else getattr(env.unwrapped, "alphabet", None)
     if not isinstance(alphabet, Alphabet):
         raise NmrlError("give the label alphabet (alphabet=...) for this environment")
     return alphabet
@@ -245,8 +252,7 @@ class AutomatonAgent:
             horizon = getattr(env.unwrapped, "horizon", None) or 0
             self._options.setdefault("horizon", horizon)
             if "v_max" not in self._options:
-                span = horizon or 1.0 / max(1e-9, 1.0 - self.gamma)
-                self._options["v_max"] = max(1.0, _reward_values(env)) * span
+                self._options["v_max"] = optimistic_value(env, self.gamma)
         self.replay_episodes = replay_episodes
         self.mismatch = False
         self._chunks: deque[_Chunk] = deque()
@@ -706,15 +712,6 @@ epsilon_decay, **options
             self.samples[reward] = sample
             return dfa
         return None
-
-
-def _reward_values(env: gym.Env[Any, Any]) -> float:
-    current: Any = env
-    while isinstance(current, gym.Wrapper):
-        if isinstance(current, NMRReward):
-            return float(sum(r.value for r in current.nmr_spec.rewards.values()))
-        current = current.env
-    return 1.0
 
 
 def make(name: str, env: gym.Env[Any, Any], *, seed: int = 0, **options: Any) -> Any:

@@ -14,7 +14,7 @@ from gymnasium import spaces
 from nmrl.agents import _kernels as K
 from nmrl.automata import DFA
 from nmrl.envs.tabular import TabularModel
-from nmrl.envs.wrappers import NMRReward, ProductObservation
+from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper
 from nmrl.errors import NmrlError
 from nmrl.solve import GreedyPolicy, joint_automaton
 
@@ -245,7 +245,8 @@ class TabularAgent:
         actions = np.argmax(self.action_values(), axis=1).astype(np.int64)
         automata = self.fast.dfas if self.fast is not None and self.fast.observe_automata else ()
         if self.fast is None:
-            automata = _product_automata(self.env)
+            product = find_wrapper(self.env, ProductObservation)
+            automata = product.automata if product is not None else ()
         return GreedyPolicy(actions, tuple(automata))
 
     def _model_args(self) -> tuple[Any, ...]:
@@ -271,13 +272,18 @@ class TabularAgent:
         )
 
 
-def _product_automata(env: gym.Env[Any, Any]) -> tuple[DFA, ...]:
-    current: Any = env
-    while isinstance(current, gym.Wrapper):
-        if isinstance(current, ProductObservation):
-            return current.automata
-        current = current.env
-    return ()
+def optimistic_value(env: gym.Env[Any, Any], gamma: float) -> float:
+    """The most an episode can pay: the largest reward per step times the horizon.
+
+    The reward per step is the sum of the spec's reward values (at least 1);
+    without a step limit the horizon is 1/(1 - gamma).
+    """
+    nmr = find_wrapper(env, NMRReward)
+    per_step = 1.0
+    if nmr is not None:
+        per_step = max(1.0, sum(r.value for r in nmr.nmr_spec.rewards.values()))
+    horizon = getattr(env.unwrapped, "horizon", None)
+    return per_step * (horizon if horizon else 1.0 / max(1e-9, 1.0 - gamma))
 
 
 class QLearning(TabularAgent):
@@ -437,14 +443,7 @@ class RMax(TabularAgent):
             raise NmrlError(f"known_threshold must be at least 1, not {known_threshold}")
         horizon = getattr(env.unwrapped, "horizon", None)
         if v_max is None:
-            per_step = 1.0
-            current: Any = env
-            while isinstance(current, gym.Wrapper):
-                if isinstance(current, NMRReward):
-                    per_step = max(1.0, sum(r.value for r in current.nmr_spec.rewards.values()))
-                current = current.env
-            span = horizon if horizon else 1.0 / max(1e-9, 1.0 - self.gamma)
-            v_max = per_step * span
+            v_max = optimistic_value(env, self.gamma)
         self.known_threshold = known_threshold
         self.v_max = float(v_max)
         self.replan_interval = replan_interval

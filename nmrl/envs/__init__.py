@@ -28,7 +28,7 @@ import gymnasium as gym
 from nmrl.envs.bandit import NonMarkovianBandit
 from nmrl.envs.robot_world import ACTIONS, RobotWorld
 from nmrl.envs.tabular import TabularModel
-from nmrl.envs.wrappers import NMRReward, ProductObservation, spec_from
+from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper, spec_from
 
 __all__ = [
     "ACTIONS",
@@ -38,6 +38,7 @@ __all__ = [
     "ProductObservation",
     "RobotWorld",
     "TabularModel",
+    "find_wrapper",
     "make_bandit",
     "make_robot_world",
     "spec_from",

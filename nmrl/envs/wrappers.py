@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, SupportsFloat
+from typing import Any, SupportsFloat, TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -12,7 +12,30 @@ from nmrl.automata import DFA
 from nmrl.errors import NmrlError
 from nmrl.spec import Spec, load_spec, parse_spec
 
-__all__ = ["NMRReward", "ProductObservation", "spec_from"]
+__all__ = ["NMRReward", "ProductObservation", "find_wrapper", "spec_from"]
+
+
+W = TypeVar("W", bound=gym.Wrapper[Any, Any, Any, Any])
+
+
+def find_wrapper(env: gym.Env[Any, Any], kind: type[W]) -> W | None:
+    """The outermost wrapper of type ``kind`` around ``env``, or None.
+
+    Examples
+    --------
+    >>> from nmrl.envs import NonMarkovianBandit
+    >>> env = ProductObservation(NMRReward(NonMarkovianBandit(), "bandit/reward1"))
+    >>> find_wrapper(env, NMRReward).reward_spec
+    'bandit/reward1'
+    >>> find_wrapper(NonMarkovianBandit(), NMRReward) is None
+    True
+    """
+    current: Any = env
+    while isinstance(current, gym.Wrapper):
+        if isinstance(current, kind):
+            return current
+        current = current.env
+    return None
 
 
 def spec_from(reward_spec: str | Spec) -> Spec:
