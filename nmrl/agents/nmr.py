@@ -21,6 +21,7 @@ from nmrl.agents.tabular import (
     _fast_structure,
     _Indexer,
     optimistic_value,
+    widen,
 )
 from nmrl.automata import DFA, Alphabet
 from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper
@@ -106,10 +107,7 @@ class _Table:
 
     def grow(self) -> None:
         """Room for twice as many distinct successors per pair."""
-        self.successors = np.concatenate(
-            [self.successors, np.full_like(self.successors, -1)], axis=2
-        )
-        self.counts = np.concatenate([self.counts, np.zeros_like(self.counts)], axis=2)
+        self.successors, self.counts = widen(self.successors, self.counts)
 
     def plan(self) -> None:
         """Plan now (R-max after a replay); nothing for Q-learning."""

@@ -272,6 +272,17 @@ class TabularAgent:
         )
 
 
+def widen(
+    successors: npt.NDArray[np.int64], counts: npt.NDArray[np.int64]
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """An R-max model with room for twice as many distinct successors per pair."""
+    log.debug("R-max model widened to %d successors per pair", 2 * successors.shape[2])
+    return (
+        np.concatenate([successors, np.full_like(successors, -1)], axis=2),
+        np.concatenate([counts, np.zeros_like(counts)], axis=2),
+    )
+
+
 def optimistic_value(env: gym.Env[Any, Any], gamma: float) -> float:
     """The most an episode can pay: the largest reward per step times the horizon.
 
@@ -480,12 +491,7 @@ class RMax(TabularAgent):
         )
 
     def _grow(self) -> None:
-        width = self.successors.shape[2]
-        self.successors = np.concatenate(
-            [self.successors, np.full_like(self.successors, -1)], axis=2
-        )
-        self.counts = np.concatenate([self.counts, np.zeros_like(self.counts)], axis=2)
-        log.debug("R-max model widened to %d successors per pair", 2 * width)
+        self.successors, self.counts = widen(self.successors, self.counts)
 
     def _learn_python(self, total_steps: int) -> None:
         start, end, decay = self.epsilon
