@@ -29,17 +29,21 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from nmrl._jit import jit
 from nmrl.automata import DFA
 from nmrl.envs.tabular import TabularModel
 from nmrl.errors import NmrlError
 
 __all__ = [
+    "Evaluator",
     "GreedyPolicy",
     "ProductMDP",
     "joint_automaton",
+    "normalised_value",
     "optimal_value",
     "policy_value",
     "product",
+    "random_value",
     "value_iteration",
 ]
 
@@ -200,23 +204,22 @@ class GreedyPolicy:
         return int(np.prod([d.n_states for d in self.automata], dtype=np.int64))
 
 
-def _evaluate(mdp: ProductMDP, actions: IntArray, gamma: float) -> FloatArray:
-    rows = np.arange(mdp.n_states)
-    successors = mdp.successors[rows, actions]
-    probabilities = mdp.probabilities[rows, actions]
-    rewards = mdp.rewards[rows, actions]
-    immediate = (probabilities * rewards).sum(axis=1)
+def _evaluate(mdp: ProductMDP, weights: FloatArray, gamma: float) -> FloatArray:
+    """The values of the policy that takes action ``a`` in ``x`` with probability ``weights[x, a]``."""
+    expected = (mdp.probabilities * mdp.rewards).sum(axis=2)
+    immediate: FloatArray = (weights * expected).sum(axis=1)
     immediate[mdp.terminal] = 0.0
+    # Transition weights per (state, action, outcome): the policy's times the model's.
+    flow = weights[:, :, None] * mdp.probabilities
     values: FloatArray = np.zeros(mdp.n_states)
-    steps = mdp.horizon if mdp.horizon is not None else None
     iteration = 0
     while True:
-        new: FloatArray = immediate + gamma * (probabilities * values[successors]).sum(axis=1)
+        new: FloatArray = immediate + gamma * (flow * values[mdp.successors]).sum(axis=(1, 2))
         new[mdp.terminal] = 0.0
         iteration += 1
-        if steps is not None:
+        if mdp.horizon is not None:
             values = new
-            if iteration >= steps:
+            if iteration >= mdp.horizon:
                 return values
         else:
             if np.max(np.abs(new - values)) < 1e-10:
@@ -224,21 +227,170 @@ def _evaluate(mdp: ProductMDP, actions: IntArray, gamma: float) -> FloatArray:
             values = new
 
 
-def _task(env: Any) -> tuple[TabularModel, list[DFA], list[float], float]:
-    try:
-        spec = env.get_wrapper_attr("nmr_spec")
-    except AttributeError:
-        raise NmrlError("the environment has no NMRReward wrapper (give it reward_spec=)") from None
-    unwrapped = env.unwrapped
-    if not hasattr(unwrapped, "tabular_model"):
-        raise NmrlError(f"{type(unwrapped).__name__} has no tabular model")
-    rewards = list(spec.rewards.values())
-    return (
-        unwrapped.tabular_model(),
-        [r.dfa for r in rewards],
-        [r.value for r in rewards],
-        float(getattr(unwrapped, "default_discount", 1.0)),
-    )
+@jit
+def _forward(
+    successors: IntArray,
+    probabilities: FloatArray,
+    rewards: FloatArray,
+    labels: IntArray,
+    terminal: npt.NDArray[np.bool_],
+    initial: FloatArray,
+    horizon: int,
+    true_delta: IntArray,
+    true_paid: FloatArray,
+    true_initial: int,
+    view_delta: IntArray,
+    view_initial: int,
+    actions: IntArray,
+    gamma: float,
+) -> float:  # pragma: no cover - compiled
+    """A deterministic policy's value over a horizon, by pushing the state
+    distribution forward: only states the policy reaches are ever touched.
+
+    A state is (model state, true joint DFA state, the policy's view state).
+    """
+    n_true, n_view = true_delta.shape[0], view_delta.shape[0]
+    n = successors.shape[0] * n_true * n_view
+    mass = np.zeros(n)
+    mass_next = np.zeros(n)
+    active = np.empty(n, dtype=np.int64)
+    active_next = np.empty(n, dtype=np.int64)
+    n_active = 0
+    for s in range(successors.shape[0]):
+        if initial[s] > 0.0:
+            x = (s * n_true + true_initial) * n_view + view_initial
+            mass[x] = initial[s]
+            active[n_active] = x
+            n_active += 1
+    total = 0.0
+    discount = 1.0
+    for _ in range(horizon):
+        n_next = 0
+        for i in range(n_active):
+            x = active[i]
+            m = mass[x]
+            mass[x] = 0.0
+            v = x % n_view
+            rest = x // n_view
+            q = rest % n_true
+            s = rest // n_true
+            if terminal[s]:
+                continue
+            a = actions[s * n_view + v]
+            for j in range(successors.shape[2]):
+                p = probabilities[s, a, j]
+                if p == 0.0:
+                    continue
+                label = labels[s, a, j]
+                q2 = true_delta[q, label]
+                total += discount * m * p * (rewards[s, a, j] + true_paid[q2])
+                x2 = (successors[s, a, j] * n_true + q2) * n_view + view_delta[v, label]
+                if mass_next[x2] == 0.0:
+                    active_next[n_next] = x2
+                    n_next += 1
+                mass_next[x2] += m * p
+        mass, mass_next = mass_next, mass
+        active, active_next = active_next, active
+        n_active = n_next
+        discount *= gamma
+    return total
+
+
+class Evaluator:
+    """Exact values of policies on one environment's task.
+
+    The task's tabular model, its optimal value and the value of random play
+    are computed once; each :meth:`value` is then one exact policy
+    evaluation (with a horizon, by pushing the state distribution forward
+    through the states the policy reaches, compiled).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A built-in environment with its reward spec (``reward_spec=`` in
+        ``gym.make``, or an :class:`~nmrl.envs.NMRReward` wrapper).
+    gamma : float, optional
+        The discount; by default the environment's (the paper's).
+
+    Attributes
+    ----------
+    optimal : float
+        The optimal value (:func:`optimal_value`).
+    random : float
+        The value of the uniformly random policy (:func:`random_value`).
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> from nmrl.agents import make
+    >>> env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+    >>> evaluator = Evaluator(env)
+    >>> round(evaluator.optimal, 4), round(evaluator.random, 4)  # a3 a3 a2 by chance: 1/64
+    (5.4609, 0.2534)
+    >>> policy = make("qlearning+oracle", env).greedy_policy()  # untrained: arm 1 forever
+    >>> evaluator.value(policy), round(evaluator.normalised(policy), 4)
+    (0.0, -0.0487)
+    """
+
+    def __init__(self, env: Any, *, gamma: float | None = None) -> None:
+        try:
+            spec = env.get_wrapper_attr("nmr_spec")
+        except AttributeError:
+            raise NmrlError(
+                "the environment has no NMRReward wrapper (give it reward_spec=)"
+            ) from None
+        unwrapped = env.unwrapped
+        if not hasattr(unwrapped, "tabular_model"):
+            raise NmrlError(f"{type(unwrapped).__name__} has no tabular model")
+        rewards = list(spec.rewards.values())
+        self.model: TabularModel = unwrapped.tabular_model()
+        self.dfas = [r.dfa for r in rewards]
+        self.values = [r.value for r in rewards]
+        self.gamma = float(getattr(unwrapped, "default_discount", 1.0) if gamma is None else gamma)
+        self.mdp = product(self.model, self.dfas, self.values)
+        state_values, _ = value_iteration(self.mdp, self.gamma)
+        self.optimal = float(self.mdp.initial @ state_values)
+        n_actions = self.mdp.successors.shape[1]
+        uniform = np.full((self.mdp.n_states, n_actions), 1.0 / n_actions)
+        self.random = float(self.mdp.initial @ _evaluate(self.mdp, uniform, self.gamma))
+
+    def value(self, policy: GreedyPolicy) -> float:
+        """The exact expected discounted return of ``policy`` (see :func:`policy_value`)."""
+        model = self.model
+        n_view = policy.n_q
+        if policy.actions.shape != (model.n_states * n_view,):
+            raise NmrlError(
+                f"the policy has {policy.actions.shape[0]} entries, its view has "
+                f"{model.n_states * n_view} states"
+            )
+        n_symbols = len(model.alphabet)
+        true_delta, true_paid, true_initial = joint_automaton(self.dfas, self.values, n_symbols)
+        view_delta, _, view_initial = joint_automaton(
+            policy.automata, [0.0] * len(policy.automata), n_symbols
+        )
+        actions = policy.actions.astype(np.int64)
+        if model.horizon is not None:
+            return float(
+                _forward(
+                    model.successors, model.probabilities, model.rewards, model.labels,
+                    model.terminal, model.initial, model.horizon, true_delta, true_paid,
+                    true_initial, view_delta, view_initial, actions, self.gamma,
+                )  # fmt: skip
+            )
+        agent = list(policy.automata)
+        mdp = product(model, [*self.dfas, *agent], [*self.values, *([0.0] * len(agent))])
+        x = np.arange(mdp.n_states)
+        s, q = np.divmod(x, mdp.n_q)
+        weights = np.zeros(mdp.successors.shape[:2])
+        weights[x, actions[s * n_view + q % n_view]] = 1.0
+        return float(mdp.initial @ _evaluate(mdp, weights, self.gamma))
+
+    def normalised(self, policy: GreedyPolicy) -> float:
+        """``policy``'s value on the scale where random play is 0 and the optimum 1
+        (see :func:`normalised_value`)."""
+        if self.optimal - self.random <= 0.0:
+            raise NmrlError("random play is optimal on this task: there is nothing to normalise")
+        return (self.value(policy) - self.random) / (self.optimal - self.random)
 
 
 def optimal_value(env: Any, *, gamma: float | None = None) -> float:
@@ -246,31 +398,52 @@ def optimal_value(env: Any, *, gamma: float | None = None) -> float:
 
     ``env`` is a built-in environment with its reward spec (``reward_spec=``
     in ``gym.make``, or an :class:`~nmrl.envs.NMRReward` wrapper). ``gamma``
-    defaults to the paper's discount for that environment.
+    defaults to the paper's discount for that environment. To evaluate many
+    policies on one task, make one :class:`Evaluator`.
     """
-    model, dfas, values, discount = _task(env)
-    mdp = product(model, dfas, values)
-    state_values, _ = value_iteration(mdp, discount if gamma is None else gamma)
-    return float(mdp.initial @ state_values)
+    return Evaluator(env, gamma=gamma).optimal
 
 
 def policy_value(env: Any, policy: GreedyPolicy, *, gamma: float | None = None) -> float:
     """The exact expected discounted return of ``policy`` on ``env``'s task.
 
-    The product runs the true reward DFAs (for the rewards) and the policy's
-    own automata (for its view) side by side.
+    The true reward DFAs (for the rewards) and the policy's own automata (for
+    its view) run side by side with the model.
     """
-    model, dfas, values, discount = _task(env)
-    agent = list(policy.automata)
-    mdp = product(model, [*dfas, *agent], [*values, *([0.0] * len(agent))])
-    n_agent = policy.n_q
-    if policy.actions.shape != (model.n_states * n_agent,):
-        raise NmrlError(
-            f"the policy has {policy.actions.shape[0]} entries, its view has "
-            f"{model.n_states * n_agent} states"
-        )
-    x = np.arange(mdp.n_states)
-    s, q = np.divmod(x, mdp.n_q)
-    actions = policy.actions[s * n_agent + q % n_agent]
-    state_values = _evaluate(mdp, actions, discount if gamma is None else gamma)
-    return float(mdp.initial @ state_values)
+    return Evaluator(env, gamma=gamma).value(policy)
+
+
+def random_value(env: Any, *, gamma: float | None = None) -> float:
+    """The exact expected discounted return of the uniformly random policy.
+
+    The zero of :func:`normalised_value`.
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+    >>> round(random_value(env), 4)  # a3 a3 a2 by chance: 1/64 per step from step 3
+    0.2534
+    """
+    return Evaluator(env, gamma=gamma).random
+
+
+def normalised_value(env: Any, policy: GreedyPolicy, *, gamma: float | None = None) -> float:
+    """``policy``'s exact value on the scale where random play is 0 and the optimum 1.
+
+    That is (V − V_random) / (V* − V_random), with the values of
+    :func:`policy_value`, :func:`random_value` and :func:`optimal_value`. It
+    is defined whatever the sign of the returns (Robot World's can be
+    negative), and at least as strict as V / V* when every return is
+    nonnegative.
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> from nmrl.agents import make
+    >>> env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+    >>> policy = make("qlearning+oracle", env).greedy_policy()  # untrained: arm 1 forever
+    >>> round(normalised_value(env, policy), 4)  # (0 - 0.2534) / (5.4609 - 0.2534)
+    -0.0487
+    """
+    return Evaluator(env, gamma=gamma).normalised(policy)

@@ -9,7 +9,17 @@ from hypothesis import given, settings
 
 from nmrl.envs import ACTIONS, NMRReward, NonMarkovianBandit, RobotWorld
 from nmrl.errors import NmrlError
-from nmrl.solve import GreedyPolicy, optimal_value, policy_value, product, value_iteration
+from nmrl.solve import (
+    Evaluator,
+    GreedyPolicy,
+    _evaluate,
+    normalised_value,
+    optimal_value,
+    policy_value,
+    product,
+    random_value,
+    value_iteration,
+)
 from nmrl.spec import load_spec
 from nmrl.testing import spec_texts
 
@@ -96,6 +106,45 @@ def test_policy_value_matches_monte_carlo_on_robot_world():
     assert se > 0.05  # the episodes really differ
     assert abs(np.mean(returns) - exact) < 4 * se
     assert exact <= optimal_value(env, gamma=gamma) + 1e-9
+
+
+def test_forward_evaluation_equals_backward_on_the_whole_product():
+    # A policy with a view of its own (reward 1's DFA, for reward 4's task),
+    # random over every (state, view state): the forward pass over reached
+    # states must give what backward evaluation over the full product gives.
+    env = NMRReward(RobotWorld(layout_seed=1), "robot_world/reward4")
+    env.reset(seed=0)
+    view = load_spec("robot_world/reward1").rewards["pick_after_cleaning"].dfa
+    evaluator = Evaluator(env)
+    rng = np.random.default_rng(3)
+    actions = rng.integers(7, size=900 * view.n_states)
+    policy = GreedyPolicy(actions, (view,))
+    dfas = [*evaluator.dfas, view]
+    mdp = product(evaluator.model, dfas, [*evaluator.values, 0.0])
+    x = np.arange(mdp.n_states)
+    s, q = np.divmod(x, mdp.n_q)
+    weights = np.zeros(mdp.successors.shape[:2])
+    weights[x, actions[s * view.n_states + q % view.n_states]] = 1.0
+    backward = float(mdp.initial @ _evaluate(mdp, weights, evaluator.gamma))
+    assert evaluator.value(policy) == pytest.approx(backward, rel=1e-12, abs=1e-12)
+    assert backward < -10  # random moves: costs, and a real test of the rewards' sign
+
+
+def test_random_value_and_the_normalised_scale():
+    env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+    # Uniform pulls: a3 a3 a2 ends at step t >= 3 with probability 1/64, whatever came before.
+    expected = sum(GAMMA ** (t - 1) / 64 for t in range(3, 21))
+    assert random_value(env) == pytest.approx(expected, rel=1e-12)
+    evaluator = Evaluator(env)
+    _, q = value_iteration(evaluator.mdp, GAMMA)
+    optimal = GreedyPolicy(q.argmax(axis=1), automata=tuple(evaluator.dfas))
+    assert normalised_value(env, optimal) == pytest.approx(1.0)
+    always_a1 = GreedyPolicy(np.zeros(1, dtype=np.int64))
+    assert normalised_value(env, always_a1) == pytest.approx(-expected / (5.46089 - expected), rel=1e-5)
+    one_arm = "alphabet events { a1 } reward every_pull = 1.0 regex { a1+ }"
+    flat = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec=one_arm, n_arms=1)
+    with pytest.raises(NmrlError, match="nothing to normalise"):
+        normalised_value(flat, always_a1)
 
 
 def test_all_eight_optimal_values_are_finite_and_ordered():
