@@ -150,7 +150,9 @@ def main() -> None:
         for agent in args.agents:
             rows = results[(task, agent)]
             steps = np.array([r[0] for r in rows])
-            median, lo, hi = (float(np.percentile(steps, p, method="nearest")) for p in (50, 25, 75))
+            median, lo, hi = (
+                float(np.percentile(steps, p, method="nearest")) for p in (50, 25, 75)
+            )
             oracle = results.get((task, agent.partition("+")[0] + "+oracle"))
             ratio = ""
             if oracle is not None:

@@ -372,9 +372,20 @@ class Evaluator:
         if model.horizon is not None:
             return float(
                 _forward(
-                    model.successors, model.probabilities, model.rewards, model.labels,
-                    model.terminal, model.initial, model.horizon, true_delta, true_paid,
-                    true_initial, view_delta, view_initial, actions, self.gamma,
+                    model.successors,
+                    model.probabilities,
+                    model.rewards,
+                    model.labels,
+                    model.terminal,
+                    model.initial,
+                    model.horizon,
+                    true_delta,
+                    true_paid,
+                    true_initial,
+                    view_delta,
+                    view_initial,
+                    actions,
+                    self.gamma,
                 )  # fmt: skip
             )
         agent = list(policy.automata)

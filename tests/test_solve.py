@@ -140,7 +140,9 @@ def test_random_value_and_the_normalised_scale():
     optimal = GreedyPolicy(q.argmax(axis=1), automata=tuple(evaluator.dfas))
     assert normalised_value(env, optimal) == pytest.approx(1.0)
     always_a1 = GreedyPolicy(np.zeros(1, dtype=np.int64))
-    assert normalised_value(env, always_a1) == pytest.approx(-expected / (5.46089 - expected), rel=1e-5)
+    assert normalised_value(env, always_a1) == pytest.approx(
+        -expected / (5.46089 - expected), rel=1e-5
+    )
     one_arm = "alphabet events { a1 } reward every_pull = 1.0 regex { a1+ }"
     flat = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec=one_arm, n_arms=1)
     with pytest.raises(NmrlError, match="nothing to normalise"):
