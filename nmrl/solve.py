@@ -205,7 +205,7 @@ class GreedyPolicy:
 
 
 def _evaluate(mdp: ProductMDP, weights: FloatArray, gamma: float) -> FloatArray:
-    """The values of the policy that takes action ``a`` in ``x`` with probability ``weights[x, a]``."""
+    """The values of the policy taking action ``a`` in ``x`` with probability ``weights[x, a]``."""
     expected = (mdp.probabilities * mdp.rewards).sum(axis=2)
     immediate: FloatArray = (weights * expected).sum(axis=1)
     immediate[mdp.terminal] = 0.0
@@ -370,24 +370,13 @@ class Evaluator:
         )
         actions = policy.actions.astype(np.int64)
         if model.horizon is not None:
-            return float(
-                _forward(
-                    model.successors,
-                    model.probabilities,
-                    model.rewards,
-                    model.labels,
-                    model.terminal,
-                    model.initial,
-                    model.horizon,
-                    true_delta,
-                    true_paid,
-                    true_initial,
-                    view_delta,
-                    view_initial,
-                    actions,
-                    self.gamma,
-                )  # fmt: skip
-            )
+            m = model
+            args = (
+                m.successors, m.probabilities, m.rewards, m.labels, m.terminal, m.initial,
+                m.horizon, true_delta, true_paid, true_initial, view_delta, view_initial,
+                actions, self.gamma,
+            )  # fmt: skip
+            return float(_forward(*args))
         agent = list(policy.automata)
         mdp = product(model, [*self.dfas, *agent], [*self.values, *([0.0] * len(agent))])
         x = np.arange(mdp.n_states)
