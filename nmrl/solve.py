@@ -371,7 +371,7 @@ class Evaluator:
         actions = policy.actions.astype(np.int64)
         if model.horizon is not None:
             m = model
-            args = (
+            args: tuple[Any, ...] = (
                 m.successors, m.probabilities, m.rewards, m.labels, m.terminal, m.initial,
                 m.horizon, true_delta, true_paid, true_initial, view_delta, view_initial,
                 actions, self.gamma,
