@@ -188,3 +188,60 @@ def test_carry_over_keeps_what_an_automaton_change_does_not_touch(rl):
     else:
         assert np.array_equal(after.visits[perm], before.visits)
         assert np.array_equal(after.reward_sums[perm], before.reward_sums)
+
+
+@pytest.mark.parametrize("rl", ["qlearning", "rmax"])
+def test_carry_over_keeps_the_states_a_local_change_does_not_reach(rl):
+    """A change to part of the automaton leaves the values of the part it cannot reach.
+
+    The view: reward 3's DFA, where a4 leads to an absorbing sink. The change
+    redirects one transition of the main part to a fresh copy of its target.
+    Every stored step in the sink is in the sink under both automata, with
+    the same successor, so the replay gives the sink's rows exactly what the
+    agent learned online; rows of the main part do change.
+    """
+    import numpy as np
+
+    from nmrl.agents import AutomatonAgent
+    from nmrl.automata import DFA
+
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    dfa = env.get_wrapper_attr("nmr_spec").rewards["three_three_two"].dfa
+    n = dfa.n_states
+    sink = n
+    delta = np.vstack([dfa.delta, np.full((1, 4), sink)])
+    delta[:, 3] = sink  # a4 from anywhere: the sink
+    accepting = np.append(dfa.accepting, False)
+    old = DFA(alphabet=dfa.alphabet, delta=delta, initial=dfa.initial, accepting=accepting)
+    q, a = int(dfa.initial), 2  # redirect (initial, a3) to a copy of its target
+    target = int(delta[q, a])
+    new_delta = np.vstack([delta, delta[target]])
+    new_delta[q, a] = n + 1
+    new = DFA(
+        alphabet=dfa.alphabet,
+        delta=new_delta,
+        initial=dfa.initial,
+        accepting=np.append(accepting, accepting[target]),
+    )
+    assert new.equivalent(old) and new.n_states == old.n_states + 1
+    options = {"replan_interval": 500} if rl == "rmax" else {}
+    agent = AutomatonAgent(env, rl=rl, seed=0, epsilon_decay=1e-4, **options)
+    agent._switch((old,))
+    agent.learn(20_000)  # online, on the product with ``old``
+    before = agent.table
+    agent._switch((new,))
+    after = agent.table
+    assert after is not before
+    # The bandit has one state, so a view state is a row.
+    if rl == "qlearning":
+        assert np.array_equal(after.q[sink], before.q[sink])
+        assert before.q[sink].any()  # the sink was visited and learned
+        assert not np.array_equal(after.q[q], before.q[q])  # the change is real
+    else:
+        for name in ("visits", "reward_sums", "counts", "successors"):
+            assert np.array_equal(getattr(after, name)[sink], getattr(before, name)[sink]), name
+        assert before.visits[sink].sum() > 1000
+        assert (
+            after.visits[n + 1].sum() > 0
+            and after.visits[target].sum() < before.visits[target].sum()
+        )

@@ -101,6 +101,8 @@ def qlearning_run(
     reward_initial: int,
     view_delta: IntArray,
     view_initial: int,
+    paid_mask: IntArray,
+    view_mask: IntArray,
     log: IntArray,
     log_rewards: FloatArray,
     alpha: float,
@@ -126,10 +128,15 @@ def qlearning_run(
     non-empty ``log`` each step is written to its row ``[state, action,
     label, next state, end, reward state, view state]`` (end: 0, 1
     truncated, 2 terminated; the states after the step) and its reward to
-    ``log_rewards``. Returns the steps run.
+    ``log_rewards``. With non-empty ``paid_mask`` (the reward types, as bits,
+    that each reward state pays) and ``view_mask`` (those each view state
+    predicts), the run also stops at the end of the first episode in which
+    a step was paid otherwise than the view predicts. Returns the steps run.
     """
     n_view = view_delta.shape[0]
     logging = log.shape[0] > 0
+    watch = paid_mask.shape[0] > 0
+    mismatch = False
     s, t, d, v = episode[0], episode[1], episode[2], episode[3]
     x = s * n_view + v
     bound = n_steps + horizon if whole_episodes else n_steps
@@ -152,12 +159,16 @@ def qlearning_run(
             log[k, 4] = 2 if terminated else (1 if truncated else 0)
             log[k, 5], log[k, 6] = d2, v2
             log_rewards[k] = reward
+        if watch and paid_mask[d2] != view_mask[v2]:
+            mismatch = True
         if terminated or truncated:
             episode[4] += 1
             s, t, d, v = initial, 0, reward_initial, view_initial
             x = s * n_view + v
-            if (max_episodes > 0 and episode[4] >= max_episodes) or (
-                whole_episodes and k + 1 >= n_steps
+            if (
+                mismatch
+                or (max_episodes > 0 and episode[4] >= max_episodes)
+                or (whole_episodes and k + 1 >= n_steps)
             ):
                 episode[0], episode[1], episode[2], episode[3] = s, t, d, v
                 return k + 1
@@ -343,6 +354,8 @@ def rmax_run(
     reward_initial: int,
     view_delta: IntArray,
     view_initial: int,
+    paid_mask: IntArray,
+    view_mask: IntArray,
     log: IntArray,
     log_rewards: FloatArray,
     model_successors: IntArray,
@@ -373,6 +386,8 @@ def rmax_run(
     """
     n_view = view_delta.shape[0]
     logging = log.shape[0] > 0
+    watch = paid_mask.shape[0] > 0
+    mismatch = False
     s, t, d, v = episode[0], episode[1], episode[2], episode[3]
     x = s * n_view + v
     bound = n_steps + horizon if whole_episodes else n_steps
@@ -404,12 +419,16 @@ def rmax_run(
             log[k, 4] = 2 if terminated else (1 if truncated else 0)
             log[k, 5], log[k, 6] = d2, v2
             log_rewards[k] = reward
+        if watch and paid_mask[d2] != view_mask[v2]:
+            mismatch = True
         if terminated or truncated:
             episode[4] += 1
             s, t, d, v = initial, 0, reward_initial, view_initial
             x = s * n_view + v
-            if (max_episodes > 0 and episode[4] >= max_episodes) or (
-                whole_episodes and k + 1 >= n_steps
+            if (
+                mismatch
+                or (max_episodes > 0 and episode[4] >= max_episodes)
+                or (whole_episodes and k + 1 >= n_steps)
             ):
                 episode[0], episode[1], episode[2], episode[3] = s, t, d, v
                 return k + 1

@@ -120,6 +120,10 @@ class _Table:
             self.schedule[:2] = 0
 
 
+_NO_MASK = np.zeros(0, dtype=np.int64)
+#: The most steps one compiled segment runs (its log is 64 bytes a step).
+_SEGMENT_STEPS = 250_000
+
 _NO_MODEL = (
     np.zeros((0, 0, 0), dtype=np.int64),
     np.zeros((0, 0, 0), dtype=np.int64),
@@ -206,6 +210,8 @@ class AutomatonAgent:
     mismatch : bool
         Whether some step since the automata last changed (or since an
         :class:`EDSMAgent` last learned) was paid otherwise than they predict.
+    mismatch_step : int or None
+        The earliest step of an episode (1-based) at which that happened.
     """
 
     def __init__(
@@ -253,6 +259,7 @@ class AutomatonAgent:
                 self._options["v_max"] = optimistic_value(env, self.gamma)
         self.replay_episodes = replay_episodes
         self.mismatch = False
+        self.mismatch_step: int | None = None
         self._chunks: deque[_Chunk] = deque()
         self._stored_episodes = 0
         self.steps = 0
@@ -277,10 +284,20 @@ class AutomatonAgent:
         """Move to the product with new automata (if any changed)."""
         if any(a is not b for a, b in zip(automata, self._automata, strict=True)):
             self._automata = automata
-            self.mismatch = False
+            self._clear_mismatch()
             self.hypothesis_changes += 1
             log.info("new automata: %s states", [d.n_states for d in automata])
             self._build()
+
+    def _clear_mismatch(self) -> None:
+        self.mismatch = False
+        self.mismatch_step = None
+
+    def _mismatched(self, step: int) -> None:
+        """A step ``step`` steps into an episode was paid otherwise than predicted."""
+        self.mismatch = True
+        if self.mismatch_step is None or step < self.mismatch_step:
+            self.mismatch_step = step
 
     def _target(self) -> tuple[int, ...] | None:
         """A word to act out in the next episode; none by default."""
@@ -319,6 +336,8 @@ class AutomatonAgent:
             np.int64
         )
         self.table.plan()
+        if self.fast is not None:
+            self._paid_masks = np.array([self._mask(p) for p in self.fast.fired], dtype=np.int64)
 
     def _mask(self, paid: frozenset[str]) -> int:
         return sum(1 << i for i, r in enumerate(self.rewards) if r in paid)
@@ -345,37 +364,46 @@ class AutomatonAgent:
                 self._episode(target)
         return self
 
-    def _until_hook(self) -> int:
-        """Episodes that can run before the automata may change (1: after each)."""
-        return 1
+    def _until_hook(self) -> tuple[int, bool]:
+        """How long the compiled path may run before the automata may change:
+        at most this many episodes (0: no limit), and whether to stop after the
+        first episode with a mismatch. By default one episode."""
+        return 1, False
 
     def _segment(self, steps: int) -> None:
         """Episodes on the compiled path, up to the next point the automata may change."""
         assert self.fast is not None
         f, m = self.fast, self.fast.model
         horizon = m.horizon or 0
-        episodes = self._until_hook()
+        episodes, watch = self._until_hook()
+        steps = min(steps, _SEGMENT_STEPS)  # bounds the log's memory
+        if episodes > 0:
+            steps = min(steps, episodes * horizon)
         size = steps + horizon
         rows = np.zeros((size, 7), dtype=np.int64)
         rewards = np.zeros(size)
         state = self._episode_state
         state[3] = self._view_initial
         before = int(state[4])
+        masks = self._paid_masks
+        watched = (masks, self._view_mask) if watch else (_NO_MASK, _NO_MASK)
         common = (
             m.successors, f.cumulative, f.single, m.rewards, m.labels, m.terminal, f.initial,
             horizon, f.reward_delta, f.reward_paid, f.reward_initial, self._view_delta,
-            self._view_initial, rows, rewards,
+            self._view_initial, *watched, rows, rewards,
         )  # fmt: skip
         t = self.table
         if self.rl == "qlearning":
             args: tuple[Any, ...] = (
-                t.q, steps, before + episodes, True, self.steps, state, *common, t.alpha,
+                t.q, steps, before + episodes if episodes else 0, True, self.steps, state,
+                *common, t.alpha,
                 t.gamma, True, *self.epsilon, self.env.unwrapped.np_random, self.rng,
             )  # fmt: skip
             done = K.qlearning_run(*args)
         else:
             args = (
-                t.q, steps, before + episodes, True, self.steps, state, t.schedule, *common,
+                t.q, steps, before + episodes if episodes else 0, True, self.steps, state,
+                t.schedule, *common,
                 t.successors, t.counts, t.visits, t.reward_sums, t.ends, t.visited, t.known,
                 t.v_max, t.gamma, t.horizon, 1000, 1e-9 * max(1.0, t.v_max),
                 t.replan_interval, *self.epsilon, self.env.unwrapped.np_random, self.rng,
@@ -390,9 +418,11 @@ class AutomatonAgent:
         ends = np.flatnonzero(rows[:, 4] > 0) + 1
         if not ends.size:  # only without a step limit: an episode still running
             raise NmrlError("the compiled path needs an environment with a step limit")
-        masks = np.array([self._mask(p) for p in f.fired], dtype=np.int64)
-        if (masks[rows[:, 5]] != self._view_mask[rows[:, 6]]).any():
-            self.mismatch = True
+        wrong = np.flatnonzero(masks[rows[:, 5]] != self._view_mask[rows[:, 6]])
+        if wrong.size:
+            starts = np.concatenate(([0], ends[:-1]))
+            episode_of = np.searchsorted(ends, wrong, side="right")
+            self._mismatched(int((wrong - starts[episode_of]).min()) + 1)
         for labels, reward_states in zip(
             np.split(rows[: ends[-1], 2], ends[:-1]),
             np.split(rows[: ends[-1], 5], ends[:-1]),
@@ -437,7 +467,7 @@ class AutomatonAgent:
                 following = False
             v = int(self._view_delta[v, label])
             if self._mask(paid[-1]) != self._view_mask[v]:
-                self.mismatch = True
+                self._mismatched(len(labels))
             s2 = self.indexer(observation)
             x2 = s2 * self._n_q + v
             self.table.update(x, action, float(reward), x2, bool(terminated))
@@ -521,6 +551,11 @@ epsilon_decay, **options
 
     def _failed(self, target: tuple[int, ...]) -> None:
         self._tried[target] = self._tried.get(target, 0) + 1
+
+    def _until_hook(self) -> tuple[int, bool]:
+        # Only an equivalence query waits (no word to act out): its
+        # counterexample is the first episode the hypotheses get wrong.
+        return 0, True
 
     def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
         self._pump(labels, paid)
@@ -623,10 +658,18 @@ epsilon_decay, **options
         Learn at every batch, as the paper does, or only when some step since
         the last learning was paid otherwise than the automata predict (much
         cheaper once they are right; steps the current automata explain add
-        evidence but no reason to change them).
+        evidence but no reason to change them). With ``"on_mismatch"`` the
+        compiled path runs, once something was learned, until the first
+        episode the automata get wrong.
+    extend_length : bool
+        Let the length cut grow to cover the earliest step of an episode at
+        which the automata were seen wrong: otherwise an error beyond the cut
+        is never stored, so no relearning can fix it.
 
     Attributes
     ----------
+    learned : bool
+        Whether a learning attempt was made.
     samples : dict of str to Sample
         Per reward type, the sample the current automaton was learned from
         (after the retries' cuts); the automaton is consistent with it.
@@ -655,6 +698,7 @@ epsilon_decay, **options
         length_factor: float | None = 2.0,
         search: int = 0,
         relearn: Literal["always", "on_mismatch"] = "always",
+        extend_length: bool = True,
         **kwargs: Any,
     ) -> None:
         if relearn not in ("always", "on_mismatch"):
@@ -668,22 +712,35 @@ epsilon_decay, **options
         self.retries = retries
         self.length_factor = length_factor
         self.search = search
+        self.extend_length = extend_length
         self.failures = 0
+        self.learned = False
+        self._learned_at = 0
+        self._length_floor = 0
         self.samples: dict[str, Sample] = {}
         super().__init__(env, **kwargs)
         self.store.max_negatives = max_negatives
 
-    def _until_hook(self) -> int:
-        return self.relearn_every - self.episodes % self.relearn_every
+    def _until_hook(self) -> tuple[int, bool]:
+        if self.relearn == "on_mismatch" and self.learned and not self.mismatch:
+            return 0, True  # nothing to learn until the automata are seen wrong
+        return max(1, self.relearn_every - (self.episodes - self._learned_at)), False
 
     def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
-        if self.episodes % self.relearn_every or self.store.n_positive_traces < self.min_positive:
+        if self.episodes - self._learned_at < self.relearn_every:
             return
-        if self.relearn == "on_mismatch" and not self.mismatch:
+        if self.store.n_positive_traces < self.min_positive:
             return
+        if self.relearn == "on_mismatch" and self.learned and not self.mismatch:
+            return
+        self._learned_at = self.episodes
         first = self.store.shortest_positive_prefix
+        if self.extend_length and self.mismatch_step is not None:
+            self._length_floor = max(self._length_floor, self.mismatch_step)
         if self.length_factor is not None and first is not None:
-            self.store.max_length = max(first, int(np.ceil(first * self.length_factor)))
+            cut = max(first, int(np.ceil(first * self.length_factor)), self._length_floor)
+            self.store.max_length = cut
+        self.learned = True
         automata = list(self._automata)
         for i, reward in enumerate(self.rewards):
             learned = self._learn(reward)
@@ -692,7 +749,7 @@ epsilon_decay, **options
                 continue
             # The same DFA again keeps the table as it is.
             automata[i] = self._automata[i] if learned == self._automata[i] else learned
-        self.mismatch = False
+        self._clear_mismatch()
         self._switch(tuple(automata))
 
     def _learn(self, reward: str) -> DFA | None:

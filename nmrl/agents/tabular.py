@@ -141,6 +141,7 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
     )
 
 
+_NO_MASK = np.zeros(0, dtype=np.int64)
 _NO_LOG = np.zeros((0, 7), dtype=np.int64)
 _NO_LOG_REWARDS = np.zeros(0)
 
@@ -267,6 +268,8 @@ class TabularAgent:
             f.reward_initial,
             f.view_delta,
             f.view_initial,
+            _NO_MASK,
+            _NO_MASK,
             _NO_LOG,
             _NO_LOG_REWARDS,
         )
