@@ -16,9 +16,11 @@ taken over all seeds with unreached runs ranked last). The table gives the
 median and the 25th–75th percentiles over the seeds, how many reached 95 %,
 and the ratio of the median to the oracle agent's with the same RL algorithm.
 
-All agents of one environment share its settings (``SETTINGS``): the
-exploration schedule and the RL options. Runs go in parallel over the cores
-(``--workers``).
+All agents with one RL algorithm on one environment share its settings
+(``SETTINGS``: exploration schedule and RL options, chosen so that the oracle
+agent gets there within the budget; the learned-automaton agents get the
+same), and every agent's own options are its defaults. Runs go in parallel
+over the cores (``--workers``).
 """
 
 from __future__ import annotations
@@ -56,17 +58,25 @@ AGENTS = (
 SETTINGS: dict[str, dict[str, Any]] = {
     "bandit": {
         "budget": 300_000,
-        "every": 5_000,
+        "every": 2_000,
         "common": {"epsilon_decay": 1e-5},
+        # Optimistic initial values: with 0, oracle Q-learning settles on a
+        # cycle that pays every 7 steps on reward 2 (see the agents docs).
         "qlearning": {"initial_value": 20.0},
         "rmax": {"replan_interval": 2_000},
     },
     "rw": {
-        "budget": 3_000_000,
-        "every": 50_000,
-        "common": {"epsilon_decay": 1e-6},
-        "qlearning": {"initial_value": 20.0},
-        "rmax": {"replan_interval": 10_000},
+        "budget": 6_000_000,
+        "every": 100_000,
+        "common": {},
+        "qlearning": {"epsilon_decay": 1e-6, "epsilon_end": 0.05},
+        # R-max explores by itself: little extra randomness, and K = 5.
+        "rmax": {
+            "epsilon_start": 0.3,
+            "epsilon_end": 0.05,
+            "epsilon_decay": 1e-7,
+            "known_threshold": 5,
+        },
     },
 }
 
@@ -125,9 +135,7 @@ def main() -> None:
     parser.add_argument("--budget", type=int, help="override the environment's budget")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
-    tasks = args.tasks or [
-        t for t in TASKS if args.env == "all" or t.startswith(args.env.replace("rw", "rw"))
-    ]
+    tasks = args.tasks or [t for t in TASKS if args.env == "all" or t.startswith(args.env)]
     jobs = []
     for task in tasks:
         s = settings(task)

@@ -116,7 +116,7 @@ def test_relearning_only_on_a_mismatch():
         compiled=False,
         **options,
     )
-    eager = make("rmax+edsm", gym.make(env_id, reward_spec=spec), **options)
+    eager = make("rmax+edsm", gym.make(env_id, reward_spec=spec), relearn="always", **options)
     for agent in (lazy, slow, eager):
         agent.learn(30_000)
     assert all(a == b for a, b in zip(lazy.automata, slow.automata, strict=True))

@@ -103,6 +103,8 @@ def qlearning_run(
     view_initial: int,
     paid_mask: IntArray,
     view_mask: IntArray,
+    target_actions: IntArray,
+    target_labels: IntArray,
     log: IntArray,
     log_rewards: FloatArray,
     alpha: float,
@@ -131,20 +133,32 @@ def qlearning_run(
     ``log_rewards``. With non-empty ``paid_mask`` (the reward types, as bits,
     that each reward state pays) and ``view_mask`` (those each view state
     predicts), the run also stops at the end of the first episode in which
-    a step was paid otherwise than the view predicts. Returns the steps run.
+    a step was paid otherwise than the view predicts. With a non-empty
+    ``target_labels``, the episode that starts the run tries to act them out:
+    at its step t it takes ``target_actions[t]`` while every label so far was
+    the target's (and the action is known, >= 0), then explores as usual.
+    Returns the steps run.
     """
     n_view = view_delta.shape[0]
     logging = log.shape[0] > 0
     watch = paid_mask.shape[0] > 0
     mismatch = False
+    following = episode[1] == 0 and target_labels.shape[0] > 0
     s, t, d, v = episode[0], episode[1], episode[2], episode[3]
     x = s * n_view + v
     bound = n_steps + horizon if whole_episodes else n_steps
     for k in range(bound):
-        a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
+        if following and (t >= target_labels.shape[0] or target_actions[t] < 0):
+            following = False
+        if following:
+            a = target_actions[t]
+        else:
+            a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
         j = sample_outcome(cumulative[s, a], single[s, a], env_rng)
         s2 = successors[s, a, j]
         label = labels[s, a, j]
+        if following and label != target_labels[t]:
+            following = False
         d2 = reward_delta[d, label]
         v2 = view_delta[v, label]
         reward = rewards[s, a, j] + reward_paid[d2]
@@ -163,6 +177,7 @@ def qlearning_run(
             mismatch = True
         if terminated or truncated:
             episode[4] += 1
+            following = False
             s, t, d, v = initial, 0, reward_initial, view_initial
             x = s * n_view + v
             if (
@@ -356,6 +371,8 @@ def rmax_run(
     view_initial: int,
     paid_mask: IntArray,
     view_mask: IntArray,
+    target_actions: IntArray,
+    target_labels: IntArray,
     log: IntArray,
     log_rewards: FloatArray,
     model_successors: IntArray,
@@ -388,14 +405,22 @@ def rmax_run(
     logging = log.shape[0] > 0
     watch = paid_mask.shape[0] > 0
     mismatch = False
+    following = episode[1] == 0 and target_labels.shape[0] > 0
     s, t, d, v = episode[0], episode[1], episode[2], episode[3]
     x = s * n_view + v
     bound = n_steps + horizon if whole_episodes else n_steps
     for k in range(bound):
-        a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
+        if following and (t >= target_labels.shape[0] or target_actions[t] < 0):
+            following = False
+        if following:
+            a = target_actions[t]
+        else:
+            a = choose(q, x, epsilon_at(step0 + k, eps_start, eps_end, eps_decay), agent_rng)
         j = sample_outcome(cumulative[s, a], single[s, a], env_rng)
         s2 = successors[s, a, j]
         label = labels[s, a, j]
+        if following and label != target_labels[t]:
+            following = False
         d2 = reward_delta[d, label]
         v2 = view_delta[v, label]
         reward = rewards[s, a, j] + reward_paid[d2]
@@ -423,6 +448,7 @@ def rmax_run(
             mismatch = True
         if terminated or truncated:
             episode[4] += 1
+            following = False
             s, t, d, v = initial, 0, reward_initial, view_initial
             x = s * n_view + v
             if (

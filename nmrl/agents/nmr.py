@@ -358,8 +358,8 @@ class AutomatonAgent:
         end = self.steps + total_steps
         while self.steps < end:
             target = self._target()
-            if self.fast is not None and target is None:
-                self._segment(end - self.steps)
+            if self.fast is not None:
+                self._segment(end - self.steps, target)
             else:
                 self._episode(target)
         return self
@@ -370,12 +370,20 @@ class AutomatonAgent:
         first episode with a mismatch. By default one episode."""
         return 1, False
 
-    def _segment(self, steps: int) -> None:
-        """Episodes on the compiled path, up to the next point the automata may change."""
+    def _segment(self, steps: int, target: tuple[int, ...] | None = None) -> None:
+        """Episodes on the compiled path, up to the next point the automata may
+        change; with a ``target``, one episode that tries to act it out."""
         assert self.fast is not None
         f, m = self.fast, self.fast.model
         horizon = m.horizon or 0
-        episodes, watch = self._until_hook()
+        episodes, watch = self._until_hook() if target is None else (1, False)
+        to_follow = (_NO_MASK, _NO_MASK)
+        if target is not None:
+            actions = [self._action_for(self.alphabet.names[a]) for a in target]
+            to_follow = (
+                np.array([-1 if a is None else a for a in actions], dtype=np.int64),
+                np.array(target, dtype=np.int64),
+            )
         steps = min(steps, _SEGMENT_STEPS)  # bounds the log's memory
         if episodes > 0:
             steps = min(steps, episodes * horizon)
@@ -390,7 +398,7 @@ class AutomatonAgent:
         common = (
             m.successors, f.cumulative, f.single, m.rewards, m.labels, m.terminal, f.initial,
             horizon, f.reward_delta, f.reward_paid, f.reward_initial, self._view_delta,
-            self._view_initial, *watched, rows, rewards,
+            self._view_initial, *watched, *to_follow, rows, rewards,
         )  # fmt: skip
         t = self.table
         if self.rl == "qlearning":
@@ -431,8 +439,11 @@ class AutomatonAgent:
             paid = [f.fired[r] for r in reward_states.tolist()]
             self.store.add_indices(labels.tolist(), paid)
         self._keep(_Chunk(rows[: ends[-1]].copy(), rewards[: ends[-1]].copy(), finished))
+        word = tuple(labels.tolist())
+        if target is not None and word[: len(target)] != target:
+            self._failed(target)
         if finished:
-            self._after_episode(tuple(labels.tolist()), paid)
+            self._after_episode(word, paid)
 
     def _episode(self, target: tuple[int, ...] | None) -> None:
         """One episode on the Python path (through ``env.step``), acting out ``target``."""
@@ -654,13 +665,18 @@ epsilon_decay, **options
         Cut stored traces at this multiple of the shortest positive prefix.
     search : int
         Passed to :func:`nmrl.learn.edsm` (0: greedy EDSM).
-    relearn : {"always", "on_mismatch"}
-        Learn at every batch, as the paper does, or only when some step since
-        the last learning was paid otherwise than the automata predict (much
-        cheaper once they are right; steps the current automata explain add
-        evidence but no reason to change them). With ``"on_mismatch"`` the
-        compiled path runs, once something was learned, until the first
-        episode the automata get wrong.
+    relearn : {"on_mismatch", "always"}
+        Once something was learned, learn again only when some step since the
+        last learning was paid otherwise than the automata predict (the
+        default), or at every batch, as the paper does. Steps the current
+        automata explain add evidence but no reason to change them, and the
+        errors that do trigger learning are those of the agent's own policy:
+        the automata get corrected where the policy goes. Relearning at every
+        batch costs a pass over the whole store each time, which grows with
+        it (on Robot World, more than 10x slower over a few million steps).
+        With ``"on_mismatch"`` the compiled path runs until the first episode
+        the automata get wrong, and ``relearn_every`` is the least number of
+        episodes between two attempts.
     extend_length : bool
         Let the length cut grow to cover the earliest step of an episode at
         which the automata were seen wrong: otherwise an error beyond the cut
@@ -697,7 +713,7 @@ epsilon_decay, **options
         max_negatives: int | None = 5000,
         length_factor: float | None = 2.0,
         search: int = 0,
-        relearn: Literal["always", "on_mismatch"] = "always",
+        relearn: Literal["always", "on_mismatch"] = "on_mismatch",
         extend_length: bool = True,
         **kwargs: Any,
     ) -> None:

@@ -270,6 +270,8 @@ class TabularAgent:
             f.view_initial,
             _NO_MASK,
             _NO_MASK,
+            _NO_MASK,
+            _NO_MASK,
             _NO_LOG,
             _NO_LOG_REWARDS,
         )
