@@ -5,14 +5,15 @@ Usage::
     python benchmarks/nmr_agents.py                       # all 8 tasks, all agents, 20 seeds
     python benchmarks/nmr_agents.py --env bandit --seeds 5
     python benchmarks/nmr_agents.py --tasks rw4 --agents rmax+lstar rmax+oracle
+    python benchmarks/nmr_agents.py --env rw --agents rmax+edsm --set 'relearn="always"'
 
 For each (task, agent, seed) the agent learns in chunks of ``every`` steps;
 after each chunk its greedy policy is evaluated exactly
 (:meth:`nmrl.solve.Evaluator.normalised`: 0 is random play, 1 the optimum). The
 figure is the first checkpoint from which every later checkpoint, up to the
 budget, is at least 0.95: "steps to 95 %". Runs that never get there count as
-not reached (shown as ``>budget`` and left out of nothing: the median is
-taken over all seeds with unreached runs ranked last). The table gives the
+not reached (shown as ``>budget``); medians and percentiles are taken over
+all seeds, unreached runs ranked last. The table gives the
 median and the 25th–75th percentiles over the seeds, how many reached 95 %,
 and the ratio of the median to the oracle agent's with the same RL algorithm.
 
@@ -26,6 +27,7 @@ over the cores (``--workers``).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import platform
@@ -58,7 +60,7 @@ AGENTS = (
 SETTINGS: dict[str, dict[str, Any]] = {
     "bandit": {
         "budget": 300_000,
-        "every": 2_000,
+        "every": 1_000,
         "common": {"epsilon_decay": 1e-5},
         # Optimistic initial values: with 0, oracle Q-learning settles on a
         # cycle that pays every 7 steps on reward 2 (see the agents docs).
@@ -91,11 +93,13 @@ def options(task: str, agent: str) -> dict[str, Any]:
     return {**s["common"], **s[rl]}
 
 
-def run(task: str, agent: str, seed: int, budget: int, every: int) -> list[tuple[int, float]]:
+def run(
+    task: str, agent: str, seed: int, budget: int, every: int, extra: dict[str, Any]
+) -> list[tuple[int, float]]:
     """The learning curve: (steps, normalised value) after each chunk."""
     env_id, spec = TASKS[task]
     env = gym.make(env_id, reward_spec=spec)
-    learner = make(agent, env, seed=seed, **options(task, agent))
+    learner = make(agent, env, seed=seed, **options(task, agent), **extra)
     evaluator = Evaluator(env)  # after make(): Robot World's layout comes with the first reset
     curve = []
     while learner.steps < budget:
@@ -114,11 +118,13 @@ def steps_to(curve: list[tuple[int, float]], level: float = 0.95) -> float:
     return reached
 
 
-def job(args: tuple[str, str, int, int, int]) -> tuple[str, str, int, float, float, float]:
-    task, agent, seed, budget, every = args
+def job(
+    args: tuple[str, str, int, int, int, dict[str, Any]],
+) -> tuple[str, str, int, float, float, float]:
+    task, agent, seed, budget, every, extra = args
     warnings.simplefilter("ignore")
     start = time.perf_counter()
-    curve = run(task, agent, seed, budget, every)
+    curve = run(task, agent, seed, budget, every, extra)
     return task, agent, seed, steps_to(curve), curve[-1][1], time.perf_counter() - start
 
 
@@ -134,17 +140,28 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--budget", type=int, help="override the environment's budget")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument(
+        "--set",
+        nargs="*",
+        default=[],
+        metavar="KEY=JSON",
+        help="extra options for the learned-automaton agents, e.g. relearn='\"always\"'",
+    )
     args = parser.parse_args()
+    extra = {k: json.loads(v) for k, _, v in (item.partition("=") for item in args.set)}
     tasks = args.tasks or [t for t in TASKS if args.env == "all" or t.startswith(args.env)]
     jobs = []
     for task in tasks:
         s = settings(task)
         budget = args.budget or s["budget"]
         for agent in args.agents:
-            jobs += [(task, agent, seed, budget, s["every"]) for seed in range(args.seeds)]
+            learned = agent.partition("+")[2] in ("lstar", "edsm")
+            mine = {k: v for k, v in extra.items() if learned}
+            jobs += [(task, agent, seed, budget, s["every"], mine) for seed in range(args.seeds)]
     print(
         f"nmrl {nmrl.__version__}, Python {platform.python_version()}, "
         f"{platform.machine()}, {args.workers} workers, {args.seeds} seeds"
+        + (f", learned-automaton agents with {extra}" if extra else "")
     )
     start = time.perf_counter()
     results: dict[tuple[str, str], list[tuple[float, float, float]]] = {}

@@ -74,10 +74,15 @@ def test_edsm_agents_learn_automata_consistent_with_their_traces(name, i):
 
 def test_edsm_agents_keep_the_paper_limits_as_options():
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
-    agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-4, max_negatives=200)
-    agent.learn(10_000)
-    assert agent.store.max_length == 2 * agent.store.shortest_positive_prefix
-    assert agent.store.n_traces - agent.store.n_positive_traces <= 200
+    options = {"seed": 0, "epsilon_decay": 1e-4, "max_negatives": 200}
+    paper = make("qlearning+edsm", env, extend_length=False, **options).learn(10_000)
+    assert paper.store.max_length == 2 * paper.store.shortest_positive_prefix
+    assert paper.store.n_traces - paper.store.n_positive_traces <= 200
+    # By default the cut grows to cover the earliest step the automata got wrong.
+    grown = make("qlearning+edsm", gym.make(BANDIT, reward_spec="bandit/reward3"), **options)
+    grown.learn(10_000)
+    assert grown.store.max_length > 2 * grown.store.shortest_positive_prefix
+    assert grown.store.max_length == grown._length_floor
     loose = make("qlearning+edsm", env, seed=0, length_factor=None, max_negatives=None)
     loose.learn(10_000)
     assert loose.store.max_length is None

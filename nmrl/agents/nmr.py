@@ -637,12 +637,13 @@ epsilon_decay, **options
 class EDSMAgent(AutomatonAgent):
     """Q-learning or R-max on the product with automata that EDSM learns from stored traces.
 
-    Algorithm 1 of Gaon & Brafman (2020). Every ``relearn_every`` episodes, once
-    at least ``min_positive`` stored traces paid some reward, one DFA per
-    reward type is learned with :func:`nmrl.learn.edsm` from the stored
-    prefixes, and the agent moves to the product with them (see
-    :class:`AutomatonAgent`). The paper's practical limits are options, on by
-    default: at most ``max_states`` states (more is a failure, and the old
+    Algorithm 1 of Gaon & Brafman (2020). Once at least ``min_positive``
+    stored traces paid some reward, one DFA per reward type is learned with
+    :func:`nmrl.learn.edsm` from the stored prefixes, and the agent moves to
+    the product with them (see :class:`AutomatonAgent`). It learns again when
+    its automata are seen wrong (or, as in the paper, after every batch of
+    ``relearn_every`` episodes: ``relearn="always"``). The paper's practical
+    limits are options, on by default: at most ``max_states`` states (more is a failure, and the old
     automaton stays), ``retries`` with halved negative lengths, a FIFO of at
     most ``max_negatives`` negative traces, and stored traces cut at the
     length of the shortest positive prefix times ``length_factor`` (None: no
@@ -654,7 +655,7 @@ class EDSMAgent(AutomatonAgent):
 epsilon_decay, **options
         As for :class:`AutomatonAgent`.
     relearn_every : int
-        Episodes between learning attempts (a batch of trials).
+        Episodes between learning attempts, at the least (a batch of trials).
     min_positive : int
         Positive traces needed before the first attempt.
     max_states, retries : int
@@ -706,8 +707,8 @@ epsilon_decay, **options
         self,
         env: gym.Env[Any, Any],
         *,
-        relearn_every: int = 100,
-        min_positive: int = 10,
+        relearn_every: int = 10,
+        min_positive: int = 3,
         max_states: int = 20,
         retries: int = 20,
         max_negatives: int | None = 5000,
