@@ -250,3 +250,36 @@ def test_carry_over_keeps_the_states_a_local_change_does_not_reach(rl):
             after.visits[n + 1].sum() > 0
             and after.visits[target].sum() < before.visits[target].sum()
         )
+
+
+def test_probes_find_the_evidence_the_policy_avoids():
+    """Bandit reward 1's trap: EDSM learns "after a reward, five a1 then a3 pays",
+    which the policy then plays (and is paid for), so no mismatch ever shows
+    that four are enough. A probe deviates from the last episode where no
+    stored trace has gone, and finds it."""
+    spec = "bandit/reward1"
+    options = {"seed": 0, "epsilon_decay": 1e-5, "initial_value": 20.0}
+    probing = make("qlearning+edsm", gym.make(BANDIT, reward_spec=spec), **options)
+    blind = make("qlearning+edsm", gym.make(BANDIT, reward_spec=spec), probe_every=0, **options)
+    for agent in (probing, blind):
+        agent.learn(20_000)
+    truth = probing.env.get_wrapper_attr("nmr_spec").rewards["four_then_three"].dfa
+    assert probing.probes > 0 and blind.probes == 0
+    assert probing.automata[0].equivalent(truth)
+    wrong = blind.automata[0].counterexample(truth)
+    assert wrong is not None and wrong[:5] == ("a1", "a1", "a1", "a1", "a3")
+    with pytest.raises(NmrlError, match="probe_every"):
+        make("qlearning+edsm", gym.make(BANDIT, reward_spec=spec), probe_every=-1)
+
+
+def test_unseen_deviation_skips_what_is_stored_and_what_is_cut():
+    from nmrl.learn import TraceStore
+
+    store = TraceStore(gym.make(BANDIT).unwrapped.alphabet, max_length=3)
+    for word in ("a1 a1 a1", "a2", "a3", "a4", "a1 a2", "a1 a3", "a1 a4"):
+        store.add(word.split(), [None] * len(word.split()))
+    assert store.unseen_deviation([0, 0, 0]) == (0, 0, 1)
+    assert store.unseen_deviation([0, 0, 0], allowed={3}) == (0, 0, 3)
+    store.max_length = 2  # (0, 0, x) would be cut: nothing to probe within the limit
+    store.add(["a1", "a1"], [None, None])
+    assert store.unseen_deviation([0, 0, 0]) is None

@@ -716,6 +716,7 @@ epsilon_decay, **options
         search: int = 0,
         relearn: Literal["always", "on_mismatch"] = "on_mismatch",
         extend_length: bool = True,
+        probe_every: int = 4,
         **kwargs: Any,
     ) -> None:
         if relearn not in ("always", "on_mismatch"):
@@ -730,6 +731,11 @@ epsilon_decay, **options
         self.length_factor = length_factor
         self.search = search
         self.extend_length = extend_length
+        if probe_every < 0:
+            raise NmrlError(f"probe_every must be >= 0, not {probe_every}")
+        self.probe_every = probe_every
+        self.probes = 0
+        self._last_word: tuple[int, ...] | None = None
         self.failures = 0
         self.learned = False
         self._learned_at = 0
@@ -737,13 +743,36 @@ epsilon_decay, **options
         self.samples: dict[str, Sample] = {}
         super().__init__(env, **kwargs)
         self.store.max_negatives = max_negatives
+        self._actionable = frozenset(
+            i for i, name in enumerate(self.alphabet.names) if self._action_for(name) is not None
+        )
+
+    @property
+    def _probing(self) -> bool:
+        return bool(self.probe_every and self._actionable and self.learned)
+
+    def _target(self) -> tuple[int, ...] | None:
+        """A probe: the last episode's word, up to its shortest deviation that no
+        stored trace shows yet (every ``probe_every`` episodes)."""
+        if not self._probing or self._last_word is None or self.episodes % self.probe_every:
+            return None
+        probe = self.store.unseen_deviation(self._last_word, self._actionable)
+        if probe is not None:
+            self.probes += 1
+        return probe
 
     def _until_hook(self) -> tuple[int, bool]:
+        # Up to the next probe, if probing; then up to the next attempt to learn,
+        # or, if nothing is to be learned until the automata are seen wrong, up
+        # to the first episode they get wrong.
+        to_probe = self.probe_every - self.episodes % self.probe_every if self._probing else 0
         if self.relearn == "on_mismatch" and self.learned and not self.mismatch:
-            return 0, True  # nothing to learn until the automata are seen wrong
-        return max(1, self.relearn_every - (self.episodes - self._learned_at)), False
+            return to_probe, True
+        to_learn = max(1, self.relearn_every - (self.episodes - self._learned_at))
+        return (min(to_learn, to_probe) if to_probe else to_learn), False
 
     def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
+        self._last_word = labels
         if self.episodes - self._learned_at < self.relearn_every:
             return
         if self.store.n_positive_traces < self.min_positive:

@@ -235,6 +235,36 @@ class TraceStore:
             node = nxt
         return node
 
+    def unseen_deviation(
+        self, indices: Sequence[int], allowed: Collection[int] | None = None
+    ) -> tuple[int, ...] | None:
+        """The shortest word ``indices[:t] + (b,)``, with ``b != indices[t]``, that
+        no stored trace starts with (None if there is none).
+
+        Symbols are tried in index order; ``allowed`` restricts ``b``. Words
+        longer than ``max_length`` are never stored, so they are not offered.
+
+        Examples
+        --------
+        >>> store = TraceStore(Alphabet.events("ab"))
+        >>> store.add("aa", [None, None]); store.add("b", [None])
+        >>> store.unseen_deviation([0, 0])  # "a", "b" and "aa" seen: "ab" is not
+        (0, 1)
+        """
+        k, child = self._k, self._child
+        limit = len(indices) if self.max_length is None else min(len(indices), self.max_length)
+        node = 0
+        for t in range(limit):
+            for b in range(k):
+                if b != indices[t] and (allowed is None or b in allowed):
+                    if child.get(node * k + b) is None:
+                        return (*(int(a) for a in indices[:t]), b)
+            nxt = child.get(node * k + int(indices[t]))
+            if nxt is None:
+                return None  # the word itself leaves the store here
+            node = nxt
+        return None
+
     def counts(self, word: Iterable[Symbol | Iterable[str]], reward: str) -> tuple[int, int]:
         """How often ``word`` was stored paid and unpaid for ``reward``.
 
