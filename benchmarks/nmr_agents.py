@@ -129,7 +129,7 @@ def job(
 
 
 def fmt(x: float, budget: int) -> str:
-    return f">{budget / 1e3:g}k" if math.isinf(x) else f"{x / 1e3:g}k"
+    return f">{budget / 1e3:.0f}k" if math.isinf(x) else f"{x / 1e3:.0f}k"
 
 
 def main() -> None:
