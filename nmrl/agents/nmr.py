@@ -682,11 +682,22 @@ epsilon_decay, **options
         Let the length cut grow to cover the earliest step of an episode at
         which the automata were seen wrong: otherwise an error beyond the cut
         is never stored, so no relearning can fix it.
+    probe_every : int
+        Once something was learned, every ``probe_every``-th episode is a
+        probe (0: none): it acts out the previous episode's labels up to
+        their shortest deviation that no stored trace shows
+        (:meth:`~nmrl.learn.TraceStore.unseen_deviation`), then explores as
+        usual. A wrong automaton the policy agrees with never shows a
+        mismatch on the policy's own traces; a probe tries, one label away
+        from them, what nothing has tried yet. Needs
+        ``env.unwrapped.action_for_label``.
 
     Attributes
     ----------
     learned : bool
         Whether a learning attempt was made.
+    probes : int
+        Probe episodes so far.
     samples : dict of str to Sample
         Per reward type, the sample the current automaton was learned from
         (after the retries' cuts); the automaton is consistent with it.
