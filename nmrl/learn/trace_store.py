@@ -6,7 +6,9 @@ from collections import deque
 from collections.abc import Collection, Iterable, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
+from nmrl._jit import jit
 from nmrl.automata import Alphabet, Symbol
 from nmrl.errors import LearningError
 from nmrl.learn.sample import Sample
@@ -15,6 +17,39 @@ __all__ = ["Labels", "TraceStore"]
 
 #: What was paid at one step: no reward (None), one reward type, or several.
 Labels = str | Collection[str] | None
+
+IntArray = npt.NDArray[np.int64]
+
+
+@jit
+def _insert(
+    children: IntArray,
+    parent: IntArray,
+    symbol: IntArray,
+    depth: IntArray,
+    visits: IntArray,
+    n_nodes: int,
+    word: IntArray,
+    path: IntArray,
+) -> int:  # pragma: no cover - compiled
+    """Walk ``word`` down the tree, adding nodes as needed (there is room for
+    ``len(word)`` more), counting a visit at each; ``path`` gets the nodes.
+    Returns the new number of nodes."""
+    node = 0
+    for t in range(word.shape[0]):
+        a = word[t]
+        nxt = children[node, a]
+        if nxt < 0:
+            nxt = n_nodes
+            n_nodes += 1
+            children[node, a] = nxt
+            parent[nxt] = node
+            symbol[nxt] = a
+            depth[nxt] = depth[node] + 1
+        node = nxt
+        visits[node] += 1
+        path[t] = node
+    return n_nodes
 
 
 class TraceStore:
@@ -74,13 +109,15 @@ class TraceStore:
         self.max_negatives = max_negatives
         self.max_length = max_length
         self.drop_no_effect = drop_no_effect
-        self._child: dict[int, int] = {}
-        self._parent: list[int] = [-1]
-        self._depth: list[int] = [0]
-        self._symbol: list[int] = [0]
-        self._visits: list[int] = [0]
-        self._paid: dict[str, list[int]] = {}
-        self._negative_traces: deque[list[int]] = deque()
+        # The tree as arrays with room to grow: node 0 is the empty word.
+        self._n = 1
+        self._children = np.full((64, self._k), -1, dtype=np.int64)
+        self._parent = np.full(64, -1, dtype=np.int64)
+        self._depth = np.zeros(64, dtype=np.int64)
+        self._symbol = np.zeros(64, dtype=np.int64)
+        self._visits = np.zeros(64, dtype=np.int64)
+        self._paid: dict[str, IntArray] = {}
+        self._negative_traces: deque[IntArray] = deque()
         self._n_traces = 0
         self._n_positive_traces = 0
         self._shortest_positive: int | None = None
@@ -90,13 +127,33 @@ class TraceStore:
 
     # -- adding --------------------------------------------------------------
 
-    def _reward_counts(self, reward: str) -> list[int]:
+    def _reward_counts(self, reward: str) -> IntArray:
         counts = self._paid.get(reward)
         if counts is None:
             if not isinstance(reward, str) or not reward:
                 raise LearningError(f"a reward type is a non-empty string, not {reward!r}")
-            counts = self._paid[reward] = [0] * len(self._parent)
+            counts = self._paid[reward] = np.zeros(self._parent.shape[0], dtype=np.int64)
         return counts
+
+    def _reserve(self, extra: int) -> None:
+        """Room for ``extra`` more nodes."""
+        capacity = self._parent.shape[0]
+        if self._n + extra <= capacity:
+            return
+        new = max(2 * capacity, self._n + extra)
+
+        def grown(array: IntArray, fill: int) -> IntArray:
+            out = np.full((new, *array.shape[1:]), fill, dtype=np.int64)
+            out[: self._n] = array[: self._n]
+            return out
+
+        self._children = grown(self._children, -1)
+        self._parent = grown(self._parent, -1)
+        self._depth = grown(self._depth, 0)
+        self._symbol = grown(self._symbol, 0)
+        self._visits = grown(self._visits, 0)
+        for reward, counts in self._paid.items():
+            self._paid[reward] = grown(counts, 0)
 
     def add(
         self,
@@ -148,32 +205,24 @@ class TraceStore:
 
     def _store(self, indices: list[int], paid: list[frozenset[str]]) -> None:
         k = self._k
-        child, parent, symbol, visits = self._child, self._parent, self._symbol, self._visits
-        depth = self._depth
-        path = []
-        node = 0
-        for a in indices:
-            if not 0 <= a < k:
-                raise LearningError(f"symbol index {a} is not in 0..{k - 1}")
-            key = node * k + a
-            nxt = child.get(key)
-            if nxt is None:
-                nxt = child[key] = len(parent)
-                parent.append(node)
-                symbol.append(a)
-                depth.append(depth[node] + 1)
-                visits.append(0)
-                for counts in self._paid.values():
-                    counts.append(0)
-            node = nxt
-            visits[node] += 1
-            path.append(node)
+        word = np.asarray(indices, dtype=np.int64)
+        if word.size and (word.min() < 0 or word.max() >= k):
+            bad = next(a for a in indices if not 0 <= a < k)
+            raise LearningError(f"symbol index {bad} is not in 0..{k - 1}")
+        self._reserve(len(indices))
+        path = np.empty(len(indices), dtype=np.int64)
+        self._n = _insert(
+            self._children, self._parent, self._symbol, self._depth, self._visits, self._n,
+            word, path,
+        )  # fmt: skip
         positive = False
-        for step, (node, rewards) in enumerate(zip(path, paid, strict=True), start=1):
+        for step, rewards in enumerate(paid, start=1):
+            if not rewards:
+                continue
             for reward in sorted(rewards):
-                self._reward_counts(reward)[node] += 1
-                positive = True
-            if rewards and (self._first_paid is None or step < self._first_paid):
+                self._reward_counts(reward)[path[step - 1]] += 1
+            positive = True
+            if self._first_paid is None or step < self._first_paid:
                 self._first_paid = step
         self._n_traces += 1
         if positive:
@@ -184,8 +233,7 @@ class TraceStore:
             self._negative_traces.append(path)
             if self.max_negatives is not None:
                 while len(self._negative_traces) > self.max_negatives:
-                    for old in self._negative_traces.popleft():
-                        visits[old] -= 1
+                    np.subtract.at(self._visits, self._negative_traces.popleft(), 1)
                     self._n_traces -= 1
 
     # -- reading -------------------------------------------------------------
@@ -223,16 +271,18 @@ class TraceStore:
     @property
     def n_nodes(self) -> int:
         """The number of distinct prefixes ever stored (the tree's size)."""
-        return len(self._parent)
+        return self._n
 
     def _find(self, indices: Iterable[int]) -> int:
         node = 0
-        k, child = self._k, self._child
+        k, children = self._k, self._children
         for a in indices:
-            nxt = child.get(node * k + int(a))
-            if nxt is None:
+            a = int(a)
+            if not 0 <= a < k:
                 return -1
-            node = nxt
+            node = int(children[node, a])
+            if node < 0:
+                return -1
         return node
 
     def unseen_deviation(
@@ -251,18 +301,17 @@ class TraceStore:
         >>> store.unseen_deviation([0, 0])  # "a", "b" and "aa" seen: "ab" is not
         (0, 1)
         """
-        k, child = self._k, self._child
+        k, children = self._k, self._children
         limit = len(indices) if self.max_length is None else min(len(indices), self.max_length)
         node = 0
         for t in range(limit):
+            row = children[node]
             for b in range(k):
-                if b != indices[t] and (allowed is None or b in allowed):
-                    if child.get(node * k + b) is None:
-                        return (*(int(a) for a in indices[:t]), b)
-            nxt = child.get(node * k + int(indices[t]))
-            if nxt is None:
+                if b != indices[t] and row[b] < 0 and (allowed is None or b in allowed):
+                    return (*(int(a) for a in indices[:t]), b)
+            node = int(row[int(indices[t])])
+            if node < 0:
                 return None  # the word itself leaves the store here
-            node = nxt
         return None
 
     def counts(self, word: Iterable[Symbol | Iterable[str]], reward: str) -> tuple[int, int]:
@@ -283,8 +332,8 @@ class TraceStore:
         if node <= 0:
             return 0, 0
         paid = self._paid.get(reward)
-        pos = paid[node] if paid is not None else 0
-        return pos, self._visits[node] - pos
+        pos = int(paid[node]) if paid is not None else 0
+        return pos, int(self._visits[node]) - pos
 
     def label(self, word: Iterable[Symbol | Iterable[str]], reward: str) -> bool | None:
         """Whether ``reward`` is paid after ``word``: True, False, or None if unknown.
@@ -317,11 +366,14 @@ class TraceStore:
         max_negative_length : int, optional
             Leave out negative labels of prefixes longer than this.
         """
-        visits = np.asarray(self._visits, dtype=np.int64)
+        n = self._n
+        visits = self._visits[:n]
         paid = self._paid.get(reward)
-        positive = np.asarray(paid, dtype=np.int64) if paid is not None else np.zeros_like(visits)
+        positive = paid[:n].copy() if paid is not None else np.zeros_like(visits)
         negative = visits - positive
-        sample = Sample(self._alphabet, self._parent, self._symbol, positive, negative, self._depth)
+        sample = Sample(
+            self._alphabet, self._parent[:n], self._symbol[:n], positive, negative, self._depth[:n]
+        )
         if max_negative_length is not None:
             sample = sample.restricted(max_negative_length=max_negative_length)
         return sample
@@ -334,6 +386,8 @@ class TraceStore:
 
 
 def _as_set(labels: Labels) -> frozenset[str]:
+    if isinstance(labels, frozenset):
+        return labels
     if labels is None:
         return frozenset()
     if isinstance(labels, str):
