@@ -283,3 +283,19 @@ def test_unseen_deviation_skips_what_is_stored_and_what_is_cut():
     store.max_length = 2  # (0, 0, x) would be cut: nothing to probe within the limit
     store.add(["a1", "a1"], [None, None])
     assert store.unseen_deviation([0, 0, 0]) is None
+
+
+def test_a_wrong_forced_negative_restarts_the_learner():
+    """Words that could not be acted out are answered negative; when a trace
+    later shows one was paid, its learner starts again instead of failing."""
+
+    class Hopeless(dict):
+        def get(self, key, default=None):
+            return 10**9  # every word counts as tried and failed
+
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    agent = LStarAgent(env, seed=0, attempts=1, epsilon_decay=1e-4)
+    agent._tried = Hopeless()
+    agent.learn(5_000)
+    assert agent.restarts >= 1
+    assert agent.learners["three_three_two"].next_query() is not None  # still learning

@@ -528,6 +528,12 @@ epsilon_decay, **options
         With several reward types: serve the first learner's queries first, or
         take turns.
 
+    Attributes
+    ----------
+    restarts : int
+        Times a learner started again because a word it had been told was
+        negative (after ``attempts`` failed tries) turned out to be paid.
+
     Examples
     --------
     >>> import gymnasium as gym
@@ -556,6 +562,7 @@ epsilon_decay, **options
         self._tried: dict[tuple[int, ...], int] = {}
         self._store_checked: dict[str, DFA] = {}
         self._turn = 0
+        self.restarts = 0
         super().__init__(env, **kwargs)
         self.learners = {r: LStar(self.alphabet, store=self.store, reward=r) for r in self.rewards}
         self._automata = tuple(learner.hypothesis() for learner in self.learners.values())
@@ -592,7 +599,17 @@ epsilon_decay, **options
                 cex = self._counterexample(reward, query, episode_word, paid)
                 if cex is None:
                     break
-                learner.answer(query, self.alphabet.decode(cex))
+                try:
+                    learner.answer(query, self.alphabet.decode(cex))
+                except LearningError:
+                    # The counterexample contradicts an earlier answer: a word
+                    # answered negative after ``attempts`` failures was paid
+                    # after all. Start this learner again; the store now
+                    # knows better.
+                    log.info("L* for %s restarts: a forced negative was wrong", reward)
+                    self.restarts += 1
+                    learner = LStar(self.alphabet, store=self.store, reward=reward)
+                    self.learners[reward] = learner
         self._switch(tuple(learner.hypothesis() for learner in self.learners.values()))
 
     def _counterexample(
