@@ -348,6 +348,8 @@ class Evaluator:
         self.values = [r.value for r in rewards]
         self.gamma = float(getattr(unwrapped, "default_discount", 1.0) if gamma is None else gamma)
         self.mdp = product(self.model, self.dfas, self.values)
+        # The true reward DFAs as one automaton, for every evaluation.
+        self._true = joint_automaton(self.dfas, self.values, len(self.model.alphabet))
         state_values, _ = value_iteration(self.mdp, self.gamma)
         self.optimal = float(self.mdp.initial @ state_values)
         n_actions = self.mdp.successors.shape[1]
@@ -364,7 +366,7 @@ class Evaluator:
                 f"{model.n_states * n_view} states"
             )
         n_symbols = len(model.alphabet)
-        true_delta, true_paid, true_initial = joint_automaton(self.dfas, self.values, n_symbols)
+        true_delta, true_paid, true_initial = self._true
         view_delta, _, view_initial = joint_automaton(
             policy.automata, [0.0] * len(policy.automata), n_symbols
         )
