@@ -8,16 +8,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from nmrl import __version__
+from nmrl._files import write_atomically
 from nmrl._resources import data_dir
 from nmrl.automata import DFA, Alphabet
 from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError
@@ -216,17 +215,6 @@ def _target(args: argparse.Namespace) -> DFA:
     return spec.rewards[args.reward].dfa
 
 
-def _write_atomically(path: str, text: str) -> None:
-    folder = os.path.dirname(os.path.abspath(path))
-    try:
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".nmrl-", suffix=".tmp")
-    except OSError as err:
-        raise FormatError(f"cannot write the file: {err.strerror}", where=path) from None
-    with os.fdopen(fd, "w") as handle:
-        handle.write(text)
-    os.replace(tmp, path)
-
-
 def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
     from nmrl.learn import (
         KV,
@@ -272,7 +260,7 @@ def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
     document = {"stats": stats, "dfa": dfa.to_json()}
     text = json.dumps(document, indent=2) + "\n"
     if args.out is not None:
-        _write_atomically(args.out, text)
+        write_atomically(args.out, text)
     if args.format == "json":
         out.write(text)
     else:
@@ -306,6 +294,100 @@ def _cmd_classify(args: argparse.Namespace, out: TextIO) -> int:
 def _cmd_specs(args: argparse.Namespace, out: TextIO) -> int:
     for name in builtin_specs():
         out.write(name + "\n")
+    return 0
+
+
+class _Progress:
+    """The sweep's progress: a bar on a terminal (with tqdm), one line per run otherwise."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.bar: Any = None
+        self.steps = 0
+        self.start_time = time.perf_counter()
+
+    def start(self, total: int, done: int) -> None:
+        self.total, self.done = total, done
+        self.stream.write(f"nmrl: {total} runs, {done} already done, {total - done} to run\n")
+        if self.stream.isatty():
+            try:
+                from tqdm import tqdm
+            except ImportError:
+                return
+            self.bar = tqdm(total=total, initial=done, unit="run", file=self.stream,
+                            dynamic_ncols=True)  # fmt: skip
+
+    def finished(self, result: dict[str, Any]) -> None:
+        self.done += 1
+        plan, last = result["plan"], result["rows"][-1]
+        self.steps += last["agent_steps"]
+        rate = self.steps / max(time.perf_counter() - self.start_time, 1e-9)
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"{rate / 1e3:,.0f}k steps/s", refresh=False)
+            self.bar.update(1)
+            return
+        self.stream.write(
+            f"[{self.done}/{self.total}] {plan['task']} {plan['agent']} run {plan['run']}: "
+            f"normalised value {last['normalised']:.3f}, {result['seconds']:.1f} s "
+            f"({rate / 1e3:,.0f}k steps/s overall)\n"
+        )
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
+    from nmrl.experiments import load_config, run_sweep
+
+    config = load_config(args.config, quick=args.quick)
+    folder = Path(args.out) if args.out else Path("results") / (
+        config.name + ("-quick" if args.quick else ""))  # fmt: skip
+    if args.workers is not None and args.workers < 1:
+        raise FormatError(f"--workers must be at least 1, not {args.workers}")
+    progress = _Progress(sys.stderr)
+    try:
+        summary = run_sweep(
+            config,
+            folder,
+            backend=args.backend,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress,
+        )
+    except KeyboardInterrupt:
+        progress.close()
+        sys.stderr.write(
+            f"nmrl: interrupted; the finished runs are saved in {folder}: "
+            "run the same command again to resume\n"
+        )
+        return 130
+    progress.close()
+    out.write(
+        f"{summary.ran} runs done in {summary.seconds:.0f} s ({summary.skipped} were "
+        f"already done); results in {folder / 'results.csv'}\n"
+    )
+    if not args.no_report:
+        report = _make_report(folder)
+        out.write(f"report: {report.markdown} (figures: "
+                  f"{', '.join(str(p) for p in report.figures)})\n")  # fmt: skip
+    return 0
+
+
+def _make_report(folder: Path) -> Any:
+    from nmrl.experiments.report import write_report
+
+    return write_report(folder)
+
+
+def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
+    report = _make_report(Path(args.results))
+    out.write(Path(report.table).read_text())
+    out.write(
+        f"figures: {', '.join(str(p) for p in report.figures)}\n"
+        f"pages: {report.markdown}, {report.html}\n"
+    )
     return 0
 
 
@@ -388,6 +470,31 @@ def _parser() -> argparse.ArgumentParser:
     classify.add_argument("dfa", help="a DFA JSON file (or the output of 'nmrl learn')")
     classify.add_argument("words", help="an Abbadingo-format file (labels are ignored)")
     classify.set_defaults(run=_cmd_classify)
+
+    run = commands.add_parser(
+        "run",
+        help="run an experiment config (resumable)",
+        description="Run every (task, agent, run) of an experiment config that the results "
+        "folder does not hold yet, then write results.csv and the report. Running it again "
+        "on the same folder resumes.",
+    )
+    run.add_argument("config", help="a TOML config, or a shipped one: experiments/bandit")
+    run.add_argument("--quick", action="store_true", help="apply the config's [quick] table")
+    run.add_argument("--out", help="the results folder (default: results/<config name>)")
+    run.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    run.add_argument("--backend", choices=("local", "dask"), default="local")
+    run.add_argument("--scheduler", help="dask: a scheduler address (default: a local cluster)")
+    run.add_argument("--no-report", action="store_true", help="skip the plots and tables")
+    run.set_defaults(run=_cmd_run)
+
+    report = commands.add_parser(
+        "report",
+        help="plot and tabulate a results folder",
+        description="Draw the learning curves (the paper's figures, and IQM curves), write "
+        "the steps-to-95%% table and a Markdown and HTML page into RESULTS/report.",
+    )
+    report.add_argument("results", help="a folder written by 'nmrl run'")
+    report.set_defaults(run=_cmd_report)
 
     specs = commands.add_parser("specs", help="list the shipped specs")
     specs.set_defaults(run=_cmd_specs)

@@ -19,6 +19,7 @@ from __future__ import annotations
 __all__ = [
     "AlphabetError",
     "AutomatonError",
+    "ConfigError",
     "FormatError",
     "LearningError",
     "NmrlError",
@@ -39,6 +40,32 @@ class AlphabetError(NmrlError, ValueError):
 
 class AutomatonError(NmrlError, ValueError):
     """A DFA is malformed, or two DFAs cannot be combined."""
+
+
+class ConfigError(NmrlError, ValueError):
+    """An experiment config is malformed: a bad TOML text, a missing or wrong key.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong.
+    filename : str, optional
+        The config file.
+    key : str, optional
+        The dotted path of the offending key, such as ``quick.steps``.
+
+    Examples
+    --------
+    >>> print(ConfigError("must be a positive integer, not -5", filename="b.toml", key="steps"))
+    b.toml: steps: must be a positive integer, not -5
+    """
+
+    def __init__(self, message: str, *, filename: str | None = None, key: str | None = None):
+        self.message = message
+        self.filename = filename
+        self.key = key
+        where = ": ".join(part for part in (filename, key) if part)
+        super().__init__(f"{where}: {message}" if where else message)
 
 
 class LearningError(NmrlError, ValueError):

@@ -358,13 +358,9 @@ class Evaluator:
 
     def value(self, policy: GreedyPolicy) -> float:
         """The exact expected discounted return of ``policy`` (see :func:`policy_value`)."""
+        self._check(policy)
         model = self.model
         n_view = policy.n_q
-        if policy.actions.shape != (model.n_states * n_view,):
-            raise NmrlError(
-                f"the policy has {policy.actions.shape[0]} entries, its view has "
-                f"{model.n_states * n_view} states"
-            )
         n_symbols = len(model.alphabet)
         true_delta, true_paid, true_initial = self._true
         view_delta, _, view_initial = joint_automaton(
@@ -386,6 +382,67 @@ class Evaluator:
         weights = np.zeros(mdp.successors.shape[:2])
         weights[x, actions[s * n_view + q % n_view]] = 1.0
         return float(mdp.initial @ _evaluate(mdp, weights, self.gamma))
+
+    def returns(
+        self,
+        policy: GreedyPolicy,
+        episodes: int,
+        *,
+        seed: int | np.random.Generator | None = None,
+        max_steps: int = 100_000,
+    ) -> FloatArray:
+        """Discounted returns of ``episodes`` sampled episodes of ``policy``.
+
+        The paper's evaluation ("the average discounted reward over 20
+        episodes"); :meth:`value` is its exact expectation. Episodes are drawn
+        from the task's model, so they need no environment. Without a horizon
+        an episode stops at a terminal state or after ``max_steps`` steps.
+
+        Examples
+        --------
+        >>> import gymnasium as gym
+        >>> env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+        >>> evaluator = Evaluator(env)
+        >>> policy = GreedyPolicy(np.array([2]))  # a3 forever: never a2, never paid
+        >>> evaluator.returns(policy, 3, seed=0).tolist()
+        [0.0, 0.0, 0.0]
+        """
+        self._check(policy)
+        model = self.model
+        rng = np.random.default_rng(seed)
+        true_delta, true_paid, true_initial = self._true
+        view_delta, _, view_initial = joint_automaton(
+            policy.automata, [0.0] * len(policy.automata), len(model.alphabet)
+        )
+        n_view = policy.n_q
+        horizon = model.horizon if model.horizon is not None else max_steps
+        cumulative = np.cumsum(model.probabilities, axis=2)
+        out = np.zeros(episodes)
+        for e in range(episodes):
+            s = int(rng.choice(model.n_states, p=model.initial))
+            q, v = true_initial, view_initial
+            discount = 1.0
+            for _ in range(horizon):
+                if model.terminal[s]:
+                    break
+                a = int(policy.actions[s * n_view + v])
+                row = cumulative[s, a]
+                j = min(int(np.searchsorted(row, rng.random() * row[-1], side="right")),
+                        len(row) - 1)  # fmt: skip
+                label = int(model.labels[s, a, j])
+                q = int(true_delta[q, label])
+                out[e] += discount * (float(model.rewards[s, a, j]) + float(true_paid[q]))
+                v = int(view_delta[v, label])
+                s = int(model.successors[s, a, j])
+                discount *= self.gamma
+        return out
+
+    def _check(self, policy: GreedyPolicy) -> None:
+        expected = self.model.n_states * policy.n_q
+        if policy.actions.shape != (expected,):
+            raise NmrlError(
+                f"the policy has {policy.actions.shape[0]} entries, its view has {expected} states"
+            )
 
     def normalised(self, policy: GreedyPolicy) -> float:
         """``policy``'s value on the scale where random play is 0 and the optimum 1

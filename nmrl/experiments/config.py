@@ -1,0 +1,422 @@
+"""Experiment configs: a TOML file that names the tasks, the agents and the protocol.
+
+A config describes one sweep over (task x agent x run). Every key is checked
+when the file is read, and a bad one is reported with the file and the key's
+dotted path (:class:`~nmrl.errors.ConfigError`), before anything runs.
+
+The keys::
+
+    name = "bandit"                        # default: the file's stem
+    description = "..."
+    env = "nmrl/NonMarkovianBandit-v0"     # a gymnasium id
+    env_options = {}                       # passed to gymnasium.make
+    agents = ["rmax+oracle", "rmax+lstar"] # names of nmrl.agents.make
+    runs = 11                              # seeds per (task, agent)
+    root_seed = 2020                       # every run's seeds derive from it
+    steps = 4_000_000                      # environment steps per run
+    eval_every = 100_000                   # steps between evaluations
+    eval_episodes = 20                     # episodes of the greedy policy per evaluation
+    gamma = 0.99                           # default: the environment's
+
+    [tasks]                                # name = spec (a path beside the
+    reward1 = "bandit/reward1"             # config, or a shipped spec name)
+
+    [options]                              # agent options: for every agent, then
+    epsilon_decay = 1e-6                   # by RL algorithm, by automaton kind
+    [options.qlearning]                    # (vanilla, oracle, lstar, edsm) and by
+    initial_value = 20.0                   # agent, each overriding the one before
+    [options."rmax+edsm"]
+    probe_every = 4
+
+    [quick]                                # what --quick changes: any key above
+    runs = 3                               # (tables are merged key by key)
+    steps = 200_000
+
+Examples
+--------
+>>> config = load_config("experiments/bandit", quick=True)
+>>> config.name, len(config.tasks), config.runs
+('bandit', 4, 5)
+>>> config.options_for("qlearning+edsm")["initial_value"]
+20.0
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nmrl._resources import data_dir
+from nmrl.agents.nmr import AGENTS
+from nmrl.errors import ConfigError, NmrlError
+from nmrl.spec import Spec, load_spec
+
+__all__ = ["ExperimentConfig", "Task", "find_config", "load_config", "parse_config"]
+
+_RL = ("qlearning", "rmax")
+_KINDS = ("vanilla", "oracle", "lstar", "edsm")
+_KEYS = (
+    "name",
+    "description",
+    "env",
+    "env_options",
+    "agents",
+    "runs",
+    "root_seed",
+    "steps",
+    "eval_every",
+    "eval_episodes",
+    "gamma",
+    "tasks",
+    "options",
+    "quick",
+)
+_REQUIRED = ("env", "agents", "tasks", "steps", "eval_every")
+# The keys whose values decide what one run computes (a resumed sweep must agree on them).
+PROTOCOL_KEYS = (
+    "env",
+    "env_options",
+    "root_seed",
+    "steps",
+    "eval_every",
+    "eval_episodes",
+    "gamma",
+)
+
+
+@dataclass(frozen=True)
+class Task:
+    """One reward task: a name, the spec it came from and the spec's text."""
+
+    name: str
+    spec: str
+    text: str
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """A resolved experiment config (see the module's docstring for the keys).
+
+    Attributes
+    ----------
+    seeds : list of (int, int)
+        Per run: the agent's seed (which also seeds the environment) and the
+        evaluation episodes' seed, from ``numpy.random.SeedSequence(root_seed)``.
+        Run ``i`` has the same seeds for every task and agent.
+    """
+
+    name: str
+    env: str
+    agents: tuple[str, ...]
+    tasks: tuple[Task, ...]
+    steps: int
+    eval_every: int
+    runs: int = 11
+    root_seed: int = 0
+    eval_episodes: int = 20
+    gamma: float | None = None
+    description: str = ""
+    env_options: dict[str, Any] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
+    quick: bool = False
+    source: str | None = None
+
+    @property
+    def seeds(self) -> list[tuple[int, int]]:
+        """Per run index, (agent seed, evaluation seed)."""
+        children = np.random.SeedSequence(self.root_seed).spawn(self.runs)
+        return [tuple(int(x) for x in child.generate_state(2)) for child in children]  # type: ignore[misc]
+
+    def options_for(self, agent: str) -> dict[str, Any]:
+        """The options ``agent`` gets: common, then its RL algorithm's, kind's and own."""
+        rl, _, kind = agent.partition("+")
+        merged = {k: v for k, v in self.options.items() if not isinstance(v, dict)}
+        for table in (rl, kind or "vanilla", agent):
+            merged.update(self.options.get(table, {}))
+        return merged
+
+    def to_json(self) -> dict[str, Any]:
+        """The resolved config as plain JSON data (saved beside the results)."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "env": self.env,
+            "env_options": self.env_options,
+            "agents": list(self.agents),
+            "tasks": {t.name: {"spec": t.spec, "text": t.text} for t in self.tasks},
+            "runs": self.runs,
+            "root_seed": self.root_seed,
+            "steps": self.steps,
+            "eval_every": self.eval_every,
+            "eval_episodes": self.eval_episodes,
+            "gamma": self.gamma,
+            "options": self.options,
+            "quick": self.quick,
+            "source": self.source,
+            "seeds": [list(s) for s in self.seeds],
+        }
+
+
+def find_config(name: str) -> Path:
+    """The config file ``name``: a path, or a shipped config such as ``experiments/bandit``.
+
+    Raises
+    ------
+    ConfigError
+        If neither exists.
+
+    Examples
+    --------
+    >>> find_config("experiments/bandit").name
+    'bandit.toml'
+    """
+    path = Path(name)
+    if path.is_file():
+        return path
+    shipped = data_dir("specs") / path.as_posix().removeprefix("specs/")
+    for candidate in (shipped, shipped.with_suffix(".toml")):
+        if candidate.is_file():
+            return candidate
+    raise ConfigError("no such config file (nor a shipped config of that name)", filename=name)
+
+
+def load_config(name: str | Path, *, quick: bool = False) -> ExperimentConfig:
+    """Read and check an experiment config file (a path or a shipped name).
+
+    Parameters
+    ----------
+    name : str or Path
+        The file, or a shipped config such as ``"experiments/robot_world"``.
+    quick : bool
+        Apply the file's ``[quick]`` table.
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read, is not TOML, or a key is missing or wrong;
+        the message names the file and the key.
+    """
+    path = find_config(str(name))
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ConfigError(f"cannot read the file: {err}", filename=str(path)) from None
+    return parse_config(text, filename=str(path), quick=quick)
+
+
+def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    merged = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = _merge(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+class _Checker:
+    def __init__(self, filename: str) -> None:
+        self.filename = filename
+
+    def fail(self, key: str, message: str) -> ConfigError:
+        return ConfigError(message, filename=self.filename, key=key)
+
+    def unknown(self, key: str, known: tuple[str, ...], where: str = "") -> ConfigError:
+        close = difflib.get_close_matches(key, known, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        return self.fail(where + key, f"unknown key{hint}; the keys are {', '.join(sorted(known))}")
+
+    def integer(self, data: Mapping[str, Any], key: str, *, minimum: int) -> int:
+        value = data[key]
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+            raise self.fail(key, f"must be {what}, not {value!r}")
+        return value
+
+    def string(self, data: Mapping[str, Any], key: str) -> str:
+        value = data[key]
+        if not isinstance(value, str) or not value:
+            raise self.fail(key, f"must be a non-empty string, not {value!r}")
+        return value
+
+    def table(self, data: Mapping[str, Any], key: str) -> dict[str, Any]:
+        value = data[key]
+        if not isinstance(value, dict):
+            raise self.fail(key, f"must be a table, not {value!r}")
+        return value
+
+
+def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[Task, ...]:
+    if not table:
+        raise check.fail("tasks", "must name at least one task")
+    tasks = []
+    for name, spec in table.items():
+        key = f"tasks.{name}"
+        if not isinstance(spec, str) or not spec:
+            raise check.fail(key, f"must be a spec file or a shipped spec name, not {spec!r}")
+        path = base / spec if base is not None else None
+        where = str(path) if path is not None and path.is_file() else spec
+        try:
+            loaded: Spec = load_spec(where)
+        except NmrlError as err:
+            raise check.fail(key, f"cannot load the spec:\n{err}") from None
+        tasks.append(Task(name=name, spec=spec, text=loaded.source))
+    return tuple(tasks)
+
+
+def _options(check: _Checker, options: dict[str, Any], agents: tuple[str, ...]) -> None:
+    tables = (*_RL, *_KINDS, *AGENTS)
+    for key, value in options.items():
+        if isinstance(value, dict):
+            if key not in tables:
+                raise check.fail(
+                    f"options.{key}",
+                    "a table of options must be named after an RL algorithm "
+                    f"({', '.join(_RL)}), an automaton kind ({', '.join(_KINDS)}) or an agent",
+                )
+            for inner, v in value.items():
+                if isinstance(v, dict):
+                    raise check.fail(f"options.{key}.{inner}", "options do not nest further")
+
+
+def parse_config(text: str, *, filename: str = "<string>", quick: bool = False) -> ExperimentConfig:
+    """Check a config's TOML text and resolve it (see :func:`load_config`).
+
+    Relative spec paths are taken beside ``filename``.
+
+    Examples
+    --------
+    >>> text = '''
+    ... env = "nmrl/NonMarkovianBandit-v0"
+    ... agents = ["rmax+oracle"]
+    ... steps = 1000
+    ... eval_every = 500
+    ... [tasks]
+    ... three = "bandit/reward3"
+    ... '''
+    >>> parse_config(text).tasks[0].name
+    'three'
+    >>> parse_config(text.replace("steps = 1000", "stepz = 1000"))
+    Traceback (most recent call last):
+    ...
+    nmrl.errors.ConfigError: <string>: stepz: unknown key (did you mean 'steps'?); ...
+    """
+    check = _Checker(filename)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise check.fail("", f"not valid TOML: {err}") from None
+    for key in data:
+        if key not in _KEYS:
+            raise check.unknown(key, _KEYS)
+    overrides = data.pop("quick", {})
+    if not isinstance(overrides, dict):
+        raise check.fail("quick", f"must be a table, not {overrides!r}")
+    for key in overrides:
+        if key not in _KEYS or key in ("quick", "name"):
+            raise check.unknown(
+                key, tuple(k for k in _KEYS if k not in ("quick", "name")), "quick."
+            )
+    if quick:
+        if not overrides:
+            raise check.fail("quick", "--quick needs a [quick] table in the config")
+        data = _merge(data, overrides)
+    for key in _REQUIRED:
+        if key not in data:
+            raise check.fail(key, "missing (required)")
+    env = check.string(data, "env")
+    try:
+        import gymnasium as gym
+
+        gym.spec(env)
+    except Exception:
+        raise check.fail("env", f"no gymnasium environment {env!r} is registered") from None
+    agents = data["agents"]
+    if not isinstance(agents, list) or not agents:
+        raise check.fail("agents", "must be a non-empty list of agent names")
+    for i, agent in enumerate(agents):
+        if agent not in AGENTS:
+            close = difflib.get_close_matches(str(agent), AGENTS, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise check.fail(
+                f"agents[{i}]", f"no agent {agent!r}{hint}; the agents are {', '.join(AGENTS)}"
+            )
+    if len(set(agents)) != len(agents):
+        raise check.fail("agents", "names an agent twice")
+    resolved: dict[str, Any] = {}
+    for key, minimum in (("steps", 1), ("eval_every", 1), ("runs", 1), ("eval_episodes", 0),
+                         ("root_seed", 0)):  # fmt: skip
+        if key in data:
+            resolved[key] = check.integer(data, key, minimum=minimum)
+    if resolved["eval_every"] > resolved["steps"]:
+        raise check.fail("eval_every", f"is more than steps ({resolved['steps']})")
+    if "gamma" in data:
+        gamma = data["gamma"]
+        if isinstance(gamma, bool) or not isinstance(gamma, int | float) or not 0 < gamma <= 1:
+            raise check.fail("gamma", f"must be a number in (0, 1], not {gamma!r}")
+        resolved["gamma"] = float(gamma)
+    for key in ("env_options", "options"):
+        if key in data:
+            resolved[key] = check.table(data, key)
+    _options(check, resolved.get("options", {}), tuple(agents))
+    base = Path(filename).parent if filename != "<string>" else None
+    tasks = _tasks(check, check.table(data, "tasks"), base)
+    name = check.string(data, "name") if "name" in data else (
+        Path(filename).stem if filename != "<string>" else "experiment")  # fmt: skip
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise check.fail("description", "must be a string")
+    config = ExperimentConfig(
+        name=name,
+        description=description,
+        env=env,
+        agents=tuple(agents),
+        tasks=tasks,
+        quick=quick,
+        source=filename,
+        **resolved,
+    )
+    _try_agents(check, config)
+    return config
+
+
+def _try_agents(check: _Checker, config: ExperimentConfig) -> None:
+    """Build each agent once on the first task, so that a bad option fails now."""
+    import gymnasium as gym
+
+    from nmrl.agents import make
+
+    task = config.tasks[0]
+    try:
+        env = gym.make(config.env, reward_spec=task.text, **config.env_options)
+    except (TypeError, NmrlError) as err:
+        raise check.fail("env_options", f"the environment does not take them: {err}") from None
+    gamma = {} if config.gamma is None else {"gamma": config.gamma}
+    for agent in config.agents:
+        options = config.options_for(agent)
+        try:
+            make(agent, env, seed=0, **gamma, **options)
+        except TypeError as err:
+            bad = next((k for k in options if f"'{k}'" in str(err)), None)
+            raise check.fail(
+                _option_key(config, agent, bad) if bad else "options",
+                f"agent {agent!r} takes no such option",
+            ) from None
+        except NmrlError as err:
+            raise check.fail("options", f"agent {agent!r}: {err}") from None
+
+
+def _option_key(config: ExperimentConfig, agent: str, option: str) -> str:
+    """The dotted key that gave ``agent`` the option ``option`` (the last table wins)."""
+    rl, _, kind = agent.partition("+")
+    for table in (agent, kind or "vanilla", rl):
+        if option in config.options.get(table, {}):
+            return f"options.{table}.{option}" if "+" not in table else (
+                f'options."{table}".{option}')  # fmt: skip
+    return f"options.{option}"

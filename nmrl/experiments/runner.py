@@ -1,0 +1,386 @@
+"""The sweep runner: every (task, agent, run) of a config, in parallel, resumable.
+
+A run is a pure function of its :class:`RunPlan` (the seeds are in it), so
+the same plan gives the same rows on any back end, in any order. Each
+finished run is written to its own file by an atomic rename, after its
+learned automata; a file that exists is a run that is done. Running a sweep
+again on the same folder therefore skips what is done and redoes only what
+was lost (Ctrl-C, ``kill -9``, a lost worker).
+
+The folder::
+
+    config.json                              the resolved config, nmrl's version, the seeds
+    runs/<task>/<agent>/run-<i>.json         one finished run: its curve and automata
+    automata/<task>/<agent>/run-<i>/<reward>.json, .dot
+    results.csv                              tidy rows of every finished run
+
+Back ends: ``"local"`` (worker processes from :mod:`concurrent.futures`; one
+worker runs in this process) and ``"dask"`` (a ``dask.distributed`` cluster:
+a scheduler's address, or a local cluster of ``workers`` processes).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+import warnings
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal, Protocol
+
+from nmrl._files import write_atomically
+from nmrl.errors import ConfigError, NmrlError
+from nmrl.experiments.config import PROTOCOL_KEYS, ExperimentConfig
+from nmrl.experiments.results import write_results
+
+__all__ = ["Progress", "RunPlan", "SweepSummary", "plans", "run_one", "run_sweep"]
+
+log = logging.getLogger(__name__)
+
+Backend = Literal["local", "dask"]
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """Everything one run needs; picklable, and enough to redo it bit for bit."""
+
+    task: str
+    spec_text: str
+    env: str
+    agent: str
+    run: int
+    agent_seed: int
+    eval_seed: int
+    steps: int
+    eval_every: int
+    eval_episodes: int
+    gamma: float | None = None
+    env_options: dict[str, Any] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        """``task/agent/run-i``: where the run's files go."""
+        return f"{self.task}/{self.agent}/run-{self.run}"
+
+
+def plans(config: ExperimentConfig) -> list[RunPlan]:
+    """The sweep's runs, task by task, agent by agent, run by run.
+
+    Examples
+    --------
+    >>> from nmrl.experiments import load_config
+    >>> grid = plans(load_config("experiments/bandit", quick=True))
+    >>> len(grid), grid[0].name
+    (160, 'reward1/qlearning/run-0')
+    """
+    seeds = config.seeds
+    return [
+        RunPlan(
+            task=task.name,
+            spec_text=task.text,
+            env=config.env,
+            agent=agent,
+            run=run,
+            agent_seed=seeds[run][0],
+            eval_seed=seeds[run][1],
+            steps=config.steps,
+            eval_every=config.eval_every,
+            eval_episodes=config.eval_episodes,
+            gamma=config.gamma,
+            env_options=config.env_options,
+            options=config.options_for(agent),
+        )
+        for task in config.tasks
+        for agent in config.agents
+        for run in range(config.runs)
+    ]
+
+
+def _queries(agent: Any) -> tuple[int, int]:
+    learners = getattr(agent, "learners", None)
+    if not learners:
+        return 0, 0
+    stats = [learner.stats for learner in learners.values()]
+    return sum(s.membership_queries for s in stats), sum(s.equivalence_queries for s in stats)
+
+
+def run_one(plan: RunPlan) -> dict[str, Any]:
+    """Learn for ``plan.steps`` steps, evaluating the greedy policy every ``eval_every``.
+
+    At each checkpoint the greedy policy is evaluated twice: by the discounted
+    return averaged over ``eval_episodes`` sampled episodes (the paper's
+    measure) and exactly (:class:`nmrl.solve.Evaluator`). Checkpoints are at
+    multiples of ``eval_every`` (and at ``steps``); agents that learn whole
+    episodes may overshoot one by less than an episode (``agent_steps``).
+
+    Returns
+    -------
+    dict
+        ``plan`` (as a dict), ``rows`` (one per checkpoint, the columns of
+        :data:`~nmrl.experiments.results.COLUMNS`), ``automata`` (reward name
+        to DFA JSON) and ``seconds``.
+    """
+    import gymnasium as gym
+    import numpy as np
+
+    from nmrl.agents import make
+    from nmrl.solve import Evaluator
+
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        # gymnasium's checker warns about the wrapped env on every make.
+        warnings.simplefilter("ignore", UserWarning)
+        env = gym.make(plan.env, reward_spec=plan.spec_text, **plan.env_options)
+    gamma = {} if plan.gamma is None else {"gamma": plan.gamma}
+    agent = make(plan.agent, env, seed=plan.agent_seed, **gamma, **plan.options)
+    evaluator = Evaluator(env, gamma=plan.gamma)  # after make(): its reset fixes the layout
+    rng = np.random.default_rng(plan.eval_seed)
+    rows: list[dict[str, Any]] = []
+    checkpoint = 0
+    while checkpoint < plan.steps:
+        checkpoint = min(checkpoint + plan.eval_every, plan.steps)
+        agent.learn(max(checkpoint - agent.steps, 0))
+        policy = agent.greedy_policy()
+        value = evaluator.value(policy)
+        gap = evaluator.optimal - evaluator.random
+        membership, equivalence = _queries(agent)
+        rows.append(
+            {
+                "task": plan.task,
+                "agent": plan.agent,
+                "run": plan.run,
+                "seed": plan.agent_seed,
+                "step": checkpoint,
+                "agent_steps": agent.steps,
+                "eval_return": float(evaluator.returns(policy, plan.eval_episodes, seed=rng).mean())
+                if plan.eval_episodes
+                else float("nan"),
+                "value": value,
+                "normalised": (value - evaluator.random) / gap if gap > 0 else float("nan"),
+                "optimal": evaluator.optimal,
+                "automaton_states": sum(d.n_states for d in policy.automata),
+                "membership_queries": membership,
+                "equivalence_queries": equivalence,
+                "wall_time": time.perf_counter() - start,
+            }
+        )
+    learned = plan.agent.partition("+")[2] in ("lstar", "edsm")
+    automata = dict(zip(agent.rewards, agent.automata, strict=True)) if learned else {}
+    return {
+        "plan": asdict(plan),
+        "rows": rows,
+        "automata": {name: dfa.to_json() for name, dfa in automata.items()},
+        "seconds": time.perf_counter() - start,
+    }
+
+
+class Progress(Protocol):
+    """What the runner reports to (the CLI's progress bar or log lines)."""
+
+    def start(self, total: int, done: int) -> None:
+        """``total`` runs in the sweep, ``done`` of them already on disk."""
+
+    def finished(self, result: dict[str, Any]) -> None:
+        """A run finished and was written."""
+
+
+@dataclass
+class SweepSummary:
+    """What a call of :func:`run_sweep` did."""
+
+    out: Path
+    total: int
+    skipped: int
+    ran: int
+    seconds: float
+
+
+def _check_folder(out: Path, config: ExperimentConfig) -> None:
+    """Refuse a folder that holds a sweep with another protocol; otherwise save the config."""
+    from nmrl import __version__
+
+    path = out / "config.json"
+    document = {"nmrl_version": __version__, **config.to_json()}
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as err:
+            raise ConfigError(f"unreadable: {err}", filename=str(path)) from None
+        for key in (*PROTOCOL_KEYS, "options"):
+            if old.get(key) != document[key]:
+                raise ConfigError(
+                    f"the folder {out} holds a sweep whose {key!r} was {old.get(key)!r}, "
+                    f"not {document[key]!r}; choose another --out (or delete the folder)",
+                    filename=config.source,
+                    key=key,
+                )
+        for task, entry in document["tasks"].items():
+            before = old.get("tasks", {}).get(task)
+            if before is not None and before["text"] != entry["text"]:
+                raise ConfigError(
+                    f"the folder {out} holds runs of another spec for this task; choose "
+                    "another --out (or delete the folder)",
+                    filename=config.source,
+                    key=f"tasks.{task}",
+                )
+    write_atomically(path, json.dumps(document, indent=2) + "\n")
+
+
+def _done(out: Path, plan: RunPlan) -> bool:
+    path = out / "runs" / f"{plan.name}.json"
+    if not path.exists():
+        return False
+    try:
+        json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        log.warning("%s is unreadable: the run is done again", path)
+        return False
+    return True
+
+
+def _save(out: Path, result: dict[str, Any]) -> None:
+    """The automata first, then the run file: a run file means all of it is there."""
+    from nmrl.automata import DFA
+
+    plan = RunPlan(**result["plan"])
+    folder = out / "automata" / plan.name
+    for reward, document in result["automata"].items():
+        dfa = DFA.from_json(document)
+        write_atomically(folder / f"{reward}.json", json.dumps(document, indent=2) + "\n")
+        write_atomically(folder / f"{reward}.dot", dfa.to_dot(name=reward))
+    write_atomically(out / "runs" / f"{plan.name}.json", json.dumps(result) + "\n")
+
+
+def _local(plans: list[RunPlan], workers: int) -> Iterator[dict[str, Any]]:
+    if workers <= 1:
+        for plan in plans:
+            yield run_one(plan)
+        return
+    pending = list(plans)
+    lost = 0
+    while pending:
+        pool = ProcessPoolExecutor(workers)
+        futures: dict[Future[dict[str, Any]], RunPlan] = {
+            pool.submit(run_one, p): p for p in pending
+        }
+        try:
+            while futures:
+                finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    plan = futures.pop(future)
+                    result = future.result()
+                    pending.remove(plan)
+                    yield result
+        except BrokenProcessPool:
+            # A worker died (killed, out of memory): a new pool for what is left.
+            lost += 1
+            if lost > 3:
+                raise NmrlError("worker processes died 4 times; giving up") from None
+            log.warning("a worker process died; running %d runs again", len(pending))
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _dask(plans: list[RunPlan], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:
+    try:
+        import dask.distributed
+    except ImportError:
+        raise NmrlError(
+            "the dask back end needs dask.distributed: pip install 'nmrl[dask]'"
+        ) from None
+    distributed: Any = dask.distributed  # untyped
+    if scheduler is None:
+        cluster = distributed.LocalCluster(
+            n_workers=max(workers, 1), threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        client = distributed.Client(cluster)
+    else:
+        cluster = None
+        client = distributed.Client(scheduler)
+    try:
+        # retries: a run on a lost worker is run again elsewhere.
+        futures = client.map(run_one, plans, pure=False, retries=2)
+        for future in distributed.as_completed(futures):
+            yield future.result()
+            future.release()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(
+    config: ExperimentConfig,
+    out: str | Path,
+    *,
+    backend: Backend = "local",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Progress | None = None,
+    only: Callable[[RunPlan], bool] | None = None,
+) -> SweepSummary:
+    """Run every run of ``config`` that ``out`` does not hold yet, and tabulate them all.
+
+    Parameters
+    ----------
+    config : ExperimentConfig
+    out : str or Path
+        The results folder (created if need be). A folder that holds a sweep
+        with another protocol (steps, seeds, options...) is refused.
+    backend : {"local", "dask"}
+    workers : int, optional
+        Worker processes (default: the number of cores).
+    scheduler : str, optional
+        For ``"dask"``: a scheduler's address; by default a local cluster.
+    progress : Progress, optional
+        Told of the start and of each finished run.
+    only : callable, optional
+        Run only the plans for which it is true (the others are left for later).
+
+    Returns
+    -------
+    SweepSummary
+
+    Raises
+    ------
+    ConfigError
+        If ``out`` holds a sweep with another protocol.
+    """
+    if backend not in ("local", "dask"):
+        raise NmrlError(f"backend must be 'local' or 'dask', not {backend!r}")
+    if scheduler is not None and backend != "dask":
+        raise NmrlError("a scheduler address needs the dask back end")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    _check_folder(out, config)
+    grid = plans(config)
+    todo = [p for p in grid if not _done(out, p) and (only is None or only(p))]
+    n_workers = workers if workers is not None else (os.cpu_count() or 1)
+    if progress is not None:
+        progress.start(len(grid), len(grid) - len(todo))
+    start = time.perf_counter()
+    ran = 0
+    results: Iterable[dict[str, Any]] = (
+        _local(todo, n_workers) if backend == "local" else _dask(todo, n_workers, scheduler)
+    )
+    try:
+        for result in results:
+            _save(out, result)
+            ran += 1
+            if progress is not None:
+                progress.finished(result)
+    finally:
+        write_results(out, grid)
+    return SweepSummary(
+        out=out,
+        total=len(grid),
+        skipped=len(grid) - len(todo),
+        ran=ran,
+        seconds=time.perf_counter() - start,
+    )
