@@ -196,7 +196,7 @@ class SweepSummary:
 
     out: Path
     total: int
-    skipped: int
+    skipped: int  # already done
     ran: int
     seconds: float
 
@@ -360,10 +360,11 @@ def run_sweep(
     out.mkdir(parents=True, exist_ok=True)
     _check_folder(out, config)
     grid = plans(config)
-    todo = [p for p in grid if not _done(out, p) and (only is None or only(p))]
+    done = {p.name for p in grid if _done(out, p)}
+    todo = [p for p in grid if p.name not in done and (only is None or only(p))]
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     if progress is not None:
-        progress.start(len(grid), len(grid) - len(todo))
+        progress.start(len(grid), len(done))
     start = time.perf_counter()
     ran = 0
     results: Iterable[dict[str, Any]] = (
@@ -380,7 +381,7 @@ def run_sweep(
     return SweepSummary(
         out=out,
         total=len(grid),
-        skipped=len(grid) - len(todo),
+        skipped=len(done),
         ran=ran,
         seconds=time.perf_counter() - start,
     )

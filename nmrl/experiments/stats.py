@@ -121,9 +121,8 @@ def iqm_interval(
     bootstrap: Any = stats.bootstrap  # its stubs do not cover several samples
     arrays = [np.asarray(s, dtype=float).ravel() for s in samples]
     iqm = float(interquartile_mean(np.concatenate(arrays)))
-    if any(a.size < 2 for a in arrays) or all(np.ptp(a) == 0 for a in arrays):
-        degenerate = all(np.ptp(a) == 0 for a in arrays) and all(a.size >= 2 for a in arrays)
-        return (iqm, iqm, iqm) if degenerate else (iqm, math.nan, math.nan)
+    if any(a.size < 2 for a in arrays):
+        return iqm, math.nan, math.nan
 
     def statistic(*xs: FloatArray, axis: int = -1) -> FloatArray | float:
         return interquartile_mean(np.concatenate(xs, axis=axis), axis=axis)

@@ -1,0 +1,351 @@
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from nmrl.cli import main
+from nmrl.envs import ACTIONS, NMRReward, RobotWorld
+from nmrl.errors import ConfigError
+from nmrl.experiments import (
+    COLUMNS,
+    interquartile_mean,
+    iqm_interval,
+    load_config,
+    parse_config,
+    plans,
+    read_results,
+    run_one,
+    run_sweep,
+    steps_to,
+)
+from nmrl.experiments.report import steps_table
+from nmrl.solve import Evaluator, GreedyPolicy
+from nmrl.spec import load_spec
+
+TINY = """\
+name = "tiny"
+env = "nmrl/NonMarkovianBandit-v0"
+agents = ["qlearning", "rmax+oracle", "qlearning+lstar", "rmax+edsm"]
+runs = 2
+root_seed = 7
+steps = 20000
+eval_every = 10000
+eval_episodes = 5
+
+[tasks]
+r1 = "bandit/reward1"
+r3 = "bandit/reward3"
+
+[options]
+epsilon_decay = 1e-4
+
+[options.qlearning]
+initial_value = 5.0
+
+[options.rmax]
+replan_interval = 500
+
+[quick]
+steps = 2000
+eval_every = 1000
+"""
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    return path
+
+
+def rows_without_time(path):
+    with open(path) as handle:
+        return [
+            {k: v for k, v in row.items() if k != "wall_time"} for row in csv.DictReader(handle)
+        ]
+
+
+# --- configs -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["experiments/bandit", "experiments/robot_world"])
+@pytest.mark.parametrize("quick", [False, True])
+def test_shipped_configs_load(name, quick):
+    config = load_config(name, quick=quick)
+    assert len(config.tasks) == 4 and len(config.agents) == 8
+    assert (config.runs == 11) != quick
+    seeds = config.seeds
+    assert len(set(seeds)) == config.runs  # distinct per run
+    assert seeds == load_config(name, quick=quick).seeds  # and derived, not drawn
+
+
+def test_the_shipped_configs_follow_the_paper():
+    bandit = load_config("experiments/bandit")
+    assert (bandit.steps, bandit.eval_every, bandit.eval_episodes, bandit.gamma) == (
+        4_000_000, 100_000, 20, 0.99)  # fmt: skip
+    world = load_config("experiments/robot_world")
+    assert (world.steps, world.eval_every, world.eval_episodes, world.gamma, world.runs) == (
+        25_000_000, 1_000_000, 20, 0.999999, 11)  # fmt: skip
+
+
+def test_options_merge_from_common_to_agent(tiny):
+    config = load_config(tiny)
+    assert config.options_for("qlearning+lstar") == {"epsilon_decay": 1e-4, "initial_value": 5.0}
+    assert config.options_for("rmax+edsm") == {"epsilon_decay": 1e-4, "replan_interval": 500}
+    quick = load_config(tiny, quick=True)
+    assert (quick.steps, quick.eval_every, quick.runs) == (2000, 1000, 2)
+
+
+@pytest.mark.parametrize(
+    ("change", "key", "words"),
+    [
+        (("steps = 20000", "stepz = 6000"), "stepz", "did you mean 'steps'"),
+        (("steps = 20000", "steps = -5"), "steps", "positive integer"),
+        (("steps = 20000", 'steps = "many"'), "steps", "positive integer"),
+        (("eval_every = 10000", "eval_every = 90000"), "eval_every", "more than steps"),
+        (("runs = 2", "runs = 0"), "runs", "positive integer"),
+        (('"rmax+edsm"]', '"rmax+edsn"]'), "agents[3]", "did you mean 'rmax+edsm'"),
+        (('r1 = "bandit/reward1"', 'r1 = "bandit/reward9"'), "tasks.r1", "cannot load the spec"),
+        (("[options.qlearning]", "[options.qlearnin]"), "options.qlearnin", "RL algorithm"),
+        (
+            ("initial_value = 5.0", "initial_valu = 5.0"),
+            "options.qlearning.initial_valu",
+            "takes no such option",
+        ),
+        (("runs = 2", "runs = 2\ngamma = 1.5"), "gamma", "(0, 1]"),
+        (
+            ('env = "nmrl/NonMarkovianBandit-v0"', 'env = "nmrl/Nothing-v0"'),
+            "env",
+            "no gymnasium environment",
+        ),
+        (("[quick]\nsteps = 2000", "[quick]\nstepz = 2000"), "quick.stepz", "unknown key"),
+        (('agents = ["qlearning", ', "agents = [qlearning, "), "", "not valid TOML"),
+        (("eval_every = 10000\n", ""), "eval_every", "missing"),
+    ],
+)
+def test_malformed_configs_name_the_key(change, key, words):
+    text = TINY.replace(*change)
+    assert text != TINY
+    with pytest.raises(ConfigError) as info:
+        parse_config(text, filename="tiny.toml")
+    assert info.value.filename == "tiny.toml"
+    assert info.value.key == key
+    assert words in str(info.value)
+    assert str(info.value).startswith(f"tiny.toml: {key}: " if key else "tiny.toml: ")
+
+
+def test_a_bad_spec_of_a_task_shows_where_it_is_wrong(tmp_path):
+    (tmp_path / "bad.nmr").write_text(
+        "alphabet events { a1 a2 a3 a4 }\nreward r = 1 regex { a5 }\n"
+    )
+    (tmp_path / "c.toml").write_text(TINY.replace('"bandit/reward1"', '"bad.nmr"'))
+    with pytest.raises(ConfigError) as info:
+        load_config(tmp_path / "c.toml")
+    assert info.value.key == "tasks.r1"
+    assert ":2:" in str(info.value) and "a5" in str(info.value)  # the spec's line
+
+
+def test_cli_reports_a_malformed_config_with_status_2(tmp_path, capsys):
+    path = tmp_path / "c.toml"
+    path.write_text(TINY.replace("runs = 2", "runs = -1"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: runs: must be a positive integer, not -1" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+    assert main(["run", str(tmp_path / "missing.toml")]) == 2
+    assert "no such config file" in capsys.readouterr().err
+
+
+# --- runs and sweeps ---------------------------------------------------------------------
+
+
+def test_a_run_is_a_function_of_its_plan(tiny):
+    plan = next(p for p in plans(load_config(tiny)) if p.agent == "rmax+edsm")
+    first, second = run_one(plan), run_one(plan)
+    strip = [{k: v for k, v in r.items() if k != "wall_time"} for r in first["rows"]]
+    assert strip == [{k: v for k, v in r.items() if k != "wall_time"} for r in second["rows"]]
+    assert first["automata"] == second["automata"]
+    assert [r["step"] for r in first["rows"]] == [10000, 20000]
+    assert all(r["agent_steps"] >= r["step"] for r in first["rows"])
+
+
+def test_tiny_sweep_end_to_end_through_the_cli(tiny, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(tiny), "--out", str(out), "--workers", "2"]) == 0
+    stdout = capsys.readouterr().out
+    assert "16 runs done" in stdout and "report.md" in stdout
+    rows = read_results(out)
+    assert len(rows) == 2 * 4 * 2 * 2  # tasks x agents x runs x checkpoints
+    assert set(rows[0]) == set(COLUMNS)
+    config = json.loads((out / "config.json").read_text())
+    assert config["nmrl_version"] and len(config["seeds"]) == 2
+    assert config["tasks"]["r1"]["text"].startswith("# Bandit, reward 1")
+    # The exact value, its normalised form and the sampled return agree in kind.
+    for row in rows:
+        assert row["value"] <= row["optimal"] + 1e-9
+        assert row["normalised"] <= 1 + 1e-9
+    oracle = [r for r in rows if r["agent"] == "rmax+oracle" and r["step"] == 20000]
+    assert all(r["normalised"] == pytest.approx(1.0) for r in oracle)
+    assert all(r["automaton_states"] == 6 for r in oracle if r["task"] == "r1")
+    lstar = [r for r in rows if r["agent"] == "qlearning+lstar"]
+    assert max(r["equivalence_queries"] for r in lstar) >= 1
+    # Learned automata, as JSON and DOT, for the learning agents only.
+    learned = out / "automata" / "r3" / "qlearning+lstar" / "run-0"
+    document = json.loads((learned / "three_three_two.json").read_text())
+    assert document["states"] >= 1
+    assert (learned / "three_three_two.dot").read_text().startswith("digraph")
+    assert not (out / "automata" / "r3" / "rmax+oracle").exists()
+    report = out / "report"
+    for name in ("returns.png", "normalised.png", "steps_to_95.md", "report.md", "report.html"):
+        assert (report / name).stat().st_size > 0
+    assert (report / "returns.png").read_bytes()[:4] == b"\x89PNG"
+    assert "| r1 | rmax+oracle |" in (report / "steps_to_95.md").read_text()
+    # Run again on the same folder: nothing to do.
+    assert main(["run", str(tiny), "--out", str(out), "--no-report"]) == 0
+    assert "0 runs done" in capsys.readouterr().out
+
+
+def test_a_resumed_sweep_equals_an_uninterrupted_one(tiny, tmp_path):
+    config = load_config(tiny)
+    run_sweep(config, tmp_path / "whole", workers=1)
+    # The first half, then the rest: what is on disk is not redone.
+    half = run_sweep(config, tmp_path / "parts", workers=1, only=lambda p: p.run == 0)
+    assert (half.ran, half.skipped) == (8, 0)
+    before = (tmp_path / "parts" / "runs" / "r1" / "rmax+edsm" / "run-0.json").stat().st_mtime_ns
+    rest = run_sweep(config, tmp_path / "parts", workers=2)
+    assert (rest.ran, rest.skipped) == (8, 8)
+    after = (tmp_path / "parts" / "runs" / "r1" / "rmax+edsm" / "run-0.json").stat().st_mtime_ns
+    assert before == after
+    assert rows_without_time(tmp_path / "whole" / "results.csv") == rows_without_time(
+        tmp_path / "parts" / "results.csv"
+    )
+
+
+def test_kill_9_midway_then_resume(tiny, tmp_path):
+    text = TINY.replace("runs = 2", "runs = 6").replace("steps = 20000", "steps = 40000")
+    tiny.write_text(text)
+    out = tmp_path / "killed"
+    command = [sys.executable, "-m", "nmrl.cli", "run", str(tiny), "--out", str(out),
+               "--workers", "1", "--no-report"]  # fmt: skip
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    runs = out / "runs"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(runs.glob("*/*/*.json"))) < 3:
+        time.sleep(0.01)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    finished = len(list(runs.glob("*/*/*.json")))
+    assert 3 <= finished < 48, "the sweep was not killed midway"
+    resumed = subprocess.run(command, capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{finished} already done" in resumed.stderr
+    assert not list(out.rglob(".nmrl-*.tmp"))  # no half-written file was kept
+    whole = tmp_path / "whole"
+    run_sweep(load_config(tiny), whole, workers=2)
+    assert rows_without_time(out / "results.csv") == rows_without_time(whole / "results.csv")
+
+
+def test_dask_local_cluster_gives_the_local_rows(tiny, tmp_path):
+    pytest.importorskip("dask.distributed")
+    config = load_config(tiny)
+    run_sweep(config, tmp_path / "local", workers=1)
+    run_sweep(config, tmp_path / "dask", backend="dask", workers=2)
+    assert rows_without_time(tmp_path / "local" / "results.csv") == rows_without_time(
+        tmp_path / "dask" / "results.csv"
+    )
+
+
+def test_a_folder_of_another_protocol_is_refused(tiny, tmp_path):
+    run_sweep(load_config(tiny, quick=True), tmp_path / "out", workers=1)
+    with pytest.raises(ConfigError) as info:
+        run_sweep(load_config(tiny), tmp_path / "out", workers=1)
+    assert info.value.key == "steps"
+    assert "another --out" in str(info.value)
+
+
+# --- evaluation and statistics -----------------------------------------------------------
+
+
+def test_sampled_returns_average_to_the_exact_value():
+    # A random policy with a view of its own (reward 1's DFA) on Robot World reward 4.
+    env = NMRReward(RobotWorld(layout_seed=2), "robot_world/reward4")
+    env.reset(seed=0)
+    view = load_spec("robot_world/reward1").rewards["pick_after_cleaning"].dfa
+    evaluator = Evaluator(env, gamma=0.98)
+    rng = np.random.default_rng(5)
+    # Random moves (which slip), but clean, pick and put where they work; the
+    # moves differ by the view's state.
+    world = env.unwrapped
+    actions = rng.integers(4, size=(900, view.n_states))
+    for s in range(900):
+        for action in ("clean", "pick", "put"):
+            if world._legal(world._decode(s), action):
+                actions[s] = ACTIONS.index(action)
+    policy = GreedyPolicy(actions.reshape(-1), (view,))
+    returns = evaluator.returns(policy, 4000, seed=1)
+    se = returns.std() / math.sqrt(returns.size)
+    assert se > 0.05
+    assert abs(returns.mean() - evaluator.value(policy)) < 4 * se
+    assert np.array_equal(returns[:10], evaluator.returns(policy, 10, seed=1))
+
+
+def test_sampled_returns_of_the_optimal_bandit_policy_are_the_optimum():
+    env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+    evaluator = Evaluator(env)
+    spec = load_spec("bandit/reward3")
+    dfa = spec.rewards["three_three_two"].dfa
+    # a3 a3 a2 forever, driven by the reward's own DFA: deterministic.
+    word = [2, 2, 1]
+    actions = np.zeros(dfa.n_states, dtype=np.int64)
+    q = dfa.initial
+    for t in range(6):
+        actions[q] = word[t % 3]
+        q = int(dfa.delta[q, word[t % 3]])
+    policy = GreedyPolicy(actions, (dfa,))
+    assert evaluator.value(policy) == pytest.approx(evaluator.optimal)
+    assert evaluator.returns(policy, 3, seed=0) == pytest.approx([evaluator.optimal] * 3)
+
+
+def test_steps_to_and_iqm():
+    assert steps_to([(1, 0.96), (2, 0.5), (3, 0.95), (4, 1.0)]) == 3
+    assert steps_to([(1, 0.2)]) == math.inf
+    assert steps_to([(1, 0.2), (2, math.nan)]) == math.inf
+    values = [5.0, 1.0, 2.0, 3.0, 4.0, 100.0, -100.0, 6.0]
+    assert interquartile_mean(values) == pytest.approx(np.mean([2.0, 3.0, 4.0, 5.0]))
+
+
+def test_the_bootstrap_is_stratified_by_task():
+    # Task A's runs all score 0 and task B's all 1: a stratified resample always
+    # holds four of each (IQM 0.5); pooled resampling would not.
+    iqm, low, high = iqm_interval([[0.0] * 4, [1.0] * 4])
+    assert (iqm, low, high) == (0.5, 0.5, 0.5)
+    iqm, low, high = iqm_interval([[0.0] * 4 + [1.0] * 4])
+    assert iqm == 0.5 and low < 0.5 < high
+    assert math.isnan(iqm_interval([[1.0]])[1])
+
+
+def test_steps_table_ranks_unreached_runs_last_and_compares_to_the_oracle():
+    def rows(agent, curves):
+        return [
+            {"task": "t", "agent": agent, "run": run, "step": (i + 1) * 10, "normalised": v}
+            for run, curve in enumerate(curves)
+            for i, v in enumerate(curve)
+        ]
+
+    table = steps_table(
+        rows("rmax+oracle", [[1, 1, 1], [0, 1, 1], [1, 1, 1]])
+        + rows("rmax+edsm", [[0, 0, 1], [0, 1, 1], [0, 0, 0]])
+    )
+    oracle, edsm = table
+    assert (oracle["median"], oracle["reached"], oracle["ratio"]) == (10, 3, 1.0)
+    assert (edsm["median"], edsm["high"], edsm["reached"]) == (30, math.inf, 2)
+    assert edsm["ratio"] == 3.0
