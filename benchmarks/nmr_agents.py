@@ -21,7 +21,10 @@ All agents with one RL algorithm on one environment share its settings
 (``SETTINGS``: exploration schedule and RL options, chosen so that the oracle
 agent gets there within the budget; the learned-automaton agents get the
 same), and every agent's own options are its defaults. Runs go in parallel
-over the cores (``--workers``).
+over the cores (``--workers``) through the experiment runner
+(:func:`nmrl.experiments.run_sweep`): each finished run is saved in
+``--out`` (default ``benchmarks/.runs``), so an interrupted benchmark resumes
+when run again with the same arguments. Seeds derive from ``--root-seed``.
 """
 
 from __future__ import annotations
@@ -31,21 +34,21 @@ import json
 import math
 import os
 import platform
+import sys
 import time
-import warnings
-from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
-import numpy as np
-
 import nmrl
-from nmrl.agents import make
-from nmrl.solve import Evaluator
+from nmrl.experiments import ExperimentConfig, Task, run_sweep
+from nmrl.experiments.report import steps_table
+from nmrl.experiments.results import read_results
+from nmrl.spec import load_spec
 
+ENVS = {"bandit": "nmrl/NonMarkovianBandit-v0", "rw": "nmrl/RobotWorld-v0"}
 TASKS = {
-    **{f"bandit{i}": ("nmrl/NonMarkovianBandit-v0", f"bandit/reward{i}") for i in range(1, 5)},
-    **{f"rw{i}": ("nmrl/RobotWorld-v0", f"robot_world/reward{i}") for i in range(1, 5)},
+    **{f"bandit{i}": f"bandit/reward{i}" for i in range(1, 5)},
+    **{f"rw{i}": f"robot_world/reward{i}" for i in range(1, 5)},
 }
 AGENTS = (
     "qlearning+oracle",
@@ -55,8 +58,7 @@ AGENTS = (
     "rmax+lstar",
     "rmax+edsm",
 )
-# Per environment: budget, checkpoint interval, and the options every agent gets
-# (those an agent does not take are dropped for it).
+# Per environment: budget, checkpoint interval, and the options every agent gets.
 SETTINGS: dict[str, dict[str, Any]] = {
     "bandit": {
         "budget": 300_000,
@@ -83,53 +85,43 @@ SETTINGS: dict[str, dict[str, Any]] = {
 }
 
 
-def settings(task: str) -> dict[str, Any]:
-    return SETTINGS["bandit" if task.startswith("bandit") else "rw"]
-
-
-def options(task: str, agent: str) -> dict[str, Any]:
-    s = settings(task)
-    rl = agent.partition("+")[0]
-    return {**s["common"], **s[rl]}
-
-
-def run(
-    task: str, agent: str, seed: int, budget: int, every: int, extra: dict[str, Any]
-) -> list[tuple[int, float]]:
-    """The learning curve: (steps, normalised value) after each chunk."""
-    env_id, spec = TASKS[task]
-    env = gym.make(env_id, reward_spec=spec)
-    learner = make(agent, env, seed=seed, **options(task, agent), **extra)
-    evaluator = Evaluator(env)  # after make(): Robot World's layout comes with the first reset
-    curve = []
-    while learner.steps < budget:
-        learner.learn(every)
-        curve.append((learner.steps, evaluator.normalised(learner.greedy_policy())))
-    return curve
-
-
-def steps_to(curve: list[tuple[int, float]], level: float = 0.95) -> float:
-    """The first checkpoint from which the value stays at or above ``level`` (inf if none)."""
-    reached = math.inf
-    for steps, value in reversed(curve):
-        if value < level:
-            break
-        reached = steps
-    return reached
-
-
-def job(
-    args: tuple[str, str, int, int, int, dict[str, Any]],
-) -> tuple[str, str, int, float, float, float]:
-    task, agent, seed, budget, every, extra = args
-    warnings.simplefilter("ignore")
-    start = time.perf_counter()
-    curve = run(task, agent, seed, budget, every, extra)
-    return task, agent, seed, steps_to(curve), curve[-1][1], time.perf_counter() - start
+def config(
+    env: str, tasks: list[str], agents: list[str], args: argparse.Namespace, extra: dict[str, Any]
+) -> ExperimentConfig:
+    s = SETTINGS[env]
+    options: dict[str, Any] = {**s["common"], "qlearning": s["qlearning"], "rmax": s["rmax"]}
+    if extra:
+        options.update({"lstar": extra, "edsm": extra})
+    return ExperimentConfig(
+        name=f"nmr_agents-{env}",
+        env=ENVS[env],
+        agents=tuple(agents),
+        tasks=tuple(Task(t, TASKS[t], load_spec(TASKS[t]).source) for t in tasks),
+        steps=args.budget or s["budget"],
+        eval_every=s["every"],
+        runs=args.seeds,
+        root_seed=args.root_seed,
+        eval_episodes=0,  # exact values only
+        options=options,
+    )
 
 
 def fmt(x: float, budget: int) -> str:
     return f">{budget / 1e3:.0f}k" if math.isinf(x) else f"{x / 1e3:.0f}k"
+
+
+class Lines:
+    """One line per finished run on standard error."""
+
+    def start(self, total: int, done: int) -> None:
+        self.total, self.done = total, done
+        print(f"{total} runs, {done} already done", file=sys.stderr)
+
+    def finished(self, result: dict[str, Any]) -> None:
+        self.done += 1
+        plan, last = result["plan"], result["rows"][-1]
+        print(f"[{self.done}/{self.total}] {plan['task']} {plan['agent']} run {plan['run']}: "
+              f"{last['normalised']:.3f}, {result['seconds']:.0f} s", file=sys.stderr, flush=True)  # fmt: skip
 
 
 def main() -> None:
@@ -138,8 +130,10 @@ def main() -> None:
     parser.add_argument("--tasks", nargs="*")
     parser.add_argument("--agents", nargs="*", default=list(AGENTS))
     parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--root-seed", type=int, default=0)
     parser.add_argument("--budget", type=int, help="override the environment's budget")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--out", default=str(Path(__file__).parent / ".runs"))
     parser.add_argument(
         "--set",
         nargs="*",
@@ -150,44 +144,34 @@ def main() -> None:
     args = parser.parse_args()
     extra = {k: json.loads(v) for k, _, v in (item.partition("=") for item in args.set)}
     tasks = args.tasks or [t for t in TASKS if args.env == "all" or t.startswith(args.env)]
-    jobs = []
-    for task in tasks:
-        s = settings(task)
-        budget = args.budget or s["budget"]
-        for agent in args.agents:
-            learned = agent.partition("+")[2] in ("lstar", "edsm")
-            mine = {k: v for k, v in extra.items() if learned}
-            jobs += [(task, agent, seed, budget, s["every"], mine) for seed in range(args.seeds)]
     print(
         f"nmrl {nmrl.__version__}, Python {platform.python_version()}, "
         f"{platform.machine()}, {args.workers} workers, {args.seeds} seeds"
         + (f", learned-automaton agents with {extra}" if extra else "")
     )
     start = time.perf_counter()
-    results: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
-    with ProcessPoolExecutor(args.workers) as pool:
-        for task, agent, _, steps, final, wall in pool.map(job, jobs):
-            results.setdefault((task, agent), []).append((steps, final, wall))
+    tables = []
+    for env in ENVS:
+        mine = [t for t in tasks if t.startswith(env)]
+        if not mine:
+            continue
+        sweep = config(env, mine, args.agents, args, extra)
+        tag = "-".join([env, f"{sweep.steps}", f"root{args.root_seed}",
+                        *(f"{k}={v}" for k, v in sorted(extra.items()))])  # fmt: skip
+        out = Path(args.out) / tag
+        run_sweep(sweep, out, workers=args.workers, progress=Lines())
+        rows = [r for r in read_results(out) if r["task"] in mine and r["agent"] in args.agents
+                and r["run"] < args.seeds]  # fmt: skip
+        tables.append((sweep.steps, steps_table(rows)))
     print(f"{'task':8} {'agent':17} {'median':>8} {'25-75%':>15} {'reached':>8} "
-          f"{'x oracle':>8} {'final':>6} {'s/run':>6}")  # fmt: skip
-    for task in tasks:
-        budget = args.budget or settings(task)["budget"]
-        for agent in args.agents:
-            rows = results[(task, agent)]
-            steps = np.array([r[0] for r in rows])
-            median, lo, hi = (
-                float(np.percentile(steps, p, method="nearest")) for p in (50, 25, 75)
-            )
-            oracle = results.get((task, agent.partition("+")[0] + "+oracle"))
-            ratio = ""
-            if oracle is not None:
-                o = float(np.percentile([r[0] for r in oracle], 50, method="nearest"))
-                ratio = f"{median / o:.2f}" if math.isfinite(median) and math.isfinite(o) else "-"
-            reached = int(np.isfinite(steps).sum())
+          f"{'x oracle':>8} {'final':>6}")  # fmt: skip
+    for budget, table in tables:
+        for e in table:
+            ratio = f"{e['ratio']:.2f}" if e["ratio"] is not None else "-"
             print(
-                f"{task:8} {agent:17} {fmt(median, budget):>8} "
-                f"{fmt(lo, budget) + '-' + fmt(hi, budget):>15} {reached:>5}/{len(rows):<2} "
-                f"{ratio:>8} {np.mean([r[1] for r in rows]):6.3f} {np.mean([r[2] for r in rows]):6.1f}"
+                f"{e['task']:8} {e['agent']:17} {fmt(e['median'], budget):>8} "
+                f"{fmt(e['low'], budget) + '-' + fmt(e['high'], budget):>15} "
+                f"{e['reached']:>5}/{e['runs']:<2} {ratio:>8} {e['final_iqm']:6.3f}"
             )
     print(f"total {time.perf_counter() - start:.0f} s")
 
