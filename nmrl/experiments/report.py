@@ -140,6 +140,62 @@ def _table_markdown(table: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+_KINDS = {"": "vanilla", "oracle": "oracle", "lstar": "L*", "edsm": "EDSM"}
+_COLOURS = {"vanilla": "tab:grey", "oracle": "black", "L*": "tab:red", "EDSM": "tab:blue"}
+_STYLES = {"vanilla": ":", "oracle": "--", "L*": "-", "EDSM": "-"}
+Band = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # steps, centre, low, high
+
+
+def _grid(
+    plt: Any,
+    agents: list[str],
+    panels: list[str],
+    band: Any,
+    ylabel: str,
+    title: str,
+    path: Path,
+    level: float | None = None,
+) -> Path:
+    """One row per RL algorithm, one column per panel, one line per automaton kind (as the
+    paper's Figure 2 splits Q-learning and R-max)."""
+    from matplotlib.ticker import EngFormatter
+
+    algorithms = list(dict.fromkeys(a.partition("+")[0] for a in agents))
+    fig, axes = plt.subplots(
+        len(algorithms), len(panels), figsize=(3.6 * len(panels), 2.9 * len(algorithms) + 0.9),
+        squeeze=False, sharex=True, sharey="row",
+    )  # fmt: skip
+    for i, algorithm in enumerate(algorithms):
+        for j, panel in enumerate(panels):
+            ax = axes[i][j]
+            for agent in agents:
+                rl, _, kind = agent.partition("+")
+                if rl != algorithm:
+                    continue
+                found: Band | None = band(panel, agent)
+                if found is None:
+                    continue
+                x, centre, low, high = found
+                name = _KINDS.get(kind, kind)
+                colour = _COLOURS.get(name)
+                ax.plot(x, centre, _STYLES.get(name, "-"), color=colour, label=name, lw=1.5)
+                ax.fill_between(x, low, high, color=colour, alpha=0.15, lw=0)
+            if level is not None:
+                ax.axhline(level, color="grey", lw=0.6, ls=":")
+            ax.set_title(f"{panel}: {algorithm}", fontsize=10)
+            ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+            ax.grid(alpha=0.3)
+            if i == len(algorithms) - 1:
+                ax.set_xlabel("steps")
+        axes[i][0].set_ylabel(ylabel)
+        axes[i][0].legend(fontsize=8, loc="lower right")
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def _figures(rows: list[dict[str, Any]], folder: Path, title: str) -> list[Path]:
     try:
         import matplotlib
@@ -149,64 +205,35 @@ def _figures(rows: list[dict[str, Any]], folder: Path, title: str) -> list[Path]
     except ImportError:
         raise NmrlError("the plots need matplotlib: pip install 'nmrl[experiments]'") from None
     tasks, agents = _order(rows, "task"), _order(rows, "agent")
-    colours = {a: plt.get_cmap("tab10")(i % 10) for i, a in enumerate(agents)}
-    styles = {a: "--" if "+" not in a else ("-" if "oracle" not in a else ":") for a in agents}
     steps = _steps(rows)
-    paths = []
-
     returns = _curves(rows, "eval_return")
-    fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 3.4), squeeze=False)
-    for ax, task in zip(axes[0], tasks, strict=True):
-        for agent in agents:
-            values = returns.get((task, agent))
-            if values is None or values.size == 0:
-                continue
-            x = steps[(task, agent)][: values.shape[1]]
-            mean, std = values.mean(axis=0), values.std(axis=0)
-            ax.plot(x, mean, styles[agent], color=colours[agent], label=agent, lw=1.4)
-            ax.fill_between(x, mean - std, mean + std, color=colours[agent], alpha=0.15, lw=0)
-        ax.set_title(task)
-        ax.set_xlabel("steps")
-        ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("evaluation return (mean ± std)")
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(len(agents), 8), frameon=False)
-    fig.suptitle(f"{title}: average discounted return of the greedy policy")
-    fig.tight_layout(rect=(0, 0.1, 1, 0.95))
-    paths.append(folder / "returns.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
-
     normalised = _curves(rows, "normalised")
-    panels = [*tasks, "all tasks"]
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False)
-    for ax, panel in zip(axes[0], panels, strict=True):
-        for agent in agents:
-            members = tasks if panel == "all tasks" else [panel]
-            arrays = [normalised[(t, agent)] for t in members if (t, agent) in normalised]
-            if not arrays:
-                continue
-            n = min(a.shape[1] for a in arrays)
-            x = steps[(members[0], agent)][:n]
-            stats = np.array(
-                [iqm_interval([a[:, i] for a in arrays], resamples=1000, seed=i) for i in range(n)]
-            )
-            ax.plot(x, stats[:, 0], styles[agent], color=colours[agent], label=agent, lw=1.4)
-            ax.fill_between(x, stats[:, 1], stats[:, 2], color=colours[agent], alpha=0.15, lw=0)
-        ax.set_title(panel)
-        ax.set_xlabel("steps")
-        ax.set_ylim(-0.1, 1.05)
-        ax.axhline(LEVEL, color="grey", lw=0.6, ls=":")
-        ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("normalised value (IQM, 95 % CI)")
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(len(agents), 8), frameon=False)
-    fig.suptitle(f"{title}: exact value of the greedy policy (0 random play, 1 optimal)")
-    fig.tight_layout(rect=(0, 0.1, 1, 0.95))
-    paths.append(folder / "normalised.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
-    return paths
+
+    def mean_std(task: str, agent: str) -> Band | None:
+        values = returns.get((task, agent))
+        if values is None or values.size == 0:
+            return None
+        mean, std = values.mean(axis=0), values.std(axis=0)
+        return steps[(task, agent)][: values.shape[1]], mean, mean - std, mean + std
+
+    def iqm(panel: str, agent: str) -> Band | None:
+        members = tasks if panel == "all tasks" else [panel]
+        arrays = [normalised[(t, agent)] for t in members if (t, agent) in normalised]
+        if not arrays:
+            return None
+        n = min(a.shape[1] for a in arrays)
+        stats = np.array(
+            [iqm_interval([a[:, i] for a in arrays], resamples=1000, seed=i) for i in range(n)]
+        )
+        return steps[(members[0], agent)][:n], stats[:, 0], stats[:, 1], stats[:, 2]
+
+    return [
+        _grid(plt, agents, tasks, mean_std, "evaluation return\n(mean ± std over runs)",
+              f"{title}: discounted return of the greedy policy", folder / "returns.png"),
+        _grid(plt, agents, [*tasks, "all tasks"], iqm, "normalised value\n(IQM, 95% CI)",
+              f"{title}: exact value of the greedy policy (0: random play, 1: optimal)",
+              folder / "normalised.png", level=LEVEL),
+    ]  # fmt: skip
 
 
 def _html_table(table: list[dict[str, Any]]) -> str:
