@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -29,6 +30,8 @@ from nmrl.experiments import (
 from nmrl.experiments.report import steps_table
 from nmrl.solve import Evaluator, GreedyPolicy
 from nmrl.spec import load_spec
+
+_real_run_one = run_one
 
 TINY = """\
 name = "tiny"
@@ -252,6 +255,36 @@ def test_kill_9_midway_then_resume(tiny, tmp_path):
     whole = tmp_path / "whole"
     run_sweep(load_config(tiny), whole, workers=2)
     assert rows_without_time(out / "results.csv") == rows_without_time(whole / "results.csv")
+
+
+def _dies_once(plan):
+    """run_one, except that the first run of each agent kills its worker process."""
+    marker = Path(os.environ["NMRL_TEST_MARKERS"]) / f"{plan.task}-{plan.agent}-{plan.run}"
+    if plan.run == 0 and not marker.exists():
+        marker.touch()
+        os._exit(1)
+    return _real_run_one(plan)
+
+
+def test_a_lost_worker_process_is_replaced_and_its_runs_redone(tiny, tmp_path, monkeypatch):
+    import multiprocessing
+
+    from nmrl.experiments import runner
+
+    if multiprocessing.get_start_method() != "fork":
+        pytest.skip("the patched run function reaches the workers only when they are forked")
+    (tmp_path / "markers").mkdir()
+    monkeypatch.setenv("NMRL_TEST_MARKERS", str(tmp_path / "markers"))
+    monkeypatch.setattr(runner, "run_one", _dies_once)
+    config = load_config(tiny)
+    summary = run_sweep(config, tmp_path / "lost", workers=2)
+    assert summary.ran == 16
+    assert len(list((tmp_path / "markers").iterdir())) == 8  # every agent's run 0 died once
+    monkeypatch.undo()
+    run_sweep(config, tmp_path / "whole", workers=1)
+    assert rows_without_time(tmp_path / "lost" / "results.csv") == rows_without_time(
+        tmp_path / "whole" / "results.csv"
+    )
 
 
 def test_dask_local_cluster_gives_the_local_rows(tiny, tmp_path):

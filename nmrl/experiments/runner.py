@@ -263,7 +263,7 @@ def _local(plans: list[RunPlan], workers: int) -> Iterator[dict[str, Any]]:
             yield run_one(plan)
         return
     pending = list(plans)
-    lost = 0
+    stalled = 0  # pools lost in a row without a finished run
     while pending:
         pool = ProcessPoolExecutor(workers)
         futures: dict[Future[dict[str, Any]], RunPlan] = {
@@ -276,12 +276,15 @@ def _local(plans: list[RunPlan], workers: int) -> Iterator[dict[str, Any]]:
                     plan = futures.pop(future)
                     result = future.result()
                     pending.remove(plan)
+                    stalled = 0
                     yield result
         except BrokenProcessPool:
             # A worker died (killed, out of memory): a new pool for what is left.
-            lost += 1
-            if lost > 3:
-                raise NmrlError("worker processes died 4 times; giving up") from None
+            stalled += 1
+            if stalled > 3:
+                raise NmrlError(
+                    "worker processes died 4 times in a row with no run finished; giving up"
+                ) from None
             log.warning("a worker process died; running %d runs again", len(pending))
         finally:
             pool.shutdown(wait=False, cancel_futures=True)
