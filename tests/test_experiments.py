@@ -297,6 +297,24 @@ def test_dask_local_cluster_gives_the_local_rows(tiny, tmp_path):
     )
 
 
+def test_dask_scheduler_address_through_the_cli(tiny, tmp_path, capsys):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+        host="127.0.0.1",
+    ) as cluster:  # fmt: skip
+        argv = ["run", str(tiny), "--out", str(tmp_path / "remote"), "--no-report",
+                "--backend", "dask", "--scheduler", cluster.scheduler_address]  # fmt: skip
+        assert main(argv) == 0
+    assert "16 runs done" in capsys.readouterr().out
+    run_sweep(load_config(tiny), tmp_path / "local", workers=1)
+    assert rows_without_time(tmp_path / "remote" / "results.csv") == rows_without_time(
+        tmp_path / "local" / "results.csv"
+    )
+    assert main(["run", str(tiny), "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert "needs the dask back end" in capsys.readouterr().err
+
+
 def test_a_folder_of_another_protocol_is_refused(tiny, tmp_path):
     run_sweep(load_config(tiny, quick=True), tmp_path / "out", workers=1)
     with pytest.raises(ConfigError) as info:
