@@ -308,7 +308,7 @@ class _Progress:
 
     def start(self, total: int, done: int) -> None:
         self.total, self.done = total, done
-        self.stream.write(f"nmrl: {total} runs, {done} already done, {total - done} to run\n")
+        self.stream.write(f"nmrl: {total} runs in the sweep, {done} already done\n")
         if self.stream.isatty():
             try:
                 from tqdm import tqdm
@@ -346,6 +346,9 @@ def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
         config.name + ("-quick" if args.quick else ""))  # fmt: skip
     if args.workers is not None and args.workers < 1:
         raise FormatError(f"--workers must be at least 1, not {args.workers}")
+    if args.runs is not None and args.runs < 1:
+        raise FormatError(f"--runs must be at least 1, not {args.runs}")
+    first = args.runs
     progress = _Progress(sys.stderr)
     try:
         summary = run_sweep(
@@ -355,6 +358,7 @@ def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
             workers=args.workers,
             scheduler=args.scheduler,
             progress=progress,
+            only=None if first is None else (lambda plan: plan.run < first),
         )
     except KeyboardInterrupt:
         progress.close()
@@ -484,6 +488,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--workers", type=int, help="worker processes (default: all cores)")
     run.add_argument("--backend", choices=("local", "dask"), default="local")
     run.add_argument("--scheduler", help="dask: a scheduler address (default: a local cluster)")
+    run.add_argument(
+        "--runs",
+        type=int,
+        metavar="N",
+        help="run only the first N runs of each (task, agent) now; a later call without "
+        "--runs on the same folder runs the rest",
+    )
     run.add_argument("--no-report", action="store_true", help="skip the plots and tables")
     run.set_defaults(run=_cmd_run)
 

@@ -132,6 +132,7 @@ def test_options_merge_from_common_to_agent(tiny):
         (("[quick]\nsteps = 2000", "[quick]\nstepz = 2000"), "quick.stepz", "unknown key"),
         (('agents = ["qlearning", ', "agents = [qlearning, "), "", "not valid TOML"),
         (("eval_every = 10000\n", ""), "eval_every", "missing"),
+        (('r3 = "bandit/reward3"', '"../r3" = "bandit/reward3"'), "tasks.../r3", "task name"),
     ],
 )
 def test_malformed_configs_name_the_key(change, key, words):
@@ -231,6 +232,18 @@ def test_a_resumed_sweep_equals_an_uninterrupted_one(tiny, tmp_path):
     assert rows_without_time(tmp_path / "whole" / "results.csv") == rows_without_time(
         tmp_path / "parts" / "results.csv"
     )
+
+
+def test_cli_runs_the_first_runs_now_and_the_rest_later(tiny, tmp_path, capsys):
+    out = str(tmp_path / "out")
+    assert main(["run", str(tiny), "--out", out, "--runs", "1", "--no-report"]) == 0
+    assert "8 runs done" in capsys.readouterr().out
+    assert {r["run"] for r in read_results(out)} == {0}
+    assert main(["run", str(tiny), "--out", out, "--no-report"]) == 0
+    captured = capsys.readouterr()
+    assert "8 runs done" in captured.out and "8 already done" in captured.err
+    assert {r["run"] for r in read_results(out)} == {0, 1}
+    assert main(["run", str(tiny), "--out", out, "--runs", "0"]) == 2
 
 
 def test_kill_9_midway_then_resume(tiny, tmp_path):

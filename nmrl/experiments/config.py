@@ -44,6 +44,7 @@ Examples
 from __future__ import annotations
 
 import difflib
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -60,6 +61,7 @@ from nmrl.spec import Spec, load_spec
 __all__ = ["ExperimentConfig", "Task", "find_config", "load_config", "parse_config"]
 
 _RL = ("qlearning", "rmax")
+_TASK_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 _KINDS = ("vanilla", "oracle", "lstar", "edsm")
 _KEYS = (
     "name",
@@ -258,6 +260,8 @@ def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[T
     tasks = []
     for name, spec in table.items():
         key = f"tasks.{name}"
+        if not _TASK_NAME.fullmatch(name):
+            raise check.fail(key, "a task name is letters, digits and . _ - (it names folders)")
         if not isinstance(spec, str) or not spec:
             raise check.fail(key, f"must be a spec file or a shipped spec name, not {spec!r}")
         path = base / spec if base is not None else None
@@ -270,7 +274,7 @@ def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[T
     return tuple(tasks)
 
 
-def _options(check: _Checker, options: dict[str, Any], agents: tuple[str, ...]) -> None:
+def _options(check: _Checker, options: dict[str, Any]) -> None:
     tables = (*_RL, *_KINDS, *AGENTS)
     for key, value in options.items():
         if isinstance(value, dict):
@@ -364,7 +368,7 @@ def parse_config(text: str, *, filename: str = "<string>", quick: bool = False) 
     for key in ("env_options", "options"):
         if key in data:
             resolved[key] = check.table(data, key)
-    _options(check, resolved.get("options", {}), tuple(agents))
+    _options(check, resolved.get("options", {}))
     base = Path(filename).parent if filename != "<string>" else None
     tasks = _tasks(check, check.table(data, "tasks"), base)
     name = check.string(data, "name") if "name" in data else (
