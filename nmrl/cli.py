@@ -372,6 +372,15 @@ def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
         f"{summary.ran} runs done in {summary.seconds:.0f} s ({summary.skipped} were "
         f"already done); results in {folder / 'results.csv'}\n"
     )
+    for name, error in summary.failed:
+        sys.stderr.write(f"nmrl: run {name} failed: {error}\n")
+    if summary.failed:
+        sys.stderr.write(
+            f"nmrl: {len(summary.failed)} runs failed (the others are saved; the "
+            f"tracebacks are in {folder / 'failed'}); running the same command again "
+            "retries them\n"
+        )
+        return 1
     if not args.no_report:
         report = _make_report(folder)
         out.write(f"report: {report.markdown} (figures: "

@@ -300,6 +300,31 @@ def test_a_lost_worker_process_is_replaced_and_its_runs_redone(tiny, tmp_path, m
     )
 
 
+def test_a_failing_run_is_reported_and_the_others_are_kept(tiny, tmp_path, monkeypatch, capsys):
+    from nmrl.experiments import runner
+
+    def fails_on_r3_edsm(plan):
+        if (plan.task, plan.agent, plan.run) == ("r3", "rmax+edsm", 1):
+            raise ValueError("boom")
+        return _real_run_one(plan)
+
+    monkeypatch.setattr(runner, "run_one", fails_on_r3_edsm)
+    out = str(tmp_path / "out")
+    assert main(["run", str(tiny), "--out", out, "--workers", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "run r3/rmax+edsm/run-1 failed: ValueError: boom" in err
+    assert "1 runs failed" in err and "Traceback" not in err
+    assert (
+        "ValueError: boom"
+        in (tmp_path / "out" / "failed" / "r3" / "rmax+edsm" / "run-1.txt").read_text()
+    )
+    assert len({(r["task"], r["agent"], r["run"]) for r in read_results(out)}) == 15
+    monkeypatch.undo()
+    assert main(["run", str(tiny), "--out", out, "--workers", "1", "--no-report"]) == 0
+    assert "1 runs done" in capsys.readouterr().out
+    assert not (tmp_path / "out" / "failed" / "r3" / "rmax+edsm" / "run-1.txt").exists()
+
+
 def test_dask_local_cluster_gives_the_local_rows(tiny, tmp_path):
     pytest.importorskip("dask.distributed")
     config = load_config(tiny)

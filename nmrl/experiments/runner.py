@@ -24,7 +24,9 @@ from __future__ import annotations
 import json
 import logging
 import os
+import signal
 import time
+import traceback
 import warnings
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -199,6 +201,7 @@ class SweepSummary:
     skipped: int  # already done
     ran: int
     seconds: float
+    failed: list[tuple[str, str]] = field(default_factory=list)  # (run, error); see failed/
 
 
 def _check_folder(out: Path, config: ExperimentConfig) -> None:
@@ -257,17 +260,41 @@ def _save(out: Path, result: dict[str, Any]) -> None:
     write_atomically(out / "runs" / f"{plan.name}.json", json.dumps(result) + "\n")
 
 
+def _attempt(plan: RunPlan) -> dict[str, Any]:
+    """:func:`run_one`, with an exception turned into a result that says what went wrong."""
+    try:
+        return run_one(plan)
+    except Exception as err:
+        return {
+            "plan": asdict(plan),
+            "error": f"{type(err).__name__}: {err}",
+            "traceback": traceback.format_exc(),
+        }
+
+
+def _ignore_interrupts() -> None:
+    # Ctrl-C is the calling process's to handle: it stops the workers itself.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stop the workers now: an interrupted sweep must not wait for their runs."""
+    for process in list(getattr(pool, "_processes", {}).values()):
+        process.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
 def _local(plans: list[RunPlan], workers: int) -> Iterator[dict[str, Any]]:
     if workers <= 1:
         for plan in plans:
-            yield run_one(plan)
+            yield _attempt(plan)
         return
     pending = list(plans)
     stalled = 0  # pools lost in a row without a finished run
     while pending:
-        pool = ProcessPoolExecutor(workers)
+        pool = ProcessPoolExecutor(workers, initializer=_ignore_interrupts)
         futures: dict[Future[dict[str, Any]], RunPlan] = {
-            pool.submit(run_one, p): p for p in pending
+            pool.submit(_attempt, p): p for p in pending
         }
         try:
             while futures:
@@ -280,14 +307,18 @@ def _local(plans: list[RunPlan], workers: int) -> Iterator[dict[str, Any]]:
                     yield result
         except BrokenProcessPool:
             # A worker died (killed, out of memory): a new pool for what is left.
+            pool.shutdown(wait=False, cancel_futures=True)
             stalled += 1
             if stalled > 3:
                 raise NmrlError(
                     "worker processes died 4 times in a row with no run finished; giving up"
                 ) from None
             log.warning("a worker process died; running %d runs again", len(pending))
-        finally:
-            pool.shutdown(wait=False, cancel_futures=True)
+        except BaseException:
+            _stop(pool)
+            raise
+        else:
+            pool.shutdown(wait=True)
 
 
 def _dask(plans: list[RunPlan], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:
@@ -308,7 +339,7 @@ def _dask(plans: list[RunPlan], workers: int, scheduler: str | None) -> Iterator
         client = distributed.Client(scheduler)
     try:
         # retries: a run on a lost worker is run again elsewhere.
-        futures = client.map(run_one, plans, pure=False, retries=2)
+        futures = client.map(_attempt, plans, pure=False, retries=2)
         for future in distributed.as_completed(futures):
             yield future.result()
             future.release()
@@ -373,9 +404,16 @@ def run_sweep(
     results: Iterable[dict[str, Any]] = (
         _local(todo, n_workers) if backend == "local" else _dask(todo, n_workers, scheduler)
     )
+    failed: list[tuple[str, str]] = []
     try:
         for result in results:
+            name = RunPlan(**result["plan"]).name
+            if "error" in result:
+                write_atomically(out / "failed" / f"{name}.txt", result["traceback"])
+                failed.append((name, result["error"]))
+                continue
             _save(out, result)
+            (out / "failed" / f"{name}.txt").unlink(missing_ok=True)
             ran += 1
             if progress is not None:
                 progress.finished(result)
@@ -387,4 +425,5 @@ def run_sweep(
         skipped=len(done),
         ran=ran,
         seconds=time.perf_counter() - start,
+        failed=failed,
     )
