@@ -673,6 +673,13 @@ epsilon_decay, **options
         As for :class:`AutomatonAgent`.
     relearn_every : int
         Episodes between learning attempts, at the least (a batch of trials).
+    max_relearn_every : int, optional
+        With ``relearn="on_mismatch"``: while each new automaton is seen wrong
+        within the current gap, the gap doubles, up to this many episodes; it
+        halves again while automata last more than twice as long. Each attempt
+        costs a pass over the store, and an automaton that is wrong at once
+        gains little from being relearned at once: more evidence makes the
+        next one better. None: ``relearn_every`` always.
     min_positive : int
         Positive traces needed before the first attempt.
     max_states, retries : int
@@ -736,6 +743,7 @@ epsilon_decay, **options
         env: gym.Env[Any, Any],
         *,
         relearn_every: int = 10,
+        max_relearn_every: int | None = 640,
         min_positive: int = 3,
         max_states: int = 20,
         retries: int = 20,
@@ -753,6 +761,13 @@ epsilon_decay, **options
         if relearn_every < 1:
             raise NmrlError(f"relearn_every must be at least 1, not {relearn_every}")
         self.relearn_every = relearn_every
+        if max_relearn_every is not None and max_relearn_every < relearn_every:
+            raise NmrlError(
+                f"max_relearn_every ({max_relearn_every}) must be at least relearn_every "
+                f"({relearn_every})"
+            )
+        self.max_relearn_every = max_relearn_every or relearn_every
+        self._gap = relearn_every
         self.min_positive = min_positive
         self.max_states = max_states
         self.retries = retries
@@ -796,17 +811,24 @@ epsilon_decay, **options
         to_probe = self.probe_every - self.episodes % self.probe_every if self._probing else 0
         if self.relearn == "on_mismatch" and self.learned and not self.mismatch:
             return to_probe, True
-        to_learn = max(1, self.relearn_every - (self.episodes - self._learned_at))
+        to_learn = max(1, self._gap - (self.episodes - self._learned_at))
         return (min(to_learn, to_probe) if to_probe else to_learn), False
 
     def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
         self._last_word = labels
-        if self.episodes - self._learned_at < self.relearn_every:
+        age = self.episodes - self._learned_at
+        if age < self._gap:
             return
         if self.store.n_positive_traces < self.min_positive:
             return
-        if self.relearn == "on_mismatch" and self.learned and not self.mismatch:
-            return
+        if self.relearn == "on_mismatch" and self.learned:
+            if not self.mismatch:
+                return
+            # Seen wrong within its gap: wait longer next time; lasting: less long.
+            if age <= self._gap:
+                self._gap = min(2 * self._gap, self.max_relearn_every)
+            elif age > 2 * self._gap:
+                self._gap = max(self._gap // 2, self.relearn_every)
         self._learned_at = self.episodes
         first = self.store.shortest_positive_prefix
         if self.extend_length and self.mismatch_step is not None:
