@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -338,6 +339,10 @@ class _Progress:
             self.bar.close()
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     from nmrl.experiments import load_config, run_sweep
 
@@ -350,6 +355,9 @@ def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
         raise FormatError(f"--runs must be at least 1, not {args.runs}")
     first = args.runs
     progress = _Progress(sys.stderr)
+    # A job scheduler's SIGTERM stops the sweep as Ctrl-C does: workers stopped,
+    # finished runs kept, results.csv written.
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         summary = run_sweep(
             config,
@@ -367,6 +375,8 @@ def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
             "run the same command again to resume\n"
         )
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     progress.close()
     out.write(
         f"{summary.ran} runs done in {summary.seconds:.0f} s ({summary.skipped} were "

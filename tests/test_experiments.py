@@ -325,6 +325,26 @@ def test_a_failing_run_is_reported_and_the_others_are_kept(tiny, tmp_path, monke
     assert not (tmp_path / "out" / "failed" / "r3" / "rmax+edsm" / "run-1.txt").exists()
 
 
+def test_sigterm_stops_a_sweep_and_keeps_what_is_done(tiny, tmp_path):
+    tiny.write_text(
+        TINY.replace("runs = 2", "runs = 40").replace("steps = 20000", "steps = 200000")
+    )
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "nmrl.cli", "run", str(tiny), "--out", str(out),
+               "--workers", "2", "--no-report"]  # fmt: skip
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(out.glob("runs/*/*/*.json"))) < 2:
+        time.sleep(0.01)
+    process.terminate()
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert "interrupted; the finished runs are saved" in err and "Traceback" not in err
+    done = len(list(out.glob("runs/*/*/*.json")))
+    assert 2 <= done < 320
+    assert len({(r["task"], r["agent"], r["run"]) for r in read_results(out)}) == done
+
+
 def test_dask_local_cluster_gives_the_local_rows(tiny, tmp_path):
     pytest.importorskip("dask.distributed")
     config = load_config(tiny)
