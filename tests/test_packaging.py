@@ -55,3 +55,17 @@ def test_wheel_in_a_fresh_venv_finds_grammars_and_specs(tmp_path):
         env=env,
     )
     assert "site-packages" in proc.stdout, proc.stdout + proc.stderr
+    proc = subprocess.run(
+        [
+            str(bindir / "python"),
+            "-c",
+            "from nmrl.experiments import load_config; "
+            "print(load_config('experiments/robot_world', quick=True).source)",
+        ],
+        cwd=outside,
+        capture_output=True,
+        text=True,
+        env=env,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "site-packages" in proc.stdout and proc.stdout.strip().endswith("robot_world.toml")
