@@ -381,6 +381,25 @@ def test_a_folder_of_another_protocol_is_refused(tiny, tmp_path):
     assert "another --out" in str(info.value)
 
 
+def test_a_sweep_may_grow_but_not_change_what_it_ran(tiny, tmp_path):
+    out = tmp_path / "out"
+    small = TINY.replace('"qlearning+lstar", "rmax+edsm"]', '"qlearning+lstar"]')
+    run_sweep(parse_config(small, filename=str(tiny)), out, workers=1)
+    # More agents and runs: only the new runs run.
+    summary = run_sweep(load_config(tiny), out, workers=1)
+    assert (summary.skipped, summary.ran) == (12, 4)
+    # Dropping rmax+edsm, then bringing it back with other options, is refused.
+    run_sweep(parse_config(small, filename=str(tiny)), out, workers=1)
+    changed = TINY + '\n[options."rmax+edsm"]\nprobe_every = 0\n'
+    with pytest.raises(ConfigError) as info:
+        run_sweep(parse_config(changed, filename=str(tiny)), out, workers=1)
+    assert info.value.key == "options" and "'rmax+edsm'" in str(info.value)
+    other_spec = TINY.replace('r3 = "bandit/reward3"', 'r3 = "bandit/reward4"')
+    with pytest.raises(ConfigError) as info:
+        run_sweep(parse_config(other_spec, filename=str(tiny)), out, workers=1)
+    assert info.value.key == "tasks.r3"
+
+
 # --- evaluation and statistics -----------------------------------------------------------
 
 

@@ -205,34 +205,50 @@ class SweepSummary:
 
 
 def _check_folder(out: Path, config: ExperimentConfig) -> None:
-    """Refuse a folder that holds a sweep with another protocol; otherwise save the config."""
+    """Refuse a folder that holds runs of another protocol; otherwise save the config.
+
+    Besides the resolved config, ``config.json`` keeps, under ``"held"``, every
+    task's spec text and every agent's options that the folder ever ran with,
+    so that a config that drops an agent and later brings it back with other
+    options is refused too.
+    """
     from nmrl import __version__
 
     path = out / "config.json"
     document = {"nmrl_version": __version__, **config.to_json()}
+    held = {
+        "tasks": {t.name: t.text for t in config.tasks},
+        "agent_options": {a: config.options_for(a) for a in config.agents},
+    }
     if path.exists():
         try:
             old = json.loads(path.read_text())
         except (OSError, json.JSONDecodeError) as err:
             raise ConfigError(f"unreadable: {err}", filename=str(path)) from None
-        for key in (*PROTOCOL_KEYS, "options"):
+        for key in PROTOCOL_KEYS:
             if old.get(key) != document[key]:
-                raise ConfigError(
-                    f"the folder {out} holds a sweep whose {key!r} was {old.get(key)!r}, "
-                    f"not {document[key]!r}; choose another --out (or delete the folder)",
-                    filename=config.source,
-                    key=key,
-                )
-        for task, entry in document["tasks"].items():
-            before = old.get("tasks", {}).get(task)
-            if before is not None and before["text"] != entry["text"]:
-                raise ConfigError(
-                    f"the folder {out} holds runs of another spec for this task; choose "
-                    "another --out (or delete the folder)",
-                    filename=config.source,
-                    key=f"tasks.{task}",
-                )
-    write_atomically(path, json.dumps(document, indent=2) + "\n")
+                raise _other_protocol(out, config, key, f"{key!r} was {old.get(key)!r}")
+        before = old.get("held", {"tasks": {}, "agent_options": {}})
+        for task, text in held["tasks"].items():
+            if before["tasks"].get(task, text) != text:
+                raise _other_protocol(out, config, f"tasks.{task}", "task had another spec")
+        for agent, options in held["agent_options"].items():
+            if before["agent_options"].get(agent, options) != options:
+                raise _other_protocol(
+                    out, config, "options",
+                    f"agent {agent!r} had the options {before['agent_options'][agent]!r}, "
+                    f"not {options!r}",
+                )  # fmt: skip
+        held = {k: {**before[k], **held[k]} for k in held}
+    write_atomically(path, json.dumps({**document, "held": held}, indent=2) + "\n")
+
+
+def _other_protocol(out: Path, config: ExperimentConfig, key: str, what: str) -> ConfigError:
+    return ConfigError(
+        f"the folder {out} holds runs whose {what}; choose another --out (or delete the folder)",
+        filename=config.source,
+        key=key,
+    )
 
 
 def _done(out: Path, plan: RunPlan) -> bool:
