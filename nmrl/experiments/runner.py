@@ -216,7 +216,7 @@ def _check_folder(out: Path, config: ExperimentConfig) -> None:
 
     path = out / "config.json"
     document = {"nmrl_version": __version__, **config.to_json()}
-    held = {
+    held: dict[str, dict[str, Any]] = {
         "tasks": {t.name: t.text for t in config.tasks},
         "agent_options": {a: config.options_for(a) for a in config.agents},
     }
