@@ -252,6 +252,11 @@ class AutomatonAgent:
             env.unwrapped, "action_for_label", lambda label: None
         )
         self._options = dict(options)
+        # The action that emits each label (-1: none), for acting out words.
+        self._label_actions = np.array(
+            [-1 if (a := self._action_for(name)) is None else a for name in self.alphabet.names],
+            dtype=np.int64,
+        )
         if rl == "rmax":
             horizon = getattr(env.unwrapped, "horizon", None) or 0
             self._options.setdefault("horizon", horizon)
@@ -379,11 +384,8 @@ class AutomatonAgent:
         episodes, watch = self._until_hook() if target is None else (1, False)
         to_follow = (_NO_MASK, _NO_MASK)
         if target is not None:
-            actions = [self._action_for(self.alphabet.names[a]) for a in target]
-            to_follow = (
-                np.array([-1 if a is None else a for a in actions], dtype=np.int64),
-                np.array(target, dtype=np.int64),
-            )
+            word = np.array(target, dtype=np.int64)
+            to_follow = (self._label_actions[word], word)
         steps = min(steps, _SEGMENT_STEPS)  # bounds the log's memory
         if episodes > 0:
             steps = min(steps, episodes * horizon)
@@ -562,10 +564,23 @@ epsilon_decay, **options
         self._tried: dict[tuple[int, ...], int] = {}
         self._store_checked: dict[str, DFA] = {}
         self._turn = 0
+        self._encoded: dict[int, tuple[MembershipQuery, tuple[int, ...]]] = {}
         self.restarts = 0
         super().__init__(env, **kwargs)
         self.learners = {r: LStar(self.alphabet, store=self.store, reward=r) for r in self.rewards}
         self._automata = tuple(learner.hypothesis() for learner in self.learners.values())
+
+    def _indices(self, query: MembershipQuery) -> tuple[int, ...]:
+        """The symbol indices of a query's word (a learner hands the same query
+        object until it is answered, so one encoding serves every look)."""
+        cached = self._encoded.get(id(query))
+        if cached is not None and cached[0] is query:
+            return cached[1]
+        word = tuple(self.alphabet.encode(query.word).tolist())
+        if len(self._encoded) > 64:
+            self._encoded.clear()
+        self._encoded[id(query)] = (query, word)
+        return word
 
     def _failed(self, target: tuple[int, ...]) -> None:
         self._tried[target] = self._tried.get(target, 0) + 1
@@ -588,7 +603,7 @@ epsilon_decay, **options
                 if query is None:
                     break
                 if isinstance(query, MembershipQuery):
-                    word = tuple(self.alphabet.encode(query.word).tolist())
+                    word = self._indices(query)
                     if not word:  # never paid before the first step
                         learner.answer(query, False)
                         continue
@@ -642,7 +657,7 @@ epsilon_decay, **options
         for learner in self.learners.values():
             query = learner.next_query()
             if isinstance(query, MembershipQuery):
-                waiting.append(tuple(self.alphabet.encode(query.word).tolist()))
+                waiting.append(self._indices(query))
         if not waiting:
             return None
         if self.schedule == "interleaved":

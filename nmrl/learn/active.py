@@ -289,6 +289,9 @@ class ActiveLearner:
         if isinstance(self._step, _Conjecture):
             return self._step.query
         word = self._missing[self._cursor]
+        handed = self._handed
+        if handed[1] is word and handed[0] is not None:
+            return handed[0]
         query = MembershipQuery(self._alphabet.decode(word))
         self._handed = (query, word)
         return query

@@ -22,6 +22,20 @@ IntArray = npt.NDArray[np.int64]
 
 
 @jit
+def _walk(children: IntArray, word: IntArray) -> int:  # pragma: no cover
+    """The node of the prefix ``word``, or -1 if it was never stored (or has a bad symbol)."""
+    node = 0
+    k = children.shape[1]
+    for a in word:
+        if a < 0 or a >= k:
+            return -1
+        node = children[node, a]
+        if node < 0:
+            return -1
+    return node
+
+
+@jit
 def _insert(
     children: IntArray,
     parent: IntArray,
@@ -274,16 +288,8 @@ class TraceStore:
         return self._n
 
     def _find(self, indices: Iterable[int]) -> int:
-        node = 0
-        k, children = self._k, self._children
-        for a in indices:
-            a = int(a)
-            if not 0 <= a < k:
-                return -1
-            node = int(children[node, a])
-            if node < 0:
-                return -1
-        return node
+        word = np.fromiter(indices, dtype=np.int64)
+        return int(_walk(self._children, word)) if word.size else 0
 
     def unseen_deviation(
         self, indices: Sequence[int], allowed: Collection[int] | None = None
