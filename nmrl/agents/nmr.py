@@ -384,8 +384,8 @@ class AutomatonAgent:
         episodes, watch = self._until_hook() if target is None else (1, False)
         to_follow = (_NO_MASK, _NO_MASK)
         if target is not None:
-            word = np.array(target, dtype=np.int64)
-            to_follow = (self._label_actions[word], word)
+            followed = np.array(target, dtype=np.int64)
+            to_follow = (self._label_actions[followed], followed)
         steps = min(steps, _SEGMENT_STEPS)  # bounds the log's memory
         if episodes > 0:
             steps = min(steps, episodes * horizon)
