@@ -339,7 +339,7 @@ def test_sigterm_stops_a_sweep_and_keeps_what_is_done(tiny, tmp_path):
     process.terminate()
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
-    assert "interrupted; the finished runs are saved" in err and "Traceback" not in err
+    assert "interrupted; the finished runs are saved" in err and "Traceback" not in err, err
     done = len(list(out.glob("runs/*/*/*.json")))
     assert 2 <= done < 320
     assert len({(r["task"], r["agent"], r["run"]) for r in read_results(out)}) == done

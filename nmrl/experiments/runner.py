@@ -295,9 +295,12 @@ def _ignore_interrupts() -> None:
 
 def _stop(pool: ProcessPoolExecutor) -> None:
     """Stop the workers now: an interrupted sweep must not wait for their runs."""
-    for process in list(getattr(pool, "_processes", {}).values()):
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
         process.terminate()
-    pool.shutdown(wait=True, cancel_futures=True)
+    for process in processes:
+        process.join(timeout=10)
 
 
 def _local(plans: list[RunPlan], workers: int) -> Iterator[dict[str, Any]]:
