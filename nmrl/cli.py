@@ -503,9 +503,18 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("config", help="a TOML config, or a shipped one: experiments/bandit")
     run.add_argument("--quick", action="store_true", help="apply the config's [quick] table")
-    run.add_argument("--out", help="the results folder (default: results/<config name>)")
+    run.add_argument(
+        "--out",
+        help="the results folder (default: results/<config name>, or results/<config "
+        "name>-quick with --quick)",
+    )
     run.add_argument("--workers", type=int, help="worker processes (default: all cores)")
-    run.add_argument("--backend", choices=("local", "dask"), default="local")
+    run.add_argument(
+        "--backend",
+        choices=("local", "dask"),
+        default="local",
+        help="local worker processes (default), or a Dask cluster",
+    )
     run.add_argument("--scheduler", help="dask: a scheduler address (default: a local cluster)")
     run.add_argument(
         "--runs",
@@ -521,7 +530,7 @@ def _parser() -> argparse.ArgumentParser:
         "report",
         help="plot and tabulate a results folder",
         description="Draw the learning curves (the paper's figures, and IQM curves), write "
-        "the steps-to-95%% table and a Markdown and HTML page into RESULTS/report.",
+        "the steps-to-95% table and a Markdown and HTML page into RESULTS/report.",
     )
     report.add_argument("results", help="a folder written by 'nmrl run'")
     report.set_defaults(run=_cmd_report)
