@@ -345,6 +345,26 @@ def test_sigterm_stops_a_sweep_and_keeps_what_is_done(tiny, tmp_path):
     assert len({(r["task"], r["agent"], r["run"]) for r in read_results(out)}) == done
 
 
+def test_workers_die_on_sigterm_whatever_handler_the_caller_set():
+    # The CLI turns SIGTERM into an interrupt; forked workers must not inherit
+    # that, or stopping them would wait for their runs to end.
+    from concurrent.futures import ProcessPoolExecutor
+
+    from nmrl.experiments import runner
+
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: None)
+    try:
+        with ProcessPoolExecutor(1, initializer=runner._ignore_interrupts) as pool:
+            handlers = pool.submit(_handlers).result()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert handlers == (signal.SIG_IGN, signal.SIG_DFL)
+
+
+def _handlers():
+    return signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+
+
 def test_dask_local_cluster_gives_the_local_rows(tiny, tmp_path):
     pytest.importorskip("dask.distributed")
     config = load_config(tiny)

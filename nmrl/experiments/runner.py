@@ -289,8 +289,10 @@ def _attempt(plan: RunPlan) -> dict[str, Any]:
 
 
 def _ignore_interrupts() -> None:
-    # Ctrl-C is the calling process's to handle: it stops the workers itself.
+    # Ctrl-C is the calling process's to handle: it stops the workers itself,
+    # with SIGTERM, which must end a worker whatever handler the caller set.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
