@@ -52,17 +52,22 @@ class Report:
     html: Path
 
 
-def _curves(rows: list[dict[str, Any]], column: str) -> dict[tuple[str, str], np.ndarray]:
-    """Per (task, agent): an array (runs, checkpoints) of ``column``, and the steps."""
+def _points(rows: list[dict[str, Any]], column: str) -> dict[tuple[str, str], list[list[Any]]]:
+    """Per (task, agent): each run's (step, ``column``) pairs, in step order."""
     by: dict[tuple[str, str], dict[int, list[tuple[int, float]]]] = defaultdict(
         lambda: defaultdict(list)
     )
     for row in rows:
         by[(row["task"], row["agent"])][row["run"]].append((row["step"], row[column]))
+    return {key: [sorted(points) for points in runs.values()] for key, runs in by.items()}
+
+
+def _curves(rows: list[dict[str, Any]], column: str) -> dict[tuple[str, str], np.ndarray]:
+    """Per (task, agent): an array (runs, checkpoints) of ``column``."""
     out: dict[tuple[str, str], np.ndarray] = {}
-    for key, runs in by.items():
-        n = min(len(points) for points in runs.values())  # unfinished sweeps: common prefix
-        out[key] = np.array([[v for _, v in sorted(points)[:n]] for points in runs.values()])
+    for key, curves in _points(rows, column).items():
+        n = min(len(c) for c in curves)  # unfinished sweeps: the common prefix
+        out[key] = np.array([[v for _, v in c[:n]] for c in curves])
     return out
 
 
@@ -92,15 +97,9 @@ def steps_table(rows: list[dict[str, Any]], level: float = LEVEL) -> list[dict[s
         ``final_iqm``, ``final_low``, ``final_high`` (IQM of the last
         normalised value and its 95 % bootstrap interval).
     """
-    by: dict[tuple[str, str], dict[int, list[tuple[int, float]]]] = defaultdict(
-        lambda: defaultdict(list)
-    )
-    for row in rows:
-        by[(row["task"], row["agent"])][row["run"]].append((row["step"], row["normalised"]))
     table: list[dict[str, Any]] = []
     medians: dict[tuple[str, str], float] = {}
-    for (task, agent), runs in by.items():
-        curves = [sorted(points) for points in runs.values()]
+    for (task, agent), curves in _points(rows, "normalised").items():
         reached = [steps_to(c, level) for c in curves]
         median, low, high = steps_quantiles(reached)
         medians[(task, agent)] = median
@@ -281,11 +280,11 @@ def write_report(results: str | Path) -> Report:
     table_md = _table_markdown(table)
     table_path = out / "steps_to_95.md"
     write_atomically(table_path, table_md)
-    runs = {(r["task"], r["agent"], r["run"]) for r in rows}
-    seconds = sum(
-        max(r["wall_time"] for r in rows if (r["task"], r["agent"], r["run"]) == key)
-        for key in runs
-    )
+    run_seconds: dict[tuple[str, str, int], float] = {}
+    for r in rows:
+        key = (r["task"], r["agent"], r["run"])
+        run_seconds[key] = max(run_seconds.get(key, 0.0), r["wall_time"])
+    runs, seconds = run_seconds, sum(run_seconds.values())
     facts = (
         f"{len(runs)} runs, {config.get('steps', '?')} steps each, evaluated every "
         f"{config.get('eval_every', '?')} steps over {config.get('eval_episodes', '?')} "
