@@ -447,9 +447,19 @@ class Evaluator:
     def normalised(self, policy: GreedyPolicy) -> float:
         """``policy``'s value on the scale where random play is 0 and the optimum 1
         (see :func:`normalised_value`)."""
+        return self.rescale(self.value(policy))
+
+    def rescale(self, value: float) -> float:
+        """A value (of :meth:`value`) on the scale where random play is 0 and the optimum 1.
+
+        Raises
+        ------
+        NmrlError
+            If random play is optimal on this task (the scale is undefined).
+        """
         if self.optimal - self.random <= 0.0:
             raise NmrlError("random play is optimal on this task: there is nothing to normalise")
-        return (self.value(policy) - self.random) / (self.optimal - self.random)
+        return (value - self.random) / (self.optimal - self.random)
 
 
 def optimal_value(env: Any, *, gamma: float | None = None) -> float:

@@ -143,6 +143,7 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
     agent = make(plan.agent, env, seed=plan.agent_seed, **gamma, **plan.options)
     evaluator = Evaluator(env, gamma=plan.gamma)  # after make(): its reset fixes the layout
     rng = np.random.default_rng(plan.eval_seed)
+    scaled = evaluator.optimal > evaluator.random  # else random play is optimal: no scale
     rows: list[dict[str, Any]] = []
     checkpoint = 0
     while checkpoint < plan.steps:
@@ -150,7 +151,6 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
         agent.learn(max(checkpoint - agent.steps, 0))
         policy = agent.greedy_policy()
         value = evaluator.value(policy)
-        gap = evaluator.optimal - evaluator.random
         membership, equivalence = _queries(agent)
         rows.append(
             {
@@ -164,7 +164,7 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
                 if plan.eval_episodes
                 else float("nan"),
                 "value": value,
-                "normalised": (value - evaluator.random) / gap if gap > 0 else float("nan"),
+                "normalised": evaluator.rescale(value) if scaled else float("nan"),
                 "optimal": evaluator.optimal,
                 "automaton_states": sum(d.n_states for d in policy.automata),
                 "membership_queries": membership,
