@@ -5,7 +5,7 @@ import pytest
 
 from nmrl.agents import AGENTS, LStarAgent, QLearning, RMax, make
 from nmrl.errors import NmrlError
-from nmrl.solve import optimal_value, policy_value
+from nmrl.solve import Evaluator, optimal_value, policy_value
 
 BANDIT = "nmrl/NonMarkovianBandit-v0"
 # Q-learning needs optimistic values to find the optimum of reward 2 (see the agents docs).
@@ -285,17 +285,51 @@ def test_unseen_deviation_skips_what_is_stored_and_what_is_cut():
     assert store.unseen_deviation([0, 0, 0]) is None
 
 
+class Hopeless(dict):
+    def get(self, key, default=None):
+        return 10**9  # every word counts as tried and failed
+
+
 def test_a_wrong_forced_negative_restarts_the_learner():
-    """Words that could not be acted out are answered negative; when a trace
-    later shows one was paid, its learner starts again instead of failing."""
-
-    class Hopeless(dict):
-        def get(self, key, default=None):
-            return 10**9  # every word counts as tried and failed
-
+    """With the paper's rule, words that could not be acted out are answered
+    negative; when a trace later shows one was paid, its learner starts again
+    instead of failing."""
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
-    agent = LStarAgent(env, seed=0, attempts=1, epsilon_decay=1e-4)
+    agent = LStarAgent(env, seed=0, attempts=1, epsilon_decay=1e-4, unknown="negative")
     agent._tried = Hopeless()
     agent.learn(5_000)
     assert agent.restarts >= 1
     assert agent.learners["three_three_two"].next_query() is not None  # still learning
+
+
+def test_words_not_acted_out_are_answered_by_one_passive_model():
+    """By default a word the agent failed to act out is answered as EDSM's
+    model of the stored traces labels it: every answer the learner holds is
+    the store's where the store knows, the current model's elsewhere."""
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    agent = LStarAgent(env, seed=0, attempts=1, epsilon_decay=1e-4)
+    agent._tried = Hopeless()
+    agent.learn(20_000)
+    reward = "three_three_two"
+    learner, model = agent.learners[reward], agent._guessed_by[reward]
+    assert agent.guessed > 0 and model is not None
+    assert agent.store.inconsistency(model, reward) is None
+    answers = learner._cache
+    known = {w: agent.store.label_indices(w, reward) for w in answers}
+    assert any(label is None for label in known.values())  # some answers were guesses
+    for word, label in answers.items():
+        expected = known[word] if known[word] is not None else model.accepts_indices(word)
+        assert label == (expected if word else False), word
+
+
+def test_lstar_with_passive_answers_reaches_the_optimum_on_robot_world():
+    """Most membership queries cannot be acted out in Robot World's slippery
+    grid; answered negative, they blow the automaton up and the policy's value
+    collapses (the benchmark's Robot World L* tables)."""
+    env = gym.make("nmrl/RobotWorld-v0", reward_spec="robot_world/reward1")
+    options = {"epsilon_start": 0.3, "epsilon_end": 0.05, "epsilon_decay": 1e-7}
+    agent = make("rmax+lstar", env, seed=0, gamma=0.999999, known_threshold=5, **options)
+    agent.learn(1_000_000)
+    assert agent.guessed > 100
+    assert agent.automata[0].n_states <= 6
+    assert Evaluator(env, gamma=0.999999).normalised(agent.greedy_policy()) >= 0.95

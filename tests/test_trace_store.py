@@ -115,3 +115,25 @@ def test_inconsistency_names_the_first_wrong_word():
     sample = Sample.from_words(AB, [(("a", "a"), True), (("b",), True)])
     ends_in_a = DFA(alphabet=AB, delta=[[1, 0], [1, 0]], accepting=[1])
     assert sample.inconsistency(ends_in_a) == ("b",)
+
+
+@given(
+    target=dfas(AB, max_states=4),
+    hypothesis=dfas(AB, max_states=4),
+    traces=st.lists(words(AB, max_size=8), max_size=12),
+    cut=st.none() | st.integers(0, 8),
+)
+def test_store_inconsistency_is_a_shortest_wrong_word(target, hypothesis, traces, cut):
+    store = TraceStore(AB)
+    for trace in traces:
+        store.add(trace, paid_labels(target, trace))
+    wrong = store.inconsistency(hypothesis, "r", max_length=cut)
+    sample = store.sample("r", max_length=cut)
+    expected = sample.inconsistency(hypothesis)  # length-lexicographically first
+    if expected is None:
+        assert wrong is None
+    else:
+        word = AB.decode(wrong)
+        assert len(word) == len(expected)
+        assert hypothesis.accepts(word) != store.label(word, "r")
+    assert store.inconsistency(target, "r") is None

@@ -519,6 +519,22 @@ class LStarAgent(AutomatonAgent):
     stored word the hypothesis gets wrong, and otherwise by the first such word
     in a later episode. See :class:`AutomatonAgent` for the rest.
 
+    A word that cannot be acted out is not known to be negative: in a world
+    where moves slip or hit walls, most long query words are never emitted,
+    and many of them would be paid (on Robot World reward 1, two thirds of the
+    forced negatives of the first 3M steps). Forcing them negative makes L*
+    learn where the agent *can* go instead of what is paid, into automata of
+    50 to 170 states. So by default (``unknown="passive"``) such a word is
+    answered as a passive model of the stored traces labels it: the DFA that
+    EDSM learns from every stored prefix (with :class:`EDSMAgent`'s state
+    cap and retries), relearned when the store shows it wrong: it agrees with
+    every answer the environment gave, so the answers L* gets stay those of
+    one small automaton. Where the
+    environment can act a word out, the answer is the environment's; where it
+    cannot, any answer is consistent with everything the agent will ever see,
+    and the passive model's keeps the hypothesis small. ``unknown="negative"``
+    is the paper's rule.
+
     Parameters
     ----------
     env, rl, seed, rewards, alphabet, replay_episodes, gamma, epsilon_start, epsilon_end, \
@@ -529,12 +545,26 @@ epsilon_decay, **options
     schedule : {"prioritised", "interleaved"}
         With several reward types: serve the first learner's queries first, or
         take turns.
+    unknown : {"passive", "negative"}
+        How a word still not acted out after ``attempts`` episodes is answered:
+        as the passive model labels it, or negative (the paper). Without any
+        paid trace in the store yet, the passive answer is negative too.
+    max_states, retries
+        For the passive model, as for :class:`EDSMAgent`.
+    max_relearn_every : int
+        The passive model is relearned at most every 10 episodes at first;
+        the gap doubles, up to this many, while each new model is seen wrong
+        again within it.
 
     Attributes
     ----------
     restarts : int
-        Times a learner started again because a word it had been told was
-        negative (after ``attempts`` failed tries) turned out to be paid.
+        Times a learner started again: because a word it had been answered
+        (after ``attempts`` failed tries) turned out to be labelled otherwise,
+        or because the passive model changed after it had answered some.
+    guessed : int
+        Membership queries answered without the environment (after
+        ``attempts`` failed tries).
 
     Examples
     --------
@@ -553,14 +583,32 @@ epsilon_decay, **options
         *,
         attempts: int = 5,
         schedule: Literal["prioritised", "interleaved"] = "prioritised",
+        unknown: Literal["passive", "negative"] = "passive",
+        max_states: int = 20,
+        retries: int = 20,
+        max_relearn_every: int = 640,
         **kwargs: Any,
     ) -> None:
         if schedule not in ("prioritised", "interleaved"):
             raise NmrlError(f"schedule must be 'prioritised' or 'interleaved', not {schedule!r}")
+        if unknown not in ("passive", "negative"):
+            raise NmrlError(f"unknown must be 'passive' or 'negative', not {unknown!r}")
         if attempts < 1:
             raise NmrlError(f"attempts must be at least 1, not {attempts}")
+        if max_relearn_every < 1:
+            raise NmrlError(f"max_relearn_every must be at least 1, not {max_relearn_every}")
         self.attempts = attempts
         self.schedule = schedule
+        self.unknown = unknown
+        self.max_states = max_states
+        self.retries = retries
+        self.max_relearn_every = max_relearn_every
+        self.guessed = 0
+        # Per reward type: the passive model, the store's size and the episode
+        # when it was learned, and the least gap before learning it again.
+        self._passive: dict[str, tuple[DFA, int, int]] = {}
+        self._passive_gap: dict[str, int] = {}
+        self._guessed_by: dict[str, DFA | None] = {}
         self._tried: dict[tuple[int, ...], int] = {}
         self._store_checked: dict[str, DFA] = {}
         self._turn = 0
@@ -608,7 +656,15 @@ epsilon_decay, **options
                         learner.answer(query, False)
                         continue
                     if self._tried.get(word, 0) >= self.attempts:
-                        learner.answer(query, False)
+                        model = self._passive_model(reward) if self.unknown == "passive" else None
+                        if self._guessed_by.get(reward, model) is not model:
+                            # Earlier guesses came from another model: start
+                            # again, so that every answer is of one automaton.
+                            # Words tried before are not acted out again.
+                            learner = self._restart(reward, "the passive model changed")
+                        self._guessed_by[reward] = model
+                        self.guessed += 1
+                        learner.answer(query, model is not None and model.accepts_indices(word))
                         continue
                     break
                 cex = self._counterexample(reward, query, episode_word, paid)
@@ -618,14 +674,44 @@ epsilon_decay, **options
                     learner.answer(query, self.alphabet.decode(cex))
                 except LearningError:
                     # The counterexample contradicts an earlier answer: a word
-                    # answered negative after ``attempts`` failures was paid
-                    # after all. Start this learner again; the store now
-                    # knows better.
-                    log.info("L* for %s restarts: a forced negative was wrong", reward)
-                    self.restarts += 1
-                    learner = LStar(self.alphabet, store=self.store, reward=reward)
-                    self.learners[reward] = learner
+                    # answered without the environment (after ``attempts``
+                    # failures) was labelled otherwise after all. Start this
+                    # learner again; the store now knows better.
+                    learner = self._restart(reward, "an answer given unseen was wrong")
         self._switch(tuple(learner.hypothesis() for learner in self.learners.values()))
+
+    def _restart(self, reward: str, why: str) -> LStar:
+        log.info("L* for %s restarts: %s", reward, why)
+        self.restarts += 1
+        self._guessed_by.pop(reward, None)
+        learner = self.learners[reward] = LStar(self.alphabet, store=self.store, reward=reward)
+        return learner
+
+    def _passive_model(self, reward: str) -> DFA | None:
+        """EDSM's DFA of the stored traces for ``reward``, relearned when the
+        store has grown, the gap has passed and the store shows it wrong."""
+        if self.store.n_positive_traces == 0:
+            return None
+        held = self._passive.get(reward)
+        gap = self._passive_gap.get(reward, 10)
+        if held is not None:
+            model, nodes, episode = held
+            if nodes == self.store.n_nodes or self.episodes - episode < gap:
+                return model
+            if self.store.inconsistency(model, reward) is None:
+                self._passive[reward] = (model, self.store.n_nodes, episode)
+                return model
+            # Seen wrong within twice its gap: wait longer before the next one.
+            if self.episodes - episode <= 2 * gap:
+                self._passive_gap[reward] = min(2 * gap, self.max_relearn_every)
+        learned = _edsm_retrying(self.store.sample(reward), reward, self.max_states, self.retries)
+        if learned is None:
+            if held is not None:
+                self._passive[reward] = (held[0], self.store.n_nodes, self.episodes)
+            return held[0] if held is not None else None
+        log.info("passive model for %s: %d states", reward, learned[0].n_states)
+        self._passive[reward] = (learned[0], self.store.n_nodes, self.episodes)
+        return learned[0]
 
     def _counterexample(
         self,
@@ -639,10 +725,7 @@ epsilon_decay, **options
         dfa = query.hypothesis
         if dfa is not self._store_checked.get(reward):
             self._store_checked[reward] = dfa
-            wrong = self.store.sample(reward).inconsistency(dfa)
-            if wrong is not None:
-                return tuple(self.alphabet.encode(wrong).tolist())
-            return None
+            return self.store.inconsistency(dfa, reward)
         state = dfa.initial
         accepting, delta = dfa.accepting, dfa.delta
         for t, symbol in enumerate(episode_word):
@@ -865,19 +948,30 @@ epsilon_decay, **options
 
     def _learn(self, reward: str) -> DFA | None:
         """EDSM with the retry policy; remembers the sample that succeeded."""
-        sample = self.store.sample(reward)
-        negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
-        for attempt in range(self.retries + 1):
-            try:
-                dfa = edsm(sample, max_states=self.max_states, search=self.search)
-            except LearningError as exc:
-                log.info("EDSM for %s, attempt %d: %s", reward, attempt + 1, exc)
-                negative_length //= 2
-                sample = sample.restricted(max_negative_length=negative_length)
-                continue
-            self.samples[reward] = sample
-            return dfa
-        return None
+        learned = _edsm_retrying(
+            self.store.sample(reward), reward, self.max_states, self.retries, self.search
+        )
+        if learned is None:
+            return None
+        self.samples[reward] = learned[1]
+        return learned[0]
+
+
+def _edsm_retrying(
+    sample: Sample, reward: str, max_states: int, retries: int, search: int = 0
+) -> tuple[DFA, Sample] | None:
+    """EDSM with the paper's retry policy: on needing more than ``max_states``
+    states, try again with negatives only up to half the length, up to
+    ``retries`` times. The DFA and the sample it fits, or None."""
+    negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
+    for attempt in range(retries + 1):
+        try:
+            return edsm(sample, max_states=max_states, search=search), sample
+        except LearningError as exc:
+            log.info("EDSM for %s, attempt %d: %s", reward, attempt + 1, exc)
+            negative_length //= 2
+            sample = sample.restricted(max_negative_length=negative_length)
+    return None
 
 
 def make(name: str, env: gym.Env[Any, Any], *, seed: int = 0, **options: Any) -> Any:

@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from nmrl._jit import jit
-from nmrl.automata import Alphabet, Symbol
+from nmrl.automata import DFA, Alphabet, Symbol
 from nmrl.errors import LearningError
 from nmrl.learn.sample import Sample
 
@@ -64,6 +64,37 @@ def _insert(
         visits[node] += 1
         path[t] = node
     return n_nodes
+
+
+@jit
+def _first_wrong(
+    parent: IntArray,
+    symbol: IntArray,
+    depth: IntArray,
+    visits: IntArray,
+    paid: IntArray,
+    n: int,
+    delta: npt.NDArray[np.int32],
+    initial: int,
+    accepting: npt.NDArray[np.bool_],
+    max_depth: int,
+) -> int:  # pragma: no cover - compiled
+    """The shallowest (then first stored) node at most ``max_depth`` deep whose
+    label ``delta`` gets wrong, or -1.
+
+    Parents are stored before their children, so one pass in node order runs
+    the automaton over every stored prefix."""
+    states = np.empty(n, dtype=np.int64)
+    states[0] = initial
+    best, best_depth = -1, np.iinfo(np.int64).max
+    for v in range(1, n):
+        q = delta[states[parent[v]], symbol[v]]
+        states[v] = q
+        pos = paid[v]
+        if (pos > 0 and not accepting[q]) or (visits[v] - pos > 0 and accepting[q]):
+            if depth[v] < best_depth and depth[v] <= max_depth:
+                best, best_depth = v, depth[v]
+    return best
 
 
 class TraceStore:
@@ -362,7 +393,53 @@ class TraceStore:
             )
         return True if pos else False if neg else None
 
-    def sample(self, reward: str, *, max_negative_length: int | None = None) -> Sample:
+    def inconsistency(
+        self, dfa: DFA, reward: str, *, max_length: int | None = None
+    ) -> tuple[int, ...] | None:
+        """A shortest stored word that ``dfa`` labels otherwise than the traces
+        do for ``reward`` (as symbol indices), or None if it fits them all.
+
+        One pass over the stored prefixes, without building a :class:`Sample`;
+        with ``max_length``, over those at most that long.
+
+        Examples
+        --------
+        >>> store = TraceStore(Alphabet.events("ab"))
+        >>> store.add("ab", [None, "r"]); store.add("bb", [None, None])
+        >>> store.inconsistency(DFA.universal(store.alphabet), "r")  # "a" was not paid
+        (0,)
+        >>> delta = [[1, 2], [2, 3], [2, 2], [2, 2]]
+        >>> just_ab = DFA(alphabet=store.alphabet, delta=delta, accepting=[3])
+        >>> store.inconsistency(just_ab, "r") is None
+        True
+        """
+        if dfa.alphabet != self._alphabet:
+            raise LearningError("the DFA and the trace store have different alphabets")
+        n = self._n
+        paid = self._paid.get(reward)
+        counts = paid[:n] if paid is not None else np.zeros(n, dtype=np.int64)
+        node = int(
+            _first_wrong(
+                self._parent, self._symbol, self._depth, self._visits, counts, n,
+                dfa.delta, dfa.initial, dfa.accepting,
+                np.iinfo(np.int64).max if max_length is None else max_length,
+            )
+        )  # fmt: skip
+        if node < 0:
+            return None
+        word = []
+        while node > 0:
+            word.append(int(self._symbol[node]))
+            node = int(self._parent[node])
+        return tuple(reversed(word))
+
+    def sample(
+        self,
+        reward: str,
+        *,
+        max_negative_length: int | None = None,
+        max_length: int | None = None,
+    ) -> Sample:
         """The weighted sample of every stored prefix, labelled for ``reward``.
 
         Parameters
@@ -371,12 +448,18 @@ class TraceStore:
             The reward type.
         max_negative_length : int, optional
             Leave out negative labels of prefixes longer than this.
+        max_length : int, optional
+            Leave out every prefix longer than this.
         """
         n = self._n
         visits = self._visits[:n]
         paid = self._paid.get(reward)
         positive = paid[:n].copy() if paid is not None else np.zeros_like(visits)
         negative = visits - positive
+        if max_length is not None:
+            deep = self._depth[:n] > max_length
+            positive[deep] = 0
+            negative[deep] = 0
         sample = Sample(
             self._alphabet, self._parent[:n], self._symbol[:n], positive, negative, self._depth[:n]
         )
