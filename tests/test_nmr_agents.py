@@ -272,6 +272,33 @@ def test_probes_find_the_evidence_the_policy_avoids():
         make("qlearning+edsm", gym.make(BANDIT, reward_spec=spec), probe_every=-1)
 
 
+def test_probes_deviate_from_an_episode_of_the_greedy_policy():
+    """By default the episode before each probe follows the greedy policy (at
+    the final exploration rate), and the probe deviates from its labels."""
+    env = gym.make(BANDIT, reward_spec="bandit/reward1")
+    agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-5, initial_value=20.0)
+    seen: list[tuple[bool, tuple[int, ...] | None, tuple[int, ...]]] = []
+    run = agent._segment
+
+    def segment(steps, target=None, greedy=False):
+        before = agent._last_word
+        run(steps, target, greedy)
+        seen.append((greedy, target, before))
+
+    agent._segment = segment
+    agent.learn(10_000)
+    probes = [i for i, (_, target, _) in enumerate(seen) if target is not None]
+    assert len(probes) > 20
+    for i in probes:
+        greedy, target, followed = seen[i]
+        assert seen[i - 1][0] and not greedy  # a greedy episode just before
+        assert followed is not None and target[:-1] == followed[: len(target) - 1]
+        assert target[-1] != followed[len(target) - 1]
+    assert sum(greedy for greedy, _, _ in seen) <= agent.episodes // agent.probe_every + 1
+    with pytest.raises(NmrlError, match="probe_from"):
+        make("qlearning+edsm", env, probe_from="random")
+
+
 def test_unseen_deviation_skips_what_is_stored_and_what_is_cut():
     from nmrl.learn import TraceStore
 

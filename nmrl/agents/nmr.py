@@ -363,11 +363,17 @@ class AutomatonAgent:
         end = self.steps + total_steps
         while self.steps < end:
             target = self._target()
+            greedy = target is None and self._greedy_next()
             if self.fast is not None:
-                self._segment(end - self.steps, target)
+                self._segment(end - self.steps, target, greedy)
             else:
-                self._episode(target)
+                self._episode(target, greedy)
         return self
+
+    def _greedy_next(self) -> bool:
+        """Whether the next episode follows the greedy policy (exploring only at
+        the final rate ``epsilon_end``)."""
+        return False
 
     def _until_hook(self) -> tuple[int, bool]:
         """How long the compiled path may run before the automata may change:
@@ -375,13 +381,19 @@ class AutomatonAgent:
         first episode with a mismatch. By default one episode."""
         return 1, False
 
-    def _segment(self, steps: int, target: tuple[int, ...] | None = None) -> None:
+    def _segment(
+        self, steps: int, target: tuple[int, ...] | None = None, greedy: bool = False
+    ) -> None:
         """Episodes on the compiled path, up to the next point the automata may
-        change; with a ``target``, one episode that tries to act it out."""
+        change; with a ``target``, one episode that tries to act it out; with
+        ``greedy``, one episode of the greedy policy (at the final exploration
+        rate)."""
         assert self.fast is not None
         f, m = self.fast, self.fast.model
         horizon = m.horizon or 0
-        episodes, watch = self._until_hook() if target is None else (1, False)
+        special = target is not None or greedy
+        episodes, watch = (1, False) if special else self._until_hook()
+        epsilon = (self.epsilon[1],) * 2 + (0.0,) if greedy else self.epsilon
         to_follow = (_NO_MASK, _NO_MASK)
         if target is not None:
             followed = np.array(target, dtype=np.int64)
@@ -407,7 +419,7 @@ class AutomatonAgent:
             args: tuple[Any, ...] = (
                 t.q, steps, before + episodes if episodes else 0, True, self.steps, state,
                 *common, t.alpha,
-                t.gamma, True, *self.epsilon, self.env.unwrapped.np_random, self.rng,
+                t.gamma, True, *epsilon, self.env.unwrapped.np_random, self.rng,
             )  # fmt: skip
             done = K.qlearning_run(*args)
         else:
@@ -416,7 +428,7 @@ class AutomatonAgent:
                 t.schedule, *common,
                 t.successors, t.counts, t.visits, t.reward_sums, t.ends, t.visited, t.known,
                 t.v_max, t.gamma, t.horizon, 1000, 1e-9 * max(1.0, t.v_max),
-                t.replan_interval, *self.epsilon, self.env.unwrapped.np_random, self.rng,
+                t.replan_interval, *epsilon, self.env.unwrapped.np_random, self.rng,
             )  # fmt: skip
             done = K.rmax_run(*args)
             if done < 0:
@@ -447,8 +459,9 @@ class AutomatonAgent:
         if finished:
             self._after_episode(word, paid)
 
-    def _episode(self, target: tuple[int, ...] | None) -> None:
-        """One episode on the Python path (through ``env.step``), acting out ``target``."""
+    def _episode(self, target: tuple[int, ...] | None, greedy: bool = False) -> None:
+        """One episode on the Python path (through ``env.step``), acting out
+        ``target``, or following the greedy policy."""
         if self.fast is not None:  # keep the compiled path's state in step
             self._episode_state[4] += 1
         following = target is not None
@@ -459,7 +472,7 @@ class AutomatonAgent:
         paid: list[frozenset[str]] = []
         rows: list[list[int]] = []
         rewards: list[float] = []
-        start, stop, decay = self.epsilon
+        start, stop, decay = (self.epsilon[1],) * 2 + (0.0,) if greedy else self.epsilon
         while True:
             action = None
             if following and target is not None and len(labels) < len(target):
@@ -806,13 +819,22 @@ epsilon_decay, **options
         is never stored, so no relearning can fix it.
     probe_every : int
         Once something was learned, every ``probe_every``-th episode is a
-        probe (0: none): it acts out the previous episode's labels up to
-        their shortest deviation that no stored trace shows
+        probe (0: none): it acts out the labels of the episode before it up
+        to their shortest deviation that no stored trace shows
         (:meth:`~nmrl.learn.TraceStore.unseen_deviation`), then explores as
         usual. A wrong automaton the policy agrees with never shows a
         mismatch on the policy's own traces; a probe tries, one label away
         from them, what nothing has tried yet. Needs
         ``env.unwrapped.action_for_label``.
+    probe_from : {"greedy", "previous"}
+        With ``"greedy"`` (and ``probe_every`` at least 2) the episode before
+        each probe follows the greedy policy, exploring only at the final
+        rate ``epsilon_end``, so that probes deviate from what the policy
+        does; with ``"previous"`` the probe follows whatever the previous
+        episode was (under heavy exploration, a nearly random word). Fully
+        greedy episodes (no exploration at all) lock Q-learning in: with
+        initial values below the true ones, the actions it takes gain value
+        and the others never catch up.
 
     Attributes
     ----------
@@ -851,6 +873,7 @@ epsilon_decay, **options
         relearn: Literal["always", "on_mismatch"] = "on_mismatch",
         extend_length: bool = True,
         probe_every: int = 4,
+        probe_from: Literal["greedy", "previous"] = "greedy",
         **kwargs: Any,
     ) -> None:
         if relearn not in ("always", "on_mismatch"):
@@ -875,6 +898,11 @@ epsilon_decay, **options
         if probe_every < 0:
             raise NmrlError(f"probe_every must be >= 0, not {probe_every}")
         self.probe_every = probe_every
+        if probe_from not in ("greedy", "previous"):
+            raise NmrlError(f"probe_from must be 'greedy' or 'previous', not {probe_from!r}")
+        self.probe_from = probe_from
+        self._greedy_probes = probe_from == "greedy" and probe_every >= 2
+        self._running_greedy = False
         self.probes = 0
         self._last_word: tuple[int, ...] | None = None
         self.failures = 0
@@ -895,6 +923,7 @@ epsilon_decay, **options
     def _target(self) -> tuple[int, ...] | None:
         """A probe: the last episode's word, up to its shortest deviation that no
         stored trace shows yet (every ``probe_every`` episodes)."""
+        self._running_greedy = False
         if not self._probing or self._last_word is None or self.episodes % self.probe_every:
             return None
         probe = self.store.unseen_deviation(self._last_word, self._actionable)
@@ -902,18 +931,33 @@ epsilon_decay, **options
             self.probes += 1
         return probe
 
+    def _greedy_next(self) -> bool:
+        # The episode before a probe shows the probe what the policy does.
+        self._running_greedy = (
+            self._greedy_probes
+            and self._probing
+            and self.episodes % self.probe_every == self.probe_every - 1
+        )
+        return self._running_greedy
+
     def _until_hook(self) -> tuple[int, bool]:
-        # Up to the next probe, if probing; then up to the next attempt to learn,
-        # or, if nothing is to be learned until the automata are seen wrong, up
-        # to the first episode they get wrong.
-        to_probe = self.probe_every - self.episodes % self.probe_every if self._probing else 0
+        # Up to the next probe (or the greedy episode before it), if probing;
+        # then up to the next attempt to learn, or, if nothing is to be
+        # learned until the automata are seen wrong, up to the first episode
+        # they get wrong.
+        to_probe = 0
+        if self._probing:
+            to_probe = self.probe_every - self.episodes % self.probe_every
+            if self._greedy_probes:
+                to_probe = max(1, to_probe - 1)
         if self.relearn == "on_mismatch" and self.learned and not self.mismatch:
             return to_probe, True
         to_learn = max(1, self._gap - (self.episodes - self._learned_at))
         return (min(to_learn, to_probe) if to_probe else to_learn), False
 
     def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
-        self._last_word = labels
+        if self._running_greedy or not self._greedy_probes:
+            self._last_word = labels
         age = self.episodes - self._learned_at
         if age < self._gap:
             return
