@@ -98,7 +98,7 @@ def config(
         agents=tuple(agents),
         tasks=tuple(Task(t, TASKS[t], load_spec(TASKS[t]).source) for t in tasks),
         steps=args.budget or s["budget"],
-        eval_every=s["every"],
+        eval_every=args.every or s["every"],
         runs=args.seeds,
         root_seed=args.root_seed,
         eval_episodes=0,  # exact values only
@@ -107,7 +107,9 @@ def config(
 
 
 def fmt(x: float, budget: int) -> str:
-    return f">{budget / 1e3:.0f}k" if math.isinf(x) else f"{x / 1e3:.0f}k"
+    if math.isinf(x):
+        return f">{budget / 1e3:.0f}k"
+    return f"{x / 1e3:.1f}k" if x < 10_000 and x % 1_000 else f"{x / 1e3:.0f}k"
 
 
 class Lines:
@@ -132,6 +134,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--root-seed", type=int, default=0)
     parser.add_argument("--budget", type=int, help="override the environment's budget")
+    parser.add_argument("--every", type=int, help="override the checkpoint interval")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--out", default=str(Path(__file__).parent / ".runs"))
     parser.add_argument(
@@ -157,6 +160,7 @@ def main() -> None:
             continue
         sweep = config(env, mine, args.agents, args, extra)
         tag = "-".join([env, f"{sweep.steps}", f"root{args.root_seed}",
+                        *([f"every{args.every}"] if args.every else []),
                         *(f"{k}={v}" for k, v in sorted(extra.items()))])  # fmt: skip
         out = Path(args.out) / tag
         run_sweep(sweep, out, workers=args.workers, progress=Lines())
