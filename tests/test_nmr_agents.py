@@ -1,11 +1,15 @@
 """Agents that learn their reward automata with L* (Algorithm 2), and the agent factory."""
 
 import gymnasium as gym
+import numpy as np
 import pytest
+from hypothesis import given, settings
 
 from nmrl.agents import AGENTS, LStarAgent, QLearning, RMax, make
+from nmrl.automata import DFA
 from nmrl.errors import NmrlError
 from nmrl.solve import Evaluator, optimal_value, policy_value
+from nmrl.testing import spec_texts
 
 BANDIT = "nmrl/NonMarkovianBandit-v0"
 # Q-learning needs optimistic values to find the optimum of reward 2 (see the agents docs).
@@ -25,6 +29,42 @@ def test_lstar_agents_learn_the_spec_and_reach_the_optimum_on_the_bandit(name, i
     for learned, reward in zip(agent.automata, spec.rewards.values(), strict=True):
         assert learned.counterexample(reward.dfa) is None, reward.name
     assert policy_value(env, agent.greedy_policy()) == pytest.approx(optimal_value(env))
+
+
+def up_to(alphabet, length):
+    """The DFA of the non-empty words of at most ``length`` symbols."""
+    delta = [[min(q + 1, length + 1)] * len(alphabet) for q in range(length + 2)]
+    return DFA(alphabet=alphabet, delta=delta, accepting=range(1, length + 1))
+
+
+BANDIT_ALPHABET = gym.make(BANDIT).unwrapped.alphabet
+
+
+@settings(max_examples=30)
+@given(text=spec_texts(BANDIT_ALPHABET, max_rewards=2, max_leaves=6))
+def test_lstar_agents_learn_any_drawn_reward_in_the_rl_loop(text):
+    """The environment pays a drawn spec's rewards; an L* agent that ran long
+    enough holds the spec's DFAs, on every word an episode can show (an
+    episode is 20 steps: longer words are never paid, and never seen)."""
+    env = gym.make(BANDIT, reward_spec=text)
+    agent = make("rmax+lstar", env, seed=0, epsilon_decay=2e-5, replan_interval=2_000)
+    agent.learn(60_000)
+    spec = env.get_wrapper_attr("nmr_spec")
+    seen = up_to(BANDIT_ALPHABET, env.unwrapped.horizon)
+    for learned, reward in zip(agent.automata, spec.rewards.values(), strict=True):
+        wrong = ((learned ^ reward.dfa) & seen).shortest_word()
+        assert wrong is None, f"{reward.name}: the learned DFA is wrong on {wrong}"
+
+
+@settings(max_examples=12)
+@given(text=spec_texts(BANDIT_ALPHABET, max_rewards=2, max_leaves=4))
+def test_edsm_agents_fit_their_traces_for_any_drawn_reward(text):
+    env = gym.make(BANDIT, reward_spec=text)
+    agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-4).learn(5_000)
+    for reward, automaton in zip(agent.rewards, agent.automata, strict=True):
+        if reward in agent.samples:
+            assert agent.samples[reward].inconsistency(automaton) is None
+    assert np.isfinite(agent.table.q).all()
 
 
 def test_both_schedules_learn_two_rewards():
