@@ -375,6 +375,11 @@ class AutomatonAgent:
         the final rate ``epsilon_end``)."""
         return False
 
+    def _schedule(self, greedy: bool) -> tuple[float, float, float]:
+        """The exploration schedule of an episode: the agent's, or for a greedy
+        episode a constant ``epsilon_end``."""
+        return (self.epsilon[1], self.epsilon[1], 0.0) if greedy else self.epsilon
+
     def _until_hook(self) -> tuple[int, bool]:
         """How long the compiled path may run before the automata may change:
         at most this many episodes (0: no limit), and whether to stop after the
@@ -393,7 +398,7 @@ class AutomatonAgent:
         horizon = m.horizon or 0
         special = target is not None or greedy
         episodes, watch = (1, False) if special else self._until_hook()
-        epsilon = (self.epsilon[1],) * 2 + (0.0,) if greedy else self.epsilon
+        epsilon = self._schedule(greedy)
         to_follow = (_NO_MASK, _NO_MASK)
         if target is not None:
             followed = np.array(target, dtype=np.int64)
@@ -472,7 +477,7 @@ class AutomatonAgent:
         paid: list[frozenset[str]] = []
         rows: list[list[int]] = []
         rewards: list[float] = []
-        start, stop, decay = (self.epsilon[1],) * 2 + (0.0,) if greedy else self.epsilon
+        start, stop, decay = self._schedule(greedy)
         while True:
             action = None
             if following and target is not None and len(labels) < len(target):
