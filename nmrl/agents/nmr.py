@@ -27,6 +27,7 @@ from nmrl.automata import DFA, Alphabet
 from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper
 from nmrl.errors import LearningError, NmrlError
 from nmrl.learn import EquivalenceQuery, LStar, MembershipQuery, Sample, TraceStore, edsm
+from nmrl.learn.coverage import TransitionTests
 from nmrl.solve import GreedyPolicy, joint_automaton
 from nmrl.spec import Spec
 
@@ -375,6 +376,10 @@ class AutomatonAgent:
         the final rate ``epsilon_end``)."""
         return False
 
+    #: Whether the RL algorithm learns from greedy episodes (see EDSMAgent's
+    #: ``learn_from_greedy``).
+    _greedy_learns = True
+
     def _schedule(self, greedy: bool) -> tuple[float, float, float]:
         """The exploration schedule of an episode: the agent's, or for a greedy
         episode a constant ``epsilon_end``."""
@@ -397,6 +402,7 @@ class AutomatonAgent:
         f, m = self.fast, self.fast.model
         horizon = m.horizon or 0
         special = target is not None or greedy
+        learns = self._greedy_learns or not greedy
         episodes, watch = (1, False) if special else self._until_hook()
         epsilon = self._schedule(greedy)
         to_follow = (_NO_MASK, _NO_MASK)
@@ -423,7 +429,7 @@ class AutomatonAgent:
         if self.rl == "qlearning":
             args: tuple[Any, ...] = (
                 t.q, steps, before + episodes if episodes else 0, True, self.steps, state,
-                *common, t.alpha,
+                *common, t.alpha if learns else 0.0,
                 t.gamma, True, *epsilon, self.env.unwrapped.np_random, self.rng,
             )  # fmt: skip
             done = K.qlearning_run(*args)
@@ -457,7 +463,8 @@ class AutomatonAgent:
         ):
             paid = [f.fired[r] for r in reward_states.tolist()]
             self.store.add_indices(labels.tolist(), paid)
-        self._keep(_Chunk(rows[: ends[-1]].copy(), rewards[: ends[-1]].copy(), finished))
+        if learns:
+            self._keep(_Chunk(rows[: ends[-1]].copy(), rewards[: ends[-1]].copy(), finished))
         word = tuple(labels.tolist())
         if target is not None and word[: len(target)] != target:
             self._failed(target)
@@ -478,6 +485,7 @@ class AutomatonAgent:
         rows: list[list[int]] = []
         rewards: list[float] = []
         start, stop, decay = self._schedule(greedy)
+        learns = self._greedy_learns or not greedy
         while True:
             action = None
             if following and target is not None and len(labels) < len(target):
@@ -501,7 +509,8 @@ class AutomatonAgent:
                 self._mismatched(len(labels))
             s2 = self.indexer(observation)
             x2 = s2 * self._n_q + v
-            self.table.update(x, action, float(reward), x2, bool(terminated))
+            if learns:
+                self.table.update(x, action, float(reward), x2, bool(terminated))
             end = 2 if terminated else 1 if truncated else 0
             rows.append([s, action, label, s2, end, 0, v])
             rewards.append(float(reward))
@@ -509,7 +518,8 @@ class AutomatonAgent:
             if terminated or truncated:
                 break
         self.episodes += 1
-        self._keep(_Chunk(np.array(rows, dtype=np.int64), np.array(rewards), 1))
+        if learns:
+            self._keep(_Chunk(np.array(rows, dtype=np.int64), np.array(rewards), 1))
         self._observation = self.env.reset()[0]
         self.store.add_indices(labels, paid)
         if target is not None and tuple(labels[: len(target)]) != target:
@@ -840,6 +850,26 @@ epsilon_decay, **options
         greedy episodes (no exploration at all) lock Q-learning in: with
         initial values below the true ones, the actions it takes gain value
         and the others never catch up.
+    probe : {"deviation", "tests"}
+        What a probe acts out. ``"deviation"``: the greedy episode's labels up
+        to their shortest deviation that no stored trace shows. ``"tests"``: a
+        conformance test of the automata where that episode went
+        (:meth:`~nmrl.learn.coverage.TransitionTests.untested`): the first
+        prefix of it that reaches some state ``q`` of the joint automaton, a
+        symbol ``b``, then the shortest word separating ``δ(q, b)`` from some
+        other state ``q2``, for a triple ``(q, b, q2)`` that no stored prefix
+        has tested yet (the shortest such word; if there is none, as for
+        ``"deviation"``). A wrong transition whose error shows only a few
+        steps later (two labels off the policy's path, say) is found by a test
+        and by no single deviation.
+    learn_from_greedy : bool, optional
+        Whether the RL algorithm learns from the greedy episodes before
+        probes (they are stored for the automaton learner either way). By
+        default R-max does and Q-learning does not: with initial values below
+        the true ones, Q-learning would grow the values of the actions the
+        greedy policy takes, and those of a policy chosen under wrong automata
+        stay ahead long after the automata are right. R-max's counts have no
+        such bias; False is for Q-learning only.
 
     Attributes
     ----------
@@ -879,6 +909,8 @@ epsilon_decay, **options
         extend_length: bool = True,
         probe_every: int = 4,
         probe_from: Literal["greedy", "previous"] = "greedy",
+        probe: Literal["deviation", "tests"] = "deviation",
+        learn_from_greedy: bool | None = None,
         **kwargs: Any,
     ) -> None:
         if relearn not in ("always", "on_mismatch"):
@@ -906,6 +938,17 @@ epsilon_decay, **options
         if probe_from not in ("greedy", "previous"):
             raise NmrlError(f"probe_from must be 'greedy' or 'previous', not {probe_from!r}")
         self.probe_from = probe_from
+        if probe not in ("deviation", "tests"):
+            raise NmrlError(f"probe must be 'deviation' or 'tests', not {probe!r}")
+        self.probe = probe
+        self._tests: TransitionTests | None = None
+        rl = kwargs.get("rl", "qlearning")
+        if learn_from_greedy is None:
+            learn_from_greedy = rl == "rmax"
+        elif not learn_from_greedy and rl == "rmax":
+            raise NmrlError("learn_from_greedy=False is for Q-learning only")
+        self.learn_from_greedy = learn_from_greedy
+        self._greedy_learns = learn_from_greedy
         self._greedy_probes = probe_from == "greedy" and probe_every >= 2
         self._running_greedy = False
         self.probes = 0
@@ -921,6 +964,10 @@ epsilon_decay, **options
             i for i, name in enumerate(self.alphabet.names) if self._action_for(name) is not None
         )
 
+    def _build(self) -> None:
+        super()._build()
+        self._tests = None
+
     @property
     def _probing(self) -> bool:
         return bool(self.probe_every and self._actionable and self.learned)
@@ -931,7 +978,15 @@ epsilon_decay, **options
         self._running_greedy = False
         if not self._probing or self._last_word is None or self.episodes % self.probe_every:
             return None
-        probe = self.store.unseen_deviation(self._last_word, self._actionable)
+        probe = None
+        if self.probe == "tests":
+            if self._tests is None:  # one per product: _build resets it
+                self._tests = TransitionTests(
+                    self.store, self._view_delta, self._view_mask, self._view_initial
+                )
+            probe = self._tests.untested(self._last_word, self._actionable, self.store.max_length)
+        if probe is None:
+            probe = self.store.unseen_deviation(self._last_word, self._actionable)
         if probe is not None:
             self.probes += 1
         return probe

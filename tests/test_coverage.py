@@ -1,0 +1,93 @@
+"""Conformance tests from a trace store: separating words and tested transitions."""
+
+import itertools
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from nmrl.automata import Alphabet
+from nmrl.learn import TraceStore
+from nmrl.learn.coverage import TransitionTests, separating_words
+from nmrl.testing import dfas, words
+
+AB = Alphabet.events("ab")
+
+
+def run(dfa, word, state=None):
+    q = dfa.initial if state is None else state
+    for a in word:
+        q = int(dfa.delta[q, a])
+    return q
+
+
+@given(dfa=dfas(AB, max_states=6))
+def test_separating_words_are_shortest_and_separate(dfa):
+    found = separating_words(dfa.delta, dfa.accepting)
+    n = dfa.n_states
+    for p, q in itertools.product(range(n), repeat=2):
+        # Brute force: the shortest separating word, up to n - 1 symbols.
+        shortest = None
+        for size in range(n):
+            for w in itertools.product(range(2), repeat=size):
+                if dfa.accepting[run(dfa, w, p)] != dfa.accepting[run(dfa, w, q)]:
+                    shortest = w
+                    break
+            if shortest is not None:
+                break
+        if shortest is None:
+            assert (p, q) not in found
+        else:
+            w = found[(p, q)]
+            assert len(w) == len(shortest)
+            assert dfa.accepting[run(dfa, w, p)] != dfa.accepting[run(dfa, w, q)]
+
+
+@settings(max_examples=60)
+@given(
+    dfa=dfas(AB, max_states=5),
+    batches=st.lists(st.lists(words(AB, max_size=7), max_size=6), min_size=1, max_size=3),
+    greedy=words(AB, max_size=6),
+    cut=st.none() | st.integers(1, 8),
+)
+def test_tested_triples_are_those_some_stored_prefix_shows(dfa, batches, greedy, cut):
+    store = TraceStore(AB)
+    tests = TransitionTests(store, dfa.delta, dfa.accepting, dfa.initial)
+    stored = {()}
+    for batch in batches:  # stored between updates: the incremental path
+        for trace in batch:
+            store.add(trace, [None] * len(trace))
+            codes = tuple(AB.encode(trace).tolist())
+            stored |= {codes[:i] for i in range(len(codes) + 1)}
+        tests.update()
+    sep = separating_words(dfa.delta, dfa.accepting)
+    n = dfa.n_states
+    expected = set()
+    for u in stored:
+        q = run(dfa, u)
+        for b in range(2):
+            r = int(dfa.delta[q, b])
+            for q2 in range(n):
+                w = sep.get((r, q2))
+                if w is not None and (*u, b, *w) in stored:
+                    expected.add((q, b, q2))
+    assert {tuple(int(x) for x in t) for t in zip(*tests.tested.nonzero(), strict=True)} == expected
+    # The offered word tests an untested triple from the first prefix of the
+    # greedy word that reaches its state, and no such test is shorter.
+    g = tuple(AB.encode(greedy).tolist())
+    firsts = {}
+    for t in range(len(g) + 1):
+        firsts.setdefault(run(dfa, g[:t]), t)
+    tests_words = {
+        (*g[: firsts[q]], b, *sep[(int(dfa.delta[q, b]), q2)])
+        for q in firsts
+        for b in range(2)
+        for q2 in range(n)
+        if (int(dfa.delta[q, b]), q2) in sep and (q, b, q2) not in expected
+    }
+    tests_words = {w for w in tests_words if cut is None or len(w) <= cut}
+    offer = tests.untested(g, allowed=(0, 1), max_length=cut)
+    if not tests_words:
+        assert offer is None
+    else:
+        assert offer in tests_words
+        assert len(offer) == min(len(w) for w in tests_words)
