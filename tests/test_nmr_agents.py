@@ -339,6 +339,50 @@ def test_probes_deviate_from_an_episode_of_the_greedy_policy():
         make("qlearning+edsm", env, probe_from="random")
 
 
+def test_test_probes_find_an_error_two_labels_off_the_policys_path():
+    """On bandit reward 3, EDSM's usual wrong automaton ("after a3 a3 a2, a3
+    starts afresh") is wrong only on words such as a3 a3 a2 a3 a3 a2, two labels
+    off what its policy plays: no single deviation shows it, a test of the
+    transition (paid state, a3) with the word separating its two candidate
+    targets does."""
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    truth = env.get_wrapper_attr("nmr_spec").rewards["three_three_two"].dfa
+    seen = up_to(BANDIT_ALPHABET, env.unwrapped.horizon)
+    wrong = {}
+    for probe in ("tests", "deviation"):
+        for seed in range(5):
+            agent = make(
+                "qlearning+edsm", gym.make(BANDIT, reward_spec="bandit/reward3"), seed=seed,
+                epsilon_decay=1e-5, initial_value=20.0, probe=probe,
+            ).learn(3_000)  # fmt: skip
+            wrong[probe, seed] = ((agent.automata[0] ^ truth) & seen).shortest_word()
+    assert all(wrong["tests", seed] is None for seed in range(5)), wrong
+    assert any(wrong["deviation", seed] is not None for seed in range(5))
+    with pytest.raises(NmrlError, match="probe must be"):
+        make("qlearning+edsm", env, probe="random")
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_q_learning_does_not_learn_from_the_greedy_episodes_before_probes(compiled):
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    for learns in (False, True):
+        agent = make(
+            "qlearning+edsm", env, seed=0, epsilon_decay=1e-5, compiled=compiled,
+            learn_from_greedy=learns if learns else None,
+        ).learn(500)  # fmt: skip
+        q, chunks, traces = agent.table.q.copy(), len(agent._chunks), agent.store.n_traces
+        if compiled:
+            agent._segment(1_000, None, True)
+        else:
+            agent._episode(None, True)
+        assert agent.store.n_traces == traces + 1  # stored for the automaton learner
+        assert (len(agent._chunks) > chunks) == learns
+        assert (not np.array_equal(agent.table.q, q)) == learns
+    with pytest.raises(NmrlError, match="Q-learning only"):
+        make("rmax+edsm", env, learn_from_greedy=False)
+    assert make("rmax+edsm", env).learn_from_greedy
+
+
 def test_unseen_deviation_skips_what_is_stored_and_what_is_cut():
     from nmrl.learn import TraceStore
 

@@ -266,6 +266,8 @@ class AutomatonAgent:
         self.replay_episodes = replay_episodes
         self.mismatch = False
         self.mismatch_step: int | None = None
+        # The environment's state before each step of the last episode.
+        self._last_states = np.zeros(0, dtype=np.int64)
         self._chunks: deque[_Chunk] = deque()
         self._stored_episodes = 0
         self.steps = 0
@@ -466,6 +468,8 @@ class AutomatonAgent:
         if learns:
             self._keep(_Chunk(rows[: ends[-1]].copy(), rewards[: ends[-1]].copy(), finished))
         word = tuple(labels.tolist())
+        last = int(ends[-2]) if ends.size > 1 else 0
+        self._last_states = rows[last : ends[-1], 0].copy()
         if target is not None and word[: len(target)] != target:
             self._failed(target)
         if finished:
@@ -518,6 +522,7 @@ class AutomatonAgent:
             if terminated or truncated:
                 break
         self.episodes += 1
+        self._last_states = np.array([row[0] for row in rows], dtype=np.int64)
         if learns:
             self._keep(_Chunk(np.array(rows, dtype=np.int64), np.array(rewards), 1))
         self._observation = self.env.reset()[0]
@@ -910,6 +915,7 @@ epsilon_decay, **options
         probe_every: int = 4,
         probe_from: Literal["greedy", "previous"] = "greedy",
         probe: Literal["deviation", "tests"] = "deviation",
+        chain_tests: bool = True,
         learn_from_greedy: bool | None = None,
         **kwargs: Any,
     ) -> None:
@@ -941,6 +947,7 @@ epsilon_decay, **options
         if probe not in ("deviation", "tests"):
             raise NmrlError(f"probe must be 'deviation' or 'tests', not {probe!r}")
         self.probe = probe
+        self.chain_tests = chain_tests
         self._tests: TransitionTests | None = None
         rl = kwargs.get("rl", "qlearning")
         if learn_from_greedy is None:
@@ -951,8 +958,10 @@ epsilon_decay, **options
         self._greedy_learns = learn_from_greedy
         self._greedy_probes = probe_from == "greedy" and probe_every >= 2
         self._running_greedy = False
+        self._probe_clean = False
         self.probes = 0
         self._last_word: tuple[int, ...] | None = None
+        self._path_states = np.zeros(0, dtype=np.int64)
         self.failures = 0
         self.learned = False
         self._learned_at = 0
@@ -976,6 +985,7 @@ epsilon_decay, **options
         """A probe: the last episode's word, up to its shortest deviation that no
         stored trace shows yet (every ``probe_every`` episodes)."""
         self._running_greedy = False
+        self._probe_clean = False
         if not self._probing or self._last_word is None or self.episodes % self.probe_every:
             return None
         probe = None
@@ -984,12 +994,36 @@ epsilon_decay, **options
                 self._tests = TransitionTests(
                     self.store, self._view_delta, self._view_mask, self._view_initial
                 )
-            probe = self._tests.untested(self._last_word, self._actionable, self.store.max_length)
+            probe = self._tests.untested(
+                self._last_word,
+                self._actionable,
+                self.store.max_length,
+                self._improves,
+                fill=len(self._last_word) if self.chain_tests else None,
+            )
         if probe is None:
             probe = self.store.unseen_deviation(self._last_word, self._actionable)
         if probe is not None:
             self.probes += 1
+            self._probe_clean = not self.mismatch
         return probe
+
+    def _improves(self, q: int, t: int) -> npt.NDArray[np.bool_]:
+        """Which tests from view state ``q`` (``t`` steps into the greedy
+        episode) would change the greedy action there if the transition led to
+        the alternative: by symbol and alternative state, whether
+        Q(b) + γ (V(q2) − V(δ(q, b))) beats V(q), in the environment state of
+        that step."""
+        n_q, k = self._n_q, len(self.alphabet)
+        if t >= len(self._path_states):
+            return np.zeros((k, n_q), dtype=np.bool_)
+        rows = self.table.q[int(self._path_states[t]) * n_q : (int(self._path_states[t]) + 1) * n_q]
+        values = rows.max(axis=1)
+        actions = self._label_actions
+        here = np.where(actions >= 0, rows[q, np.maximum(actions, 0)], -np.inf)
+        after = values[self._view_delta[q]]  # V(δ(q, b)), by symbol
+        gain = here[:, None] + self.gamma * (values[None, :] - after[:, None])
+        return np.asarray(gain > values[q] + 1e-9)
 
     def _greedy_next(self) -> bool:
         # The episode before a probe shows the probe what the policy does.
@@ -1018,8 +1052,11 @@ epsilon_decay, **options
     def _after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
         if self._running_greedy or not self._greedy_probes:
             self._last_word = labels
+            self._path_states = self._last_states
         age = self.episodes - self._learned_at
-        if age < self._gap:
+        # A probe that is first to show the automata wrong is acted on at once.
+        refuted = self._probe_clean and self.mismatch
+        if age < self._gap and not refuted:
             return
         if self.store.n_positive_traces < self.min_positive:
             return
@@ -1027,7 +1064,9 @@ epsilon_decay, **options
             if not self.mismatch:
                 return
             # Seen wrong within its gap: wait longer next time; lasting: less long.
-            if age <= self._gap:
+            if refuted:
+                pass
+            elif age <= self._gap:
                 self._gap = min(2 * self._gap, self.max_relearn_every)
             elif age > 2 * self._gap:
                 self._gap = max(self._gap // 2, self.relearn_every)

@@ -26,7 +26,7 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -204,6 +204,8 @@ class TransitionTests:
         word: Sequence[int],
         allowed: Collection[int],
         max_length: int | None = None,
+        prefer: Callable[[int, int], npt.NDArray[np.bool_]] | None = None,
+        fill: int | None = None,
     ) -> tuple[int, ...] | None:
         """The shortest word ``word[:t] b w`` that tests an untested triple.
 
@@ -213,34 +215,71 @@ class TransitionTests:
         ``δ(q, b)`` from the alternative. Ties go to the earlier state, then the
         smaller symbol and alternative. None if every such triple was tested
         (or needs a word longer than ``max_length``).
+
+        ``prefer(q, t)``, if given, marks the tests to offer first from state
+        ``q`` (first reached after ``t`` symbols of ``word``): a boolean array
+        indexed by symbol and alternative state. The shortest preferred test
+        comes before any other.
+
+        With ``fill``, further tests are chained on while the word stays at
+        most ``fill`` (and ``max_length``) long: each the best untested
+        triple from the state the word so far ends in, none twice.
         """
         self.update()
-        d, length, tested = self.delta, self.length, self.tested
-        n = d.shape[0]
         order = sorted(int(b) for b in allowed)
-        best: tuple[int, int, int, int] | None = None  # length, t, b, q2
+        chosen: set[tuple[int, int, int]] = set()
+        best: tuple[int, int, int, int, int] | None = None  # rank, length, t, b, q2
         q, seen = self.initial, set()
         for t in range(len(word) + 1):
             if q not in seen:
                 seen.add(q)
-                for b in order:
-                    r = int(d[q, b])
-                    for q2 in range(n):
-                        size = int(length[r, q2])
-                        if size < 0 or tested[q, b, q2]:
-                            continue
-                        total = t + 1 + size
-                        if max_length is not None and total > max_length:
-                            continue
-                        if best is None or total < best[0]:
-                            best = (total, t, b, q2)
+                found = self._best_from(q, t, order, max_length, prefer, chosen)
+                if found is not None and (best is None or found[:2] < best[:2]):
+                    best = found
             if t < len(word):
-                q = int(d[q, int(word[t])])
+                q = int(self.delta[q, int(word[t])])
         if best is None:
             return None
-        _, t, b, q2 = best
-        r = int(d[self._state_after(word[:t]), b])
-        return (*(int(a) for a in word[:t]), b, *_word(d, self.first, r, q2, int(length[r, q2])))
+        test = [int(a) for a in word[: best[2]]]
+        limit = fill if max_length is None else min(fill or max_length, max_length)
+        while best is not None:
+            _, _, t, b, q2 = best
+            q = self._state_after(test)
+            chosen.add((q, b, q2))
+            r = int(self.delta[q, b])
+            test += [b, *_word(self.delta, self.first, r, q2, int(self.length[r, q2]))]
+            if fill is None:
+                break
+            best = self._best_from(self._state_after(test), len(test), order, limit, prefer, chosen)
+        return tuple(test)
+
+    def _best_from(
+        self,
+        q: int,
+        t: int,
+        order: list[int],
+        max_length: int | None,
+        prefer: Callable[[int, int], npt.NDArray[np.bool_]] | None,
+        chosen: set[tuple[int, int, int]],
+    ) -> tuple[int, int, int, int, int] | None:
+        """The best untested triple from state ``q`` after ``t`` symbols: rank
+        (0 if preferred), word length, t, symbol, alternative."""
+        d, length, tested = self.delta, self.length, self.tested
+        first = None if prefer is None else prefer(q, t)
+        best = None
+        for b in order:
+            r = int(d[q, b])
+            for q2 in range(d.shape[0]):
+                size = int(length[r, q2])
+                if size < 0 or tested[q, b, q2] or (q, b, q2) in chosen:
+                    continue
+                total = t + 1 + size
+                if max_length is not None and total > max_length:
+                    continue
+                rank = 0 if first is None or first[b, q2] else 1
+                if best is None or (rank, total) < best[:2]:
+                    best = (rank, total, t, b, q2)
+        return best
 
     def _state_after(self, word: Sequence[int]) -> int:
         q = self.initial
