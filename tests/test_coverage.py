@@ -2,6 +2,7 @@
 
 import itertools
 
+import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -91,3 +92,54 @@ def test_tested_triples_are_those_some_stored_prefix_shows(dfa, batches, greedy,
     else:
         assert offer in tests_words
         assert len(offer) == min(len(w) for w in tests_words)
+    # Chained: the same first test, then untested triples from where the word
+    # has got to, none twice, within the fill.
+    fill = len(g) + 4
+    chained = tests.untested(g, allowed=(0, 1), max_length=cut, fill=fill)
+    if offer is None:
+        assert chained is None
+        return
+    assert chained[: len(offer)] == offer
+    assert len(chained) <= max(len(offer), min(fill, cut or fill))
+
+    def parses(at, used):
+        """Can chained[at:] be read as tests of untested triples, none twice?"""
+        if at == len(chained):
+            return True
+        q, b = run(dfa, chained[:at]), chained[at]
+        r = int(dfa.delta[q, b])
+        for q2 in range(n):
+            w = sep.get((r, q2))
+            if w is None or tuple(chained[at + 1 : at + 1 + len(w)]) != w:
+                continue
+            if (q, b, q2) not in expected | used and parses(at + 1 + len(w), used | {(q, b, q2)}):
+                return True
+        return False
+
+    assert parses(len(offer), set())
+
+
+@given(dfa=dfas(AB, min_states=2, max_states=5), greedy=words(AB, max_size=6), pick=st.data())
+def test_preferred_tests_come_first(dfa, greedy, pick):
+    store = TraceStore(AB)
+    tests = TransitionTests(store, dfa.delta, dfa.accepting, dfa.initial)
+    n = dfa.n_states
+    marks = pick.draw(st.lists(st.booleans(), min_size=2 * n, max_size=2 * n))
+    mask = np.array(marks, dtype=bool).reshape(2, n)
+    g = tuple(AB.encode(greedy).tolist())
+    offer = tests.untested(g, allowed=(0, 1), prefer=np.broadcast_to(mask, (n, 2, n)).copy())
+    if offer is None:
+        return
+    sep = separating_words(dfa.delta, dfa.accepting)
+    firsts = {}
+    for t in range(len(g) + 1):
+        firsts.setdefault(run(dfa, g[:t]), t)
+    preferred = {
+        (*g[: firsts[q]], b, *sep[(int(dfa.delta[q, b]), q2)])
+        for q in firsts
+        for b in range(2)
+        for q2 in range(n)
+        if (int(dfa.delta[q, b]), q2) in sep and mask[b, q2]
+    }
+    if preferred:
+        assert offer in preferred and len(offer) == min(len(w) for w in preferred)

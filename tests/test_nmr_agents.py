@@ -362,6 +362,25 @@ def test_test_probes_find_an_error_two_labels_off_the_policys_path():
         make("qlearning+edsm", env, probe="random")
 
 
+def test_a_probe_that_first_shows_the_automata_wrong_is_learned_from_at_once():
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-5, probe="tests")
+    after = agent._after_episode
+    refuting = []
+
+    def record(labels, paid):
+        clean, wrong = agent._probe_clean, agent.mismatch
+        after(labels, paid)
+        if clean and wrong:
+            refuting.append((agent._learned_at, agent.episodes, agent.mismatch))
+
+    agent._after_episode = record
+    agent.learn(3_000)
+    assert refuting  # some probe showed a clean automaton wrong
+    for learned_at, episodes, mismatch in refuting:
+        assert learned_at == episodes and not mismatch
+
+
 @pytest.mark.parametrize("compiled", [True, False])
 def test_q_learning_does_not_learn_from_the_greedy_episodes_before_probes(compiled):
     env = gym.make(BANDIT, reward_spec="bandit/reward3")

@@ -998,7 +998,7 @@ epsilon_decay, **options
                 self._last_word,
                 self._actionable,
                 self.store.max_length,
-                self._improves,
+                self._improves(),
                 fill=len(self._last_word) if self.chain_tests else None,
             )
         if probe is None:
@@ -1008,22 +1008,28 @@ epsilon_decay, **options
             self._probe_clean = not self.mismatch
         return probe
 
-    def _improves(self, q: int, t: int) -> npt.NDArray[np.bool_]:
-        """Which tests from view state ``q`` (``t`` steps into the greedy
-        episode) would change the greedy action there if the transition led to
-        the alternative: by symbol and alternative state, whether
-        Q(b) + γ (V(q2) − V(δ(q, b))) beats V(q), in the environment state of
-        that step."""
+    def _improves(self) -> npt.NDArray[np.bool_]:
+        """The tests that would change the greedy action: for each view state
+        ``q`` the greedy episode reaches (in the environment state of the step
+        it first does), by symbol ``b`` and alternative ``q2``, whether
+        Q(q, b) + γ (V(q2) − V(δ(q, b))) beats V(q) if ``b`` led to ``q2``."""
         n_q, k = self._n_q, len(self.alphabet)
-        if t >= len(self._path_states):
-            return np.zeros((k, n_q), dtype=np.bool_)
-        rows = self.table.q[int(self._path_states[t]) * n_q : (int(self._path_states[t]) + 1) * n_q]
-        values = rows.max(axis=1)
+        marks = np.zeros((n_q, k, n_q), dtype=np.bool_)
         actions = self._label_actions
-        here = np.where(actions >= 0, rows[q, np.maximum(actions, 0)], -np.inf)
-        after = values[self._view_delta[q]]  # V(δ(q, b)), by symbol
-        gain = here[:, None] + self.gamma * (values[None, :] - after[:, None])
-        return np.asarray(gain > values[q] + 1e-9)
+        word = self._last_word or ()
+        q, seen = self._view_initial, set()
+        for t, s in enumerate(self._path_states.tolist()):
+            if q not in seen:
+                seen.add(q)
+                rows = self.table.q[s * n_q : (s + 1) * n_q]
+                values = rows.max(axis=1)
+                here = np.where(actions >= 0, rows[q, np.maximum(actions, 0)], -np.inf)
+                after = values[self._view_delta[q]]  # V(δ(q, b)), by symbol
+                gain = here[:, None] + self.gamma * (values[None, :] - after[:, None])
+                marks[q] = gain > values[q] + 1e-9
+            if t < len(word):
+                q = int(self._view_delta[q, word[t]])
+        return marks
 
     def _greedy_next(self) -> bool:
         # The episode before a probe shows the probe what the policy does.

@@ -21,12 +21,12 @@ Examples
 >>> store.add("ab", ["r", None])
 >>> tests = TransitionTests(store, h.delta, h.accepting, h.initial)
 >>> tests.untested((0, 1), allowed=(0, 1))  # "b" from the start: untried
-(0, 0)
+(1,)
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection, Sequence
+from collections.abc import Collection, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -204,7 +204,7 @@ class TransitionTests:
         word: Sequence[int],
         allowed: Collection[int],
         max_length: int | None = None,
-        prefer: Callable[[int, int], npt.NDArray[np.bool_]] | None = None,
+        prefer: npt.NDArray[np.bool_] | None = None,
         fill: int | None = None,
     ) -> tuple[int, ...] | None:
         """The shortest word ``word[:t] b w`` that tests an untested triple.
@@ -216,73 +216,112 @@ class TransitionTests:
         smaller symbol and alternative. None if every such triple was tested
         (or needs a word longer than ``max_length``).
 
-        ``prefer(q, t)``, if given, marks the tests to offer first from state
-        ``q`` (first reached after ``t`` symbols of ``word``): a boolean array
-        indexed by symbol and alternative state. The shortest preferred test
-        comes before any other.
+        ``prefer``, if given, marks the triples ``(q, b, q2)`` to offer
+        first (a boolean array shaped like :attr:`tested`): the shortest
+        preferred test comes before any other.
 
         With ``fill``, further tests are chained on while the word stays at
         most ``fill`` (and ``max_length``) long: each the best untested
         triple from the state the word so far ends in, none twice.
         """
         self.update()
-        order = sorted(int(b) for b in allowed)
-        chosen: set[tuple[int, int, int]] = set()
-        best: tuple[int, int, int, int, int] | None = None  # rank, length, t, b, q2
-        q, seen = self.initial, set()
-        for t in range(len(word) + 1):
-            if q not in seen:
-                seen.add(q)
-                found = self._best_from(q, t, order, max_length, prefer, chosen)
-                if found is not None and (best is None or found[:2] < best[:2]):
-                    best = found
-            if t < len(word):
-                q = int(self.delta[q, int(word[t])])
-        if best is None:
-            return None
-        test = [int(a) for a in word[: best[2]]]
-        limit = fill if max_length is None else min(fill or max_length, max_length)
-        while best is not None:
-            _, _, t, b, q2 = best
-            q = self._state_after(test)
-            chosen.add((q, b, q2))
-            r = int(self.delta[q, b])
-            test += [b, *_word(self.delta, self.first, r, q2, int(self.length[r, q2]))]
-            if fill is None:
-                break
-            best = self._best_from(self._state_after(test), len(test), order, limit, prefer, chosen)
-        return tuple(test)
+        n, k = self.delta.shape
+        mask = np.zeros(k, dtype=np.bool_)
+        mask[[int(b) for b in allowed]] = True
+        marks = np.ones((n, k, n), dtype=np.bool_) if prefer is None else prefer
+        path = np.asarray(word, dtype=np.int64)
+        out = np.empty(len(path) + n + 2 + (fill or 0), dtype=np.int64)
+        size = _pick(
+            self.delta, self.initial, self.length, self.first, self.tested, path, mask,
+            -1 if max_length is None else max_length, -1 if fill is None else fill, marks, out,
+        )  # fmt: skip
+        return None if size < 0 else tuple(out[:size].tolist())
 
-    def _best_from(
-        self,
-        q: int,
-        t: int,
-        order: list[int],
-        max_length: int | None,
-        prefer: Callable[[int, int], npt.NDArray[np.bool_]] | None,
-        chosen: set[tuple[int, int, int]],
-    ) -> tuple[int, int, int, int, int] | None:
-        """The best untested triple from state ``q`` after ``t`` symbols: rank
-        (0 if preferred), word length, t, symbol, alternative."""
-        d, length, tested = self.delta, self.length, self.tested
-        first = None if prefer is None else prefer(q, t)
-        best = None
-        for b in order:
-            r = int(d[q, b])
-            for q2 in range(d.shape[0]):
-                size = int(length[r, q2])
-                if size < 0 or tested[q, b, q2] or (q, b, q2) in chosen:
-                    continue
-                total = t + 1 + size
-                if max_length is not None and total > max_length:
-                    continue
-                rank = 0 if first is None or first[b, q2] else 1
-                if best is None or (rank, total) < best[:2]:
-                    best = (rank, total, t, b, q2)
-        return best
 
-    def _state_after(self, word: Sequence[int]) -> int:
-        q = self.initial
-        for a in word:
-            q = int(self.delta[q, int(a)])
-        return q
+@jit
+def _best_from(
+    q: int,
+    t: int,
+    delta: IntArray,
+    length: IntArray,
+    tested: npt.NDArray[np.bool_],
+    chosen: npt.NDArray[np.bool_],
+    allowed: npt.NDArray[np.bool_],
+    limit: int,
+    prefer: npt.NDArray[np.bool_],
+    best: IntArray,
+) -> None:  # pragma: no cover - compiled
+    """Improve ``best`` (rank, length, t, symbol, alternative; rank 2: none)
+    with the untested triples from state ``q`` after ``t`` symbols."""
+    n, k = delta.shape
+    for b in range(k):
+        if not allowed[b]:
+            continue
+        r = delta[q, b]
+        for q2 in range(n):
+            size = length[r, q2]
+            if size < 0 or tested[q, b, q2] or chosen[q, b, q2]:
+                continue
+            total = t + 1 + size
+            if limit >= 0 and total > limit:
+                continue
+            rank = 0 if prefer[q, b, q2] else 1
+            if rank < best[0] or (rank == best[0] and total < best[1]):
+                best[0], best[1], best[2], best[3], best[4] = rank, total, t, b, q2
+
+
+@jit
+def _pick(
+    delta: IntArray,
+    initial: int,
+    length: IntArray,
+    first: IntArray,
+    tested: npt.NDArray[np.bool_],
+    word: IntArray,
+    allowed: npt.NDArray[np.bool_],
+    max_length: int,
+    fill: int,
+    prefer: npt.NDArray[np.bool_],
+    out: IntArray,
+) -> int:  # pragma: no cover - compiled
+    """The test word of :meth:`TransitionTests.untested` into ``out``; its length, or -1."""
+    n, k = delta.shape
+    chosen = np.zeros((n, k, n), dtype=np.bool_)
+    seen = np.zeros(n, dtype=np.bool_)
+    best = np.array([2, 0, 0, 0, 0], dtype=np.int64)
+    q = initial
+    for t in range(word.shape[0] + 1):
+        if not seen[q]:
+            seen[q] = True
+            _best_from(q, t, delta, length, tested, chosen, allowed, max_length, prefer, best)
+        if t < word.shape[0]:
+            q = delta[q, word[t]]
+    if best[0] == 2:
+        return -1
+    size = best[2]
+    q = initial
+    for i in range(size):
+        out[i] = word[i]
+        q = delta[q, word[i]]
+    limit = max_length
+    if fill >= 0 and (limit < 0 or fill < limit):
+        limit = fill
+    while True:
+        b, q2 = best[3], best[4]
+        chosen[q, b, q2] = True
+        r = delta[q, b]
+        out[size] = b
+        size += 1
+        x, y = r, q2
+        for _ in range(length[r, q2]):
+            a = first[x, y]
+            out[size] = a
+            size += 1
+            x, y = delta[x, a], delta[y, a]
+        q = x  # the hypothesis' state after the word so far
+        if fill < 0:
+            return int(size)
+        best[0] = 2
+        _best_from(q, size, delta, length, tested, chosen, allowed, limit, prefer, best)
+        if best[0] == 2:
+            return int(size)
