@@ -314,9 +314,12 @@ def test_probes_find_the_evidence_the_policy_avoids():
 
 def test_probes_deviate_from_an_episode_of_the_greedy_policy():
     """By default the episode before each probe follows the greedy policy (at
-    the final exploration rate), and the probe deviates from its labels."""
+    the final exploration rate); a deviation probe deviates from its labels."""
     env = gym.make(BANDIT, reward_spec="bandit/reward1")
-    agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-5, initial_value=20.0)
+    agent = make(
+        "qlearning+edsm", env, seed=0, epsilon_decay=1e-5, initial_value=20.0,
+        probe="deviation", probe_every=4,
+    )  # fmt: skip
     seen: list[tuple[bool, tuple[int, ...] | None, tuple[int, ...]]] = []
     run = agent._segment
 
@@ -353,7 +356,7 @@ def test_test_probes_find_an_error_two_labels_off_the_policys_path():
         for seed in range(5):
             agent = make(
                 "qlearning+edsm", gym.make(BANDIT, reward_spec="bandit/reward3"), seed=seed,
-                epsilon_decay=1e-5, initial_value=20.0, probe=probe,
+                epsilon_decay=1e-5, initial_value=20.0, probe=probe, probe_every=4,
             ).learn(3_000)  # fmt: skip
             wrong[probe, seed] = ((agent.automata[0] ^ truth) & seen).shortest_word()
     assert all(wrong["tests", seed] is None for seed in range(5)), wrong

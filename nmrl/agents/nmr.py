@@ -839,13 +839,12 @@ epsilon_decay, **options
         is never stored, so no relearning can fix it.
     probe_every : int
         Once something was learned, every ``probe_every``-th episode is a
-        probe (0: none): it acts out the labels of the episode before it up
-        to their shortest deviation that no stored trace shows
-        (:meth:`~nmrl.learn.TraceStore.unseen_deviation`), then explores as
-        usual. A wrong automaton the policy agrees with never shows a
-        mismatch on the policy's own traces; a probe tries, one label away
-        from them, what nothing has tried yet. Needs
-        ``env.unwrapped.action_for_label``.
+        probe (0: none), which acts out a word chosen by ``probe`` and then
+        explores as usual. A wrong automaton the policy agrees with never
+        shows a mismatch on the policy's own traces; a probe tries, next to
+        them, what nothing has tried yet. Needs ``env.unwrapped.action_for_label``.
+        With the default 2 (and ``probe_from="greedy"``) episodes alternate
+        between the greedy policy and probes.
     probe_from : {"greedy", "previous"}
         With ``"greedy"`` (and ``probe_every`` at least 2) the episode before
         each probe follows the greedy policy, exploring only at the final
@@ -855,18 +854,26 @@ epsilon_decay, **options
         greedy episodes (no exploration at all) lock Q-learning in: with
         initial values below the true ones, the actions it takes gain value
         and the others never catch up.
-    probe : {"deviation", "tests"}
-        What a probe acts out. ``"deviation"``: the greedy episode's labels up
-        to their shortest deviation that no stored trace shows. ``"tests"``: a
-        conformance test of the automata where that episode went
-        (:meth:`~nmrl.learn.coverage.TransitionTests.untested`): the first
-        prefix of it that reaches some state ``q`` of the joint automaton, a
-        symbol ``b``, then the shortest word separating ``δ(q, b)`` from some
-        other state ``q2``, for a triple ``(q, b, q2)`` that no stored prefix
-        has tested yet (the shortest such word; if there is none, as for
-        ``"deviation"``). A wrong transition whose error shows only a few
-        steps later (two labels off the policy's path, say) is found by a test
-        and by no single deviation.
+    probe : {"tests", "deviation"}
+        What a probe acts out. ``"tests"`` (the default): conformance tests of
+        the automata where the greedy episode went
+        (:meth:`~nmrl.learn.coverage.TransitionTests.untested`). For a state
+        ``q`` of the joint automaton, the first prefix of that episode that
+        reaches it, a symbol ``b``, then the shortest word separating
+        ``δ(q, b)`` from some other state ``q2``, for a triple ``(q, b, q2)``
+        that no stored prefix has tested yet; first the triples that would
+        change the greedy action at ``q`` if ``b`` led to ``q2``, the shortest
+        first; then further tests chained on, up to the greedy episode's
+        length and the store's cut. A wrong transition whose error shows only
+        a few steps later (two labels off the policy's path, say) is found by
+        a test and by no single deviation. ``"deviation"``: the greedy
+        episode's labels up to their shortest deviation that no stored trace
+        shows (:meth:`~nmrl.learn.TraceStore.unseen_deviation`); it is also
+        what ``"tests"`` falls back on once every test was made. Either way, a
+        probe that is first to show the automata wrong is learned from at
+        once, whatever the gap since the last attempt.
+    chain_tests : bool
+        With ``probe="tests"``, chain further tests on after the first.
     learn_from_greedy : bool, optional
         Whether the RL algorithm learns from the greedy episodes before
         probes (they are stored for the automaton learner either way). By
@@ -912,9 +919,9 @@ epsilon_decay, **options
         search: int = 0,
         relearn: Literal["always", "on_mismatch"] = "on_mismatch",
         extend_length: bool = True,
-        probe_every: int = 4,
+        probe_every: int = 2,
         probe_from: Literal["greedy", "previous"] = "greedy",
-        probe: Literal["deviation", "tests"] = "deviation",
+        probe: Literal["deviation", "tests"] = "tests",
         chain_tests: bool = True,
         learn_from_greedy: bool | None = None,
         **kwargs: Any,
