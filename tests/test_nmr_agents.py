@@ -45,13 +45,18 @@ BANDIT_ALPHABET = gym.make(BANDIT).unwrapped.alphabet
 def test_lstar_agents_learn_any_drawn_reward_in_the_rl_loop(text):
     """The environment pays a drawn spec's rewards; an L* agent that ran long
     enough holds the spec's DFAs, on every word an episode can show (an
-    episode is 20 steps: longer words are never paid, and never seen)."""
+    episode is 20 steps: longer words are never paid, and never seen), for
+    every reward it was ever paid. (A reward never paid cannot be learned:
+    with ``(a2{2,}){2,}``, which only four a2 at the start of an episode pay,
+    random play may never show it.)"""
     env = gym.make(BANDIT, reward_spec=text)
     agent = make("rmax+lstar", env, seed=0, epsilon_decay=2e-5, replan_interval=2_000)
     agent.learn(60_000)
     spec = env.get_wrapper_attr("nmr_spec")
     seen = up_to(BANDIT_ALPHABET, env.unwrapped.horizon)
     for learned, reward in zip(agent.automata, spec.rewards.values(), strict=True):
+        if not agent.store.sample(reward.name).positive.any():
+            continue
         wrong = ((learned ^ reward.dfa) & seen).shortest_word()
         assert wrong is None, f"{reward.name}: the learned DFA is wrong on {wrong}"
 
