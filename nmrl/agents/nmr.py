@@ -843,8 +843,12 @@ epsilon_decay, **options
         explores as usual. A wrong automaton the policy agrees with never
         shows a mismatch on the policy's own traces; a probe tries, next to
         them, what nothing has tried yet. Needs ``env.unwrapped.action_for_label``.
-        With the default 2 (and ``probe_from="greedy"``) episodes alternate
-        between the greedy policy and probes.
+    eager_probes : bool
+        With ``probe="tests"``: from each change of the automata until a
+        probe finds no test left to make, probe every other episode (the
+        episodes alternate between the greedy policy and probes); then
+        every ``probe_every``-th. A new automaton is most likely wrong, and
+        the few tests it needs are made at once.
     probe_from : {"greedy", "previous"}
         With ``"greedy"`` (and ``probe_every`` at least 2) the episode before
         each probe follows the greedy policy, exploring only at the final
@@ -919,7 +923,8 @@ epsilon_decay, **options
         search: int = 0,
         relearn: Literal["always", "on_mismatch"] = "on_mismatch",
         extend_length: bool = True,
-        probe_every: int = 2,
+        probe_every: int = 4,
+        eager_probes: bool = True,
         probe_from: Literal["greedy", "previous"] = "greedy",
         probe: Literal["deviation", "tests"] = "tests",
         chain_tests: bool = True,
@@ -948,6 +953,8 @@ epsilon_decay, **options
         if probe_every < 0:
             raise NmrlError(f"probe_every must be >= 0, not {probe_every}")
         self.probe_every = probe_every
+        self.eager_probes = eager_probes
+        self._eager = True
         if probe_from not in ("greedy", "previous"):
             raise NmrlError(f"probe_from must be 'greedy' or 'previous', not {probe_from!r}")
         self.probe_from = probe_from
@@ -983,17 +990,26 @@ epsilon_decay, **options
     def _build(self) -> None:
         super()._build()
         self._tests = None
+        self._eager = True  # new automata: test them as often as can be
 
     @property
     def _probing(self) -> bool:
         return bool(self.probe_every and self._actionable and self.learned)
+
+    @property
+    def _interval(self) -> int:
+        """Episodes from one probe to the next: 2 while test probes find tests
+        to make (``eager_probes``), else ``probe_every``."""
+        if self.probe == "tests" and self._eager and self.eager_probes and self._greedy_probes:
+            return min(2, self.probe_every)
+        return self.probe_every
 
     def _target(self) -> tuple[int, ...] | None:
         """A probe: the last episode's word, up to its shortest deviation that no
         stored trace shows yet (every ``probe_every`` episodes)."""
         self._running_greedy = False
         self._probe_clean = False
-        if not self._probing or self._last_word is None or self.episodes % self.probe_every:
+        if not self._probing or self._last_word is None or self.episodes % self._interval:
             return None
         probe = None
         if self.probe == "tests":
@@ -1008,6 +1024,7 @@ epsilon_decay, **options
                 self._improves(),
                 fill=len(self._last_word) if self.chain_tests else None,
             )
+            self._eager = probe is not None  # a test to make: the next one soon
         if probe is None:
             probe = self.store.unseen_deviation(self._last_word, self._actionable)
         if probe is not None:
@@ -1043,7 +1060,7 @@ epsilon_decay, **options
         self._running_greedy = (
             self._greedy_probes
             and self._probing
-            and self.episodes % self.probe_every == self.probe_every - 1
+            and self.episodes % self._interval == self._interval - 1
         )
         return self._running_greedy
 
@@ -1054,7 +1071,7 @@ epsilon_decay, **options
         # they get wrong.
         to_probe = 0
         if self._probing:
-            to_probe = self.probe_every - self.episodes % self.probe_every
+            to_probe = self._interval - self.episodes % self._interval
             if self._greedy_probes:
                 to_probe = max(1, to_probe - 1)
         if self.relearn == "on_mismatch" and self.learned and not self.mismatch:
