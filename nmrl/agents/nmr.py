@@ -843,12 +843,13 @@ epsilon_decay, **options
         explores as usual. A wrong automaton the policy agrees with never
         shows a mismatch on the policy's own traces; a probe tries, next to
         them, what nothing has tried yet. Needs ``env.unwrapped.action_for_label``.
-    eager_probes : bool
-        With ``probe="tests"``: from each change of the automata until a
-        probe finds no test left to make, probe every other episode (the
-        episodes alternate between the greedy policy and probes); then
-        every ``probe_every``-th. A new automaton is most likely wrong, and
-        the few tests it needs are made at once.
+    eager_probes : int
+        With ``probe="tests"``: after each change of the automata, up to this
+        many probes come every other episode (the episodes alternate between
+        the greedy policy and probes), until one finds no test left to make;
+        then every ``probe_every``-th. A new automaton is most likely wrong,
+        and the few tests a small one needs are made at once; the bound keeps
+        a large one from turning most episodes into probes.
     probe_from : {"greedy", "previous"}
         With ``"greedy"`` (and ``probe_every`` at least 2) the episode before
         each probe follows the greedy policy, exploring only at the final
@@ -924,7 +925,7 @@ epsilon_decay, **options
         relearn: Literal["always", "on_mismatch"] = "on_mismatch",
         extend_length: bool = True,
         probe_every: int = 4,
-        eager_probes: bool = True,
+        eager_probes: int = 16,
         probe_from: Literal["greedy", "previous"] = "greedy",
         probe: Literal["deviation", "tests"] = "tests",
         chain_tests: bool = True,
@@ -953,8 +954,10 @@ epsilon_decay, **options
         if probe_every < 0:
             raise NmrlError(f"probe_every must be >= 0, not {probe_every}")
         self.probe_every = probe_every
+        if eager_probes < 0:
+            raise NmrlError(f"eager_probes must be >= 0, not {eager_probes}")
         self.eager_probes = eager_probes
-        self._eager = True
+        self._eager_left = eager_probes
         if probe_from not in ("greedy", "previous"):
             raise NmrlError(f"probe_from must be 'greedy' or 'previous', not {probe_from!r}")
         self.probe_from = probe_from
@@ -990,7 +993,7 @@ epsilon_decay, **options
     def _build(self) -> None:
         super()._build()
         self._tests = None
-        self._eager = True  # new automata: test them as often as can be
+        self._eager_left = self.eager_probes  # new automata: test them soon
 
     @property
     def _probing(self) -> bool:
@@ -998,9 +1001,9 @@ epsilon_decay, **options
 
     @property
     def _interval(self) -> int:
-        """Episodes from one probe to the next: 2 while test probes find tests
-        to make (``eager_probes``), else ``probe_every``."""
-        if self.probe == "tests" and self._eager and self.eager_probes and self._greedy_probes:
+        """Episodes from one probe to the next: 2 for the first test probes
+        after a change of the automata (``eager_probes``), else ``probe_every``."""
+        if self.probe == "tests" and self._eager_left > 0 and self._greedy_probes:
             return min(2, self.probe_every)
         return self.probe_every
 
@@ -1024,7 +1027,8 @@ epsilon_decay, **options
                 self._improves(),
                 fill=len(self._last_word) if self.chain_tests else None,
             )
-            self._eager = probe is not None  # a test to make: the next one soon
+            # While tests are left to make, the next one soon (a few times).
+            self._eager_left = self._eager_left - 1 if probe is not None else 0
         if probe is None:
             probe = self.store.unseen_deviation(self._last_word, self._actionable)
         if probe is not None:
