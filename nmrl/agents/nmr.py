@@ -1066,6 +1066,8 @@ epsilon_decay, **options
             and self._probing
             and self.episodes % self._interval == self._interval - 1
         )
+        if self._running_greedy:  # the policy's own path, shown wrong: as for a probe
+            self._probe_clean = not self.mismatch
         return self._running_greedy
 
     def _until_hook(self) -> tuple[int, bool]:
