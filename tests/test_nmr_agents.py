@@ -370,7 +370,7 @@ def test_test_probes_find_an_error_two_labels_off_the_policys_path():
         make("qlearning+edsm", env, probe="random")
 
 
-def test_a_probe_that_first_shows_the_automata_wrong_is_learned_from_at_once():
+def test_a_probe_or_greedy_episode_first_showing_the_automata_wrong_is_learned_from_at_once():
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
     agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-5, probe="tests")
     after = agent._after_episode

@@ -875,8 +875,8 @@ epsilon_decay, **options
         episode's labels up to their shortest deviation that no stored trace
         shows (:meth:`~nmrl.learn.TraceStore.unseen_deviation`); it is also
         what ``"tests"`` falls back on once every test was made. Either way, a
-        probe that is first to show the automata wrong is learned from at
-        once, whatever the gap since the last attempt.
+        probe or greedy episode that is first to show the automata wrong is
+        learned from at once, whatever the gap since the last attempt.
     chain_tests : bool
         With ``probe="tests"``, chain further tests on after the first.
     learn_from_greedy : bool, optional
@@ -1090,7 +1090,7 @@ epsilon_decay, **options
             self._last_word = labels
             self._path_states = self._last_states
         age = self.episodes - self._learned_at
-        # A probe that is first to show the automata wrong is acted on at once.
+        # A probe or greedy episode first to show the automata wrong: act at once.
         refuted = self._probe_clean and self.mismatch
         if age < self._gap and not refuted:
             return
