@@ -879,6 +879,13 @@ epsilon_decay, **options
         learned from at once, whatever the gap since the last attempt.
     chain_tests : bool
         With ``probe="tests"``, chain further tests on after the first.
+    max_test_states : int
+        Test probes only while the joint automaton has at most this many
+        states; beyond, deviations. Marking what the store has tested costs
+        a pass over it per change of the automata, of the number of stored
+        prefixes times the states times the separating words' length: with 95
+        joint states and 800k stored prefixes on Robot World reward 4, a
+        hundred changes took minutes.
     learn_from_greedy : bool, optional
         Whether the RL algorithm learns from the greedy episodes before
         probes (they are stored for the automaton learner either way). By
@@ -929,6 +936,7 @@ epsilon_decay, **options
         probe_from: Literal["greedy", "previous"] = "greedy",
         probe: Literal["deviation", "tests"] = "tests",
         chain_tests: bool = True,
+        max_test_states: int = 32,
         learn_from_greedy: bool | None = None,
         **kwargs: Any,
     ) -> None:
@@ -965,6 +973,7 @@ epsilon_decay, **options
             raise NmrlError(f"probe must be 'deviation' or 'tests', not {probe!r}")
         self.probe = probe
         self.chain_tests = chain_tests
+        self.max_test_states = max_test_states
         self._tests: TransitionTests | None = None
         rl = kwargs.get("rl", "qlearning")
         if learn_from_greedy is None:
@@ -1015,7 +1024,7 @@ epsilon_decay, **options
         if not self._probing or self._last_word is None or self.episodes % self._interval:
             return None
         probe = None
-        if self.probe == "tests":
+        if self.probe == "tests" and self._n_q <= self.max_test_states:
             if self._tests is None:  # one per product: _build resets it
                 self._tests = TransitionTests(
                     self.store, self._view_delta, self._view_mask, self._view_initial
