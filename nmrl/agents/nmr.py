@@ -881,11 +881,12 @@ epsilon_decay, **options
         With ``probe="tests"``, chain further tests on after the first.
     max_test_states : int
         Test probes only while the joint automaton has at most this many
-        states; beyond, deviations. Marking what the store has tested costs
-        a pass over it per change of the automata, of the number of stored
-        prefixes times the states times the separating words' length: with 95
-        joint states and 800k stored prefixes on Robot World reward 4, a
-        hundred changes took minutes.
+        states; beyond, deviations. A large product has many untested
+        triples, its tests keep showing it wrong, and each time EDSM learns
+        again from the whole store: on Robot World reward 4 (two reward
+        types, 80–100 joint states) one seed's first 900k steps took 48 s with
+        the bound and more than 150 s without (profiled: EDSM's merging most
+        of it, marking what is tested a tenth).
     learn_from_greedy : bool, optional
         Whether the RL algorithm learns from the greedy episodes before
         probes (they are stored for the automaton learner either way). By

@@ -101,6 +101,20 @@ def _word(delta: IntArray, first: IntArray, p: int, q: int, n: int) -> tuple[int
     return tuple(word)
 
 
+def _by_length(length: IntArray) -> tuple[IntArray, IntArray]:
+    """For each state ``r``, the states ``q2`` ordered by the length of their
+    separating word from ``r`` (``order[r]``), and where each length starts in
+    that order (``starts[r, size]`` to ``starts[r, size + 1]``); pairs with no
+    separating word come last."""
+    n = length.shape[0]
+    key = np.where(length < 0, n, length)
+    order = np.argsort(key, axis=1, kind="stable").astype(np.int64)
+    starts = np.empty((n, n + 2), dtype=np.int64)
+    for r in range(n):
+        starts[r] = np.searchsorted(key[r, order[r]], np.arange(n + 2))
+    return order, starts
+
+
 @jit
 def _cover(
     parent: IntArray,
@@ -110,8 +124,10 @@ def _cover(
     n: int,
     states: IntArray,
     delta: IntArray,
-    length: IntArray,
     first: IntArray,
+    order: IntArray,
+    starts: IntArray,
+    longest: int,
     tested: npt.NDArray[np.bool_],
 ) -> None:  # pragma: no cover - compiled
     """Mark the triples that stored nodes ``start``..``n - 1`` complete.
@@ -120,12 +136,9 @@ def _cover(
     gets those of the new ones (parents are stored before their children). A
     node ends a test ``u b w`` if it is ``|w|`` steps below the node of ``u b``:
     every test is found at the node where it ends, so the nodes added since the
-    last call are all that can complete new ones."""
-    n_states = delta.shape[0]
-    longest = 0
-    for p in range(n_states):
-        for q in range(n_states):
-            longest = max(longest, length[p, q])
+    last call are all that can complete new ones. ``order`` and ``starts``
+    (:func:`_by_length`) give, for the node ``|w|`` steps up, just the
+    alternatives whose separating word is that long."""
     for v in range(max(start, 1), n):
         states[v] = delta[states[parent[v]], symbol[v]]
     for v in range(max(start, 1), n):
@@ -134,8 +147,9 @@ def _cover(
         while c > 0 and steps <= longest:
             u = parent[c]
             q, b, r = states[u], symbol[c], states[c]
-            for q2 in range(n_states):
-                if length[r, q2] != steps or tested[q, b, q2]:
+            for i in range(starts[r, steps], starts[r, steps + 1]):
+                q2 = order[r, i]
+                if tested[q, b, q2]:
                     continue
                 # Does the separating word of (r, q2) lead from c to v?
                 x, y, node = r, q2, c
@@ -145,8 +159,7 @@ def _cover(
                     if node < 0:
                         break
                     x, y = delta[x, a], delta[y, a]
-                ok = node == v
-                if ok:
+                if node == v:
                     tested[q, b, q2] = True
             c = u
             steps += 1
@@ -178,6 +191,8 @@ class TransitionTests:
         self.delta = np.ascontiguousarray(delta, dtype=np.int64)
         self.initial = int(initial)
         self.length, self.first = _separating(self.delta, np.asarray(output, dtype=np.int64))
+        self._order, self._starts = _by_length(self.length)
+        self._longest = int(self.length.max(initial=0))
         n, k = self.delta.shape
         self.tested = np.zeros((n, k, n), dtype=np.bool_)
         self._states = np.zeros(64, dtype=np.int64)
@@ -195,7 +210,7 @@ class TransitionTests:
             self._states = grown
         _cover(
             s._parent, s._symbol, s._children, self._done, n, self._states, self.delta,
-            self.length, self.first, self.tested,
+            self.first, self._order, self._starts, self._longest, self.tested,
         )  # fmt: skip
         self._done = n
 
