@@ -377,7 +377,7 @@ def test_a_probe_or_greedy_episode_first_showing_the_automata_wrong_is_learned_f
     refuting = []
 
     def record(labels, paid):
-        clean, wrong = agent._probe_clean, agent.mismatch
+        clean, wrong = agent._refutes, agent.mismatch
         after(labels, paid)
         if clean and wrong:
             refuting.append((agent._learned_at, agent.episodes, agent.mismatch))

@@ -378,9 +378,8 @@ class AutomatonAgent:
         the final rate ``epsilon_end``)."""
         return False
 
-    #: Whether the RL algorithm learns from greedy episodes (see EDSMAgent's
-    #: ``learn_from_greedy``).
-    _greedy_learns = True
+    #: Whether the RL algorithm learns from greedy episodes (see EDSMAgent).
+    learn_from_greedy = True
 
     def _schedule(self, greedy: bool) -> tuple[float, float, float]:
         """The exploration schedule of an episode: the agent's, or for a greedy
@@ -404,7 +403,7 @@ class AutomatonAgent:
         f, m = self.fast, self.fast.model
         horizon = m.horizon or 0
         special = target is not None or greedy
-        learns = self._greedy_learns or not greedy
+        learns = self.learn_from_greedy or not greedy
         episodes, watch = (1, False) if special else self._until_hook()
         epsilon = self._schedule(greedy)
         to_follow = (_NO_MASK, _NO_MASK)
@@ -489,7 +488,7 @@ class AutomatonAgent:
         rows: list[list[int]] = []
         rewards: list[float] = []
         start, stop, decay = self._schedule(greedy)
-        learns = self._greedy_learns or not greedy
+        learns = self.learn_from_greedy or not greedy
         while True:
             action = None
             if following and target is not None and len(labels) < len(target):
@@ -976,16 +975,10 @@ epsilon_decay, **options
         self.chain_tests = chain_tests
         self.max_test_states = max_test_states
         self._tests: TransitionTests | None = None
-        rl = kwargs.get("rl", "qlearning")
-        if learn_from_greedy is None:
-            learn_from_greedy = rl == "rmax"
-        elif not learn_from_greedy and rl == "rmax":
-            raise NmrlError("learn_from_greedy=False is for Q-learning only")
-        self.learn_from_greedy = learn_from_greedy
-        self._greedy_learns = learn_from_greedy
         self._greedy_probes = probe_from == "greedy" and probe_every >= 2
         self._running_greedy = False
-        self._probe_clean = False
+        # This episode (a probe or a greedy one) started with no mismatch seen.
+        self._refutes = False
         self.probes = 0
         self._last_word: tuple[int, ...] | None = None
         self._path_states = np.zeros(0, dtype=np.int64)
@@ -995,6 +988,11 @@ epsilon_decay, **options
         self._length_floor = 0
         self.samples: dict[str, Sample] = {}
         super().__init__(env, **kwargs)
+        if learn_from_greedy is None:
+            learn_from_greedy = self.rl == "rmax"
+        elif not learn_from_greedy and self.rl == "rmax":
+            raise NmrlError("learn_from_greedy=False is for Q-learning only")
+        self.learn_from_greedy = learn_from_greedy
         self.store.max_negatives = max_negatives
         self._actionable = frozenset(
             i for i, name in enumerate(self.alphabet.names) if self._action_for(name) is not None
@@ -1018,10 +1016,10 @@ epsilon_decay, **options
         return self.probe_every
 
     def _target(self) -> tuple[int, ...] | None:
-        """A probe: the last episode's word, up to its shortest deviation that no
-        stored trace shows yet (every ``probe_every`` episodes)."""
+        """A probe, when one is due: tests of the automata along the greedy
+        episode's word, or its shortest deviation that no stored trace shows."""
         self._running_greedy = False
-        self._probe_clean = False
+        self._refutes = False
         if not self._probing or self._last_word is None or self.episodes % self._interval:
             return None
         probe = None
@@ -1043,7 +1041,7 @@ epsilon_decay, **options
             probe = self.store.unseen_deviation(self._last_word, self._actionable)
         if probe is not None:
             self.probes += 1
-            self._probe_clean = not self.mismatch
+            self._refutes = not self.mismatch
         return probe
 
     def _improves(self) -> npt.NDArray[np.bool_]:
@@ -1077,7 +1075,7 @@ epsilon_decay, **options
             and self.episodes % self._interval == self._interval - 1
         )
         if self._running_greedy:  # the policy's own path, shown wrong: as for a probe
-            self._probe_clean = not self.mismatch
+            self._refutes = not self.mismatch
         return self._running_greedy
 
     def _until_hook(self) -> tuple[int, bool]:
@@ -1101,7 +1099,7 @@ epsilon_decay, **options
             self._path_states = self._last_states
         age = self.episodes - self._learned_at
         # A probe or greedy episode first to show the automata wrong: act at once.
-        refuted = self._probe_clean and self.mismatch
+        refuted = self._refutes and self.mismatch
         if age < self._gap and not refuted:
             return
         if self.store.n_positive_traces < self.min_positive:
@@ -1109,12 +1107,11 @@ epsilon_decay, **options
         if self.relearn == "on_mismatch" and self.learned:
             if not self.mismatch:
                 return
-            # Seen wrong within its gap: wait longer next time; lasting: less long.
-            if refuted:
-                pass
-            elif age <= self._gap:
+            # Seen wrong within its gap: wait longer next time; lasting: less
+            # long. (A refutation is acted on at once and leaves the gap be.)
+            if not refuted and age <= self._gap:
                 self._gap = min(2 * self._gap, self.max_relearn_every)
-            elif age > 2 * self._gap:
+            elif not refuted and age > 2 * self._gap:
                 self._gap = max(self._gap // 2, self.relearn_every)
         self._learned_at = self.episodes
         first = self.store.shortest_positive_prefix
