@@ -21,6 +21,21 @@ def run(dfa, word, state=None):
     return q
 
 
+def tests_along(dfa, g, sep, keep):
+    """The test words from the first prefix of ``g`` reaching each state, for
+    the triples ``keep(q, b, q2)`` accepts."""
+    firsts = {}
+    for t in range(len(g) + 1):
+        firsts.setdefault(run(dfa, g[:t]), t)
+    return {
+        (*g[: firsts[q]], b, *sep[(int(dfa.delta[q, b]), q2)])
+        for q in firsts
+        for b in range(2)
+        for q2 in range(dfa.n_states)
+        if (int(dfa.delta[q, b]), q2) in sep and keep(q, b, q2)
+    }
+
+
 @given(dfa=dfas(AB, max_states=6))
 def test_separating_words_are_shortest_and_separate(dfa):
     found = separating_words(dfa.delta, dfa.accepting)
@@ -75,16 +90,7 @@ def test_tested_triples_are_those_some_stored_prefix_shows(dfa, batches, greedy,
     # The offered word tests an untested triple from the first prefix of the
     # greedy word that reaches its state, and no such test is shorter.
     g = tuple(AB.encode(greedy).tolist())
-    firsts = {}
-    for t in range(len(g) + 1):
-        firsts.setdefault(run(dfa, g[:t]), t)
-    tests_words = {
-        (*g[: firsts[q]], b, *sep[(int(dfa.delta[q, b]), q2)])
-        for q in firsts
-        for b in range(2)
-        for q2 in range(n)
-        if (int(dfa.delta[q, b]), q2) in sep and (q, b, q2) not in expected
-    }
+    tests_words = tests_along(dfa, g, sep, lambda q, b, q2: (q, b, q2) not in expected)
     tests_words = {w for w in tests_words if cut is None or len(w) <= cut}
     offer = tests.untested(g, allowed=(0, 1), max_length=cut)
     if not tests_words:
@@ -131,15 +137,6 @@ def test_preferred_tests_come_first(dfa, greedy, pick):
     if offer is None:
         return
     sep = separating_words(dfa.delta, dfa.accepting)
-    firsts = {}
-    for t in range(len(g) + 1):
-        firsts.setdefault(run(dfa, g[:t]), t)
-    preferred = {
-        (*g[: firsts[q]], b, *sep[(int(dfa.delta[q, b]), q2)])
-        for q in firsts
-        for b in range(2)
-        for q2 in range(n)
-        if (int(dfa.delta[q, b]), q2) in sep and mask[b, q2]
-    }
+    preferred = tests_along(dfa, g, sep, lambda q, b, q2: mask[b, q2])
     if preferred:
         assert offer in preferred and len(offer) == min(len(w) for w in preferred)
