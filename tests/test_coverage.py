@@ -21,7 +21,7 @@ def run(dfa, word, state=None):
     return q
 
 
-def tests_along(dfa, g, sep, keep):
+def candidates_along(dfa, g, sep, keep):
     """The test words from the first prefix of ``g`` reaching each state, for
     the triples ``keep(q, b, q2)`` accepts."""
     firsts = {}
@@ -90,7 +90,7 @@ def test_tested_triples_are_those_some_stored_prefix_shows(dfa, batches, greedy,
     # The offered word tests an untested triple from the first prefix of the
     # greedy word that reaches its state, and no such test is shorter.
     g = tuple(AB.encode(greedy).tolist())
-    tests_words = tests_along(dfa, g, sep, lambda q, b, q2: (q, b, q2) not in expected)
+    tests_words = candidates_along(dfa, g, sep, lambda q, b, q2: (q, b, q2) not in expected)
     tests_words = {w for w in tests_words if cut is None or len(w) <= cut}
     offer = tests.untested(g, allowed=(0, 1), max_length=cut)
     if not tests_words:
@@ -137,6 +137,6 @@ def test_preferred_tests_come_first(dfa, greedy, pick):
     if offer is None:
         return
     sep = separating_words(dfa.delta, dfa.accepting)
-    preferred = tests_along(dfa, g, sep, lambda q, b, q2: mask[b, q2])
+    preferred = candidates_along(dfa, g, sep, lambda q, b, q2: mask[b, q2])
     if preferred:
         assert offer in preferred and len(offer) == min(len(w) for w in preferred)
