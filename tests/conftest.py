@@ -1,7 +1,9 @@
 """Shared test settings: hypothesis profiles for CI and local development."""
 
 import os
+from collections.abc import Iterator
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 settings.register_profile(
@@ -24,3 +26,20 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+
+
+@pytest.fixture(scope="module", params=["numpy", "compiled"])
+def engine_path(request: pytest.FixtureRequest) -> Iterator[str]:
+    """Run a module's tests on both paths of the automata engine.
+
+    ``compiled`` sends every table, however small, to the numba kernels;
+    ``numpy`` keeps every table on the vectorised numpy code.
+    """
+    from nmrl.automata import _engine
+
+    saved = _engine._KERNEL_CELLS
+    _engine._KERNEL_CELLS = 0 if request.param == "compiled" else 1 << 62
+    try:
+        yield request.param
+    finally:
+        _engine._KERNEL_CELLS = saved

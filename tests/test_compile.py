@@ -9,6 +9,9 @@ from nmrl.spec import ast, compile_body, in_language, parse_body
 from nmrl.spec.compile import compile_regex
 from nmrl.testing import alphabets, bodies, words
 
+# Every test here runs on both paths of the automata engine (see conftest).
+pytestmark = pytest.mark.usefixtures("engine_path")
+
 LANGS = ast.LANGUAGES
 small = alphabets(max_size=3)
 

@@ -20,6 +20,9 @@ from nmrl.automata import (
 from nmrl.errors import AutomatonError, FormatError
 from nmrl.testing import alphabets, dfas, words
 
+# Every test here runs on both paths of the automata engine (see conftest).
+pytestmark = pytest.mark.usefixtures("engine_path")
+
 AB = Alphabet.events("ab")
 small_alphabets = alphabets(max_size=2)
 

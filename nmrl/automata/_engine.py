@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from functools import cache
+from types import ModuleType
 
 import numpy as np
 import numpy.typing as npt
@@ -23,12 +24,15 @@ __all__ = [
     "bfs_order",
     "canonical_tables",
     "explore",
+    "explore_product",
     "explore_sets",
     "hopcroft",
     "hopcroft_blocks",
+    "image_subsets",
     "image_successors",
     "minimal_tables",
     "moore_rounds",
+    "preimage_subsets",
     "preimage_successors",
     "shortest_path",
     "symbol_classes",
@@ -47,6 +51,28 @@ _SMALL_CELLS = 1 << 9
 _EXACT_MOORE_CELLS = 1 << 12
 # Dense lookup tables for explored state codes are used up to this many codes.
 _DENSE_CODES = 1 << 25
+#: Tables of at least this many cells go to the compiled kernels of
+#: :mod:`nmrl.automata._kernels` (numba is loaded on first use, so smaller
+#: automata never pay for it).
+_KERNEL_CELLS = 1 << 10
+
+
+def _kernels() -> ModuleType:
+    from nmrl.automata import _kernels
+
+    return _kernels
+
+
+def _compiled(cells: int) -> bool:
+    return cells >= _KERNEL_CELLS
+
+
+def _int32(table: npt.NDArray[np.integer]) -> Int32Array:
+    return np.ascontiguousarray(table, dtype=np.int32)
+
+
+def _flags(mask: npt.ArrayLike) -> BoolArray:
+    return np.ascontiguousarray(mask, dtype=np.bool_)
 
 
 def symbol_classes(*deltas: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray]:
@@ -60,6 +86,10 @@ def symbol_classes(*deltas: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray
     k = deltas[0].shape[1]
     if k == 1:
         return np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
+    if _compiled(sum(d.size for d in deltas)):
+        stacked32 = _int32(np.concatenate(deltas, axis=0) if len(deltas) > 1 else deltas[0])
+        compiled_classes: tuple[IntArray, IntArray] = _kernels().column_classes(stacked32)
+        return compiled_classes
     stacked = np.concatenate([np.asarray(d, dtype=np.int64) for d in deltas], axis=0)
     if stacked.size <= _SMALL_CELLS:
         # Tiny tables: a dictionary of column tuples beats numpy's call overhead.
@@ -135,6 +165,11 @@ def canonical_tables(
     delta: npt.NDArray[np.integer], accepting: BoolArray, initial: int
 ) -> tuple[Int32Array, BoolArray]:
     """Keep the reachable part and renumber it breadth-first (initial state 0)."""
+    if _compiled(delta.size):
+        compiled: tuple[Int32Array, BoolArray] = _kernels().canonical(
+            _int32(delta), _flags(accepting), int(initial)
+        )
+        return compiled
     number, _ = bfs_order(delta, initial)
     keep = np.flatnonzero(number >= 0)
     order = keep[np.argsort(number[keep])]
@@ -400,6 +435,11 @@ def moore_rounds(
     if not, the rounds are redone comparing signatures exactly.
     Returns ``(block_of, n_blocks, stable)``.
     """
+    if _compiled(delta.size):
+        compiled: tuple[IntArray, int, bool] = _kernels().moore(
+            _int32(delta), _flags(accepting), int(max_rounds)
+        )
+        return compiled
     delta64 = np.asarray(delta, dtype=np.int64)
     acc = np.asarray(accepting, dtype=bool)
     if delta64.size <= _SMALL_CELLS:
@@ -446,7 +486,12 @@ def minimal_tables(
         block_of, n_blocks, stable = moore_rounds(delta, accepting, max_rounds)
         if not stable:
             block_of, n_blocks = hopcroft_blocks(delta, block_of)
-        if n_blocks < n:
+        if n_blocks < n and _compiled(delta.size):
+            table, table_accepting = _kernels().quotient(
+                _int32(delta), _flags(accepting), block_of, n_blocks
+            )
+            delta, accepting = canonical_tables(table, table_accepting, int(block_of[0]))
+        elif n_blocks < n:
             representative = np.zeros(n_blocks, dtype=np.int64)
             representative[block_of[::-1]] = np.arange(n)[::-1]
             quotient = block_of[np.asarray(delta[representative], dtype=np.int64)]
@@ -809,3 +854,70 @@ def product_successors(
         return out
 
     return successors, code_space
+
+
+def explore_product(
+    first: npt.NDArray[np.integer],
+    second: npt.NDArray[np.integer],
+    start_first: int,
+    start_second: int,
+) -> tuple[IntArray, Int32Array, IntArray, IntArray]:
+    """:func:`explore` of the product of two tables over the same classes.
+
+    Pair codes are ``q1 * len(second) + q2``.
+    """
+    if _compiled((first.shape[0] + second.shape[0]) * first.shape[1]):
+        compiled: tuple[IntArray, Int32Array, IntArray, IntArray] = _kernels().product(
+            _int32(first), _int32(second), int(start_first), int(start_second)
+        )
+        return compiled
+    successors, space = product_successors([first, second])
+    start = start_first * second.shape[0] + start_second
+    return explore(start, successors, first.shape[1], space)
+
+
+def image_subsets(
+    table: npt.NDArray[np.integer],
+    rule: tuple[BoolArray, int] | None,
+    first: IntArray,
+    final: BoolArray,
+) -> tuple[Int32Array, BoolArray]:
+    """Subset construction over a deterministic table, closed under one rule.
+
+    The successor of a set S on class c is ``{table[s, c] : s in S}``, plus
+    the rule's target if that set meets the rule's mask. ``first`` is the
+    initial set, sorted. Returns the table over the sets (breadth-first
+    numbering) and which sets meet ``final``.
+    """
+    width = table.shape[0]
+    if _compiled(table.size):
+        mask, target = rule if rule is not None else (np.zeros(width, dtype=bool), -1)
+        compiled: tuple[Int32Array, BoolArray] = _kernels().image_subsets(
+            _int32(table), _flags(mask), int(target), np.asarray(first, dtype=np.int64),
+            _flags(final),
+        )  # fmt: skip
+        return compiled
+    successors = image_successors(table, [rule] if rule is not None else [])
+    delta, sets = explore_sets(np.asarray(first, dtype=np.int64), successors, width, table.shape[1])
+    return delta, any_member(sets, final)
+
+
+def preimage_subsets(
+    delta: npt.NDArray[np.integer], first: IntArray, final: BoolArray
+) -> tuple[Int32Array, BoolArray]:
+    """Subset construction of the reversal of a deterministic table.
+
+    The successor of a set S on class c is ``{p : delta[p, c] in S}``;
+    ``first`` is the initial set, sorted. Returns the table over the sets
+    (breadth-first numbering) and which sets meet ``final``.
+    """
+    if _compiled(delta.size):
+        compiled: tuple[Int32Array, BoolArray] = _kernels().preimage_subsets(
+            _int32(delta), np.asarray(first, dtype=np.int64), _flags(final)
+        )
+        return compiled
+    table, sets = explore_sets(
+        np.asarray(first, dtype=np.int64), preimage_successors(delta), delta.shape[0],
+        delta.shape[1],
+    )  # fmt: skip
+    return table, any_member(sets, final)

@@ -347,9 +347,7 @@ class DFA:
         class_of, reps = self._classes(other)
         a = self._delta[:, reps]
         b = other._delta[:, reps]
-        successors, space = _engine.product_successors([a, b])
-        start = self._initial * other.n_states + other._initial
-        codes, delta, _, _ = _engine.explore(start, successors, reps.size, space)
+        codes, delta, _, _ = _engine.explore_product(a, b, self._initial, other._initial)
         fa = self._accepting[codes // other.n_states]
         fb = other._accepting[codes % other.n_states]
         if op == "and":
@@ -432,9 +430,7 @@ class DFA:
         _, reps = self._classes(other)
         a = self._delta[:, reps]
         b = other._delta[:, reps]
-        successors, space = _engine.product_successors([a, b])
-        start = self._initial * other.n_states + other._initial
-        codes, _, parent, pclass = _engine.explore(start, successors, reps.size, space)
+        codes, _, parent, pclass = _engine.explore_product(a, b, self._initial, other._initial)
         differ = (
             self._accepting[codes // other.n_states] != other._accepting[codes % other.n_states]
         )

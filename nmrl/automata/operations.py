@@ -125,11 +125,9 @@ def concatenate(first: DFA, second: DFA) -> DFA:
     initial = [first.initial]
     if first.accepting[first.initial]:
         initial.append(start_second)
-    successors = _engine.image_successors(table, [(final_first, start_second)])
-    delta, sets = _engine.explore_sets(
-        np.array(sorted(initial), dtype=np.int64), successors, width, table.shape[1]
+    delta, accepting = _engine.image_subsets(
+        table, (final_first, start_second), np.array(sorted(initial), dtype=np.int64), final_second
     )
-    accepting = _engine.any_member(sets, final_second)
     return DFA._from_classes(first.alphabet, delta, accepting, class_of)
 
 
@@ -137,11 +135,9 @@ def plus(dfa: DFA) -> DFA:
     """The concatenations of one or more words of the language (``L+``)."""
     table, _, class_of, _ = _union_tables(dfa)
     final = np.asarray(dfa.accepting, dtype=bool)
-    successors = _engine.image_successors(table, [(final, dfa.initial)])
-    delta, sets = _engine.explore_sets(
-        np.array([dfa.initial], dtype=np.int64), successors, dfa.n_states, table.shape[1]
+    delta, accepting = _engine.image_subsets(
+        table, (final, dfa.initial), np.array([dfa.initial], dtype=np.int64), final
     )
-    accepting = _engine.any_member(sets, final)
     return DFA._from_classes(dfa.alphabet, delta, accepting, class_of)
 
 
@@ -197,13 +193,11 @@ def reverse(dfa: DFA) -> DFA:
     """
     class_of, reps = dfa._classes()
     delta, accepting = _engine.canonical_tables(dfa.delta[:, reps], dfa.accepting, dfa.initial)
-    table, sets = _engine.explore_sets(
-        np.flatnonzero(accepting).astype(np.int64),
-        _engine.preimage_successors(delta),
-        delta.shape[0],
-        delta.shape[1],
+    initial_state = np.zeros(delta.shape[0], dtype=bool)
+    initial_state[0] = True
+    table, final = _engine.preimage_subsets(
+        delta, np.flatnonzero(accepting).astype(np.int64), initial_state
     )
-    final = sets[:, 0] == 0
     canon, canon_final = _engine.canonical_tables(table, final, 0)
     # Brzozowski: determinising the reversal of an accessible DFA is minimal.
     return DFA._make(dfa.alphabet, canon[:, class_of], 0, canon_final, minimal=True)
