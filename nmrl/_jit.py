@@ -13,3 +13,13 @@ F = TypeVar("F", bound=Callable[..., Any])
 def jit(function: F) -> F:
     """Compile ``function`` in nopython mode, cached on disk; typed as the function itself."""
     return cast(F, njit(cache=True)(function))
+
+
+def inline_jit(function: F) -> F:
+    """Like :func:`jit`, but inlined into its compiled callers.
+
+    For small helpers called once per cell from a kernel's inner loop: a
+    call that is not inlined passes every array argument with a reference
+    count increment and decrement, which costs more than the helper's work.
+    """
+    return cast(F, njit(cache=True, inline="always")(function))

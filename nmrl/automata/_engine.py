@@ -482,9 +482,14 @@ def minimal_tables(
     delta, accepting = canonical_tables(delta, accepting, initial)
     n = delta.shape[0]
     if n > 1:
-        max_rounds = 8 + 2 * int(np.log2(n))
+        compiled = _compiled(delta.size)
+        # Compiled rounds are cheap, but so is compiled Hopcroft: give up on
+        # Moore sooner there.
+        max_rounds = 8 if compiled else 8 + 2 * int(np.log2(n))
         block_of, n_blocks, stable = moore_rounds(delta, accepting, max_rounds)
-        if not stable:
+        if not stable and compiled:
+            block_of, n_blocks = _compiled_hopcroft(delta, block_of)
+        elif not stable:
             block_of, n_blocks = hopcroft_blocks(delta, block_of)
         if n_blocks < n and _compiled(delta.size):
             table, table_accepting = _kernels().quotient(
@@ -499,6 +504,16 @@ def minimal_tables(
                 quotient, accepting[representative], int(block_of[0])
             )
     return delta, accepting
+
+
+def _compiled_hopcroft(delta: Int32Array, partition: IntArray) -> tuple[IntArray, int]:
+    """The compiled :func:`hopcroft_blocks`, checked; the exact :func:`hopcroft` on a collision."""
+    kernels = _kernels()
+    table = _int32(delta)
+    block_of, n_blocks = kernels.hopcroft(table, partition, _hash_coefficients(delta.shape[1]))
+    if kernels.is_refinement_congruence(table, partition, block_of, n_blocks):
+        return block_of, int(n_blocks)
+    return hopcroft(delta, partition)
 
 
 def explore(

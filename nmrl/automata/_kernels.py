@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from nmrl._jit import jit
+from nmrl._jit import inline_jit, jit
 
 IntArray = npt.NDArray[np.int64]
 Int32Array = npt.NDArray[np.int32]
@@ -31,13 +31,13 @@ _SHIFT = np.uint64(31)
 _DENSE_PAIRS = 1 << 22
 
 
-@jit
+@inline_jit
 def _mix(h: np.uint64, value: int) -> np.uint64:
     x = (h ^ np.uint64(value)) * _MUL
     return x ^ (x >> _SHIFT)
 
 
-@jit
+@inline_jit
 def _slot(h: np.uint64, mask: int) -> int:
     """The home slot of hash ``h`` in a table of ``mask + 1`` slots (a power of two)."""
     return int(np.int64(h & np.uint64(mask)))
@@ -194,6 +194,10 @@ def column_classes(table: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray]:
 
 
 # -- growable arrays -------------------------------------------------------------
+#
+# Kernels that discover states as they go reserve room before each row, so
+# that the loops over a row's classes never reallocate (numba compiles
+# loops over arrays that are never rebound into much tighter code).
 
 
 @jit
@@ -233,9 +237,13 @@ def _grow_hashes(values: HashArray, needed: int) -> HashArray:
 
 
 @jit
-def _rehash(slots: IntArray, hashes: HashArray, count: int) -> IntArray:
-    """A table twice the size holding entries ``0..count-1`` by their hashes."""
-    size = 2 * slots.size
+def _rehash(slots: IntArray, hashes: HashArray, count: int, needed: int) -> IntArray:
+    """A table of at least twice ``needed`` slots holding entries ``0..count-1``."""
+    size = slots.size
+    if 2 * needed <= size:
+        return slots
+    while size < 2 * needed:
+        size *= 2
     mask = size - 1
     out = np.full(size, -1, dtype=np.int64)
     for e in range(count):
@@ -247,6 +255,50 @@ def _rehash(slots: IntArray, hashes: HashArray, count: int) -> IntArray:
 
 
 # -- products ----------------------------------------------------------------------
+
+
+@jit
+def _product_row(
+    row_a: npt.NDArray[np.integer],
+    row_b: npt.NDArray[np.integer],
+    nb: int,
+    row: Int32Array,
+    i: int,
+    count: int,
+    dense: bool,
+    lookup: Int32Array,
+    slots: IntArray,
+    codes: IntArray,
+    hashes: HashArray,
+    parent: IntArray,
+    parent_class: IntArray,
+) -> int:
+    """Fill one row of a product table; returns the new number of states."""
+    mask = slots.size - 1
+    for c in range(row.size):
+        code = np.int64(row_a[c]) * nb + row_b[c]
+        if dense:
+            found = int(lookup[code])
+            if found < 0:
+                found = count
+                lookup[code] = count
+        else:
+            h = _mix(_SEED, code)
+            j = _slot(h, mask)
+            while slots[j] >= 0 and codes[slots[j]] != code:
+                j = (j + 1) & mask
+            found = int(slots[j])
+            if found < 0:
+                found = count
+                slots[j] = count
+                hashes[count] = h
+        if found == count:
+            codes[count] = code
+            parent[count] = i
+            parent_class[count] = c
+            count += 1
+        row[c] = found
+    return count
 
 
 @jit
@@ -263,7 +315,7 @@ def product(
     space = na * nb
     dense = space <= _DENSE_PAIRS
     lookup = np.full(space if dense else 1, -1, dtype=np.int32)
-    slots = np.full(16 if dense else _table_size(na + nb), -1, dtype=np.int64)
+    slots = np.full(16, -1, dtype=np.int64)
     cap = max(16, na + nb)
     codes = np.empty(cap, dtype=np.int64)
     hashes = np.empty(cap, dtype=np.uint64)
@@ -271,53 +323,30 @@ def product(
     parent_class = np.empty(cap, dtype=np.int64)
     delta = np.empty((cap, m), dtype=np.int32)
     start = np.int64(start_a) * nb + start_b
-    h = _SEED
-    j = 0
     codes[0] = start
     parent[0] = -1
     parent_class[0] = -1
     if dense:
         lookup[start] = 0
     else:
-        h = _mix(_SEED, start)
-        hashes[0] = h
-        slots[_slot(h, slots.size - 1)] = 0
+        hashes[0] = _mix(_SEED, start)
+        slots[_slot(hashes[0], slots.size - 1)] = 0
     count = 1
     i = 0
     while i < count:
-        qa = codes[i] // nb
-        qb = codes[i] % nb
-        for c in range(m):
-            code = np.int64(a[qa, c]) * nb + b[qb, c]
-            found = -1
-            if dense:
-                found = lookup[code]
-            else:
-                h = _mix(_SEED, code)
-                mask = slots.size - 1
-                j = _slot(h, mask)
-                while slots[j] >= 0 and codes[slots[j]] != code:
-                    j = (j + 1) & mask
-                found = slots[j]
-            if found < 0:
-                found = count
-                codes = _grow(codes, count + 1)
-                hashes = _grow_hashes(hashes, count + 1)
-                parent = _grow(parent, count + 1)
-                parent_class = _grow(parent_class, count + 1)
-                delta = _grow_rows(delta, count + 1)
-                codes[count] = code
-                parent[count] = i
-                parent_class[count] = c
-                if dense:
-                    lookup[code] = count
-                else:
-                    hashes[count] = h
-                    slots[j] = count
-                count += 1
-                if not dense and 2 * count > slots.size:
-                    slots = _rehash(slots, hashes, count)
-            delta[i, c] = found
+        needed = count + m
+        codes = _grow(codes, needed)
+        hashes = _grow_hashes(hashes, needed)
+        parent = _grow(parent, needed)
+        parent_class = _grow(parent_class, needed)
+        delta = _grow_rows(delta, needed)
+        if not dense:
+            slots = _rehash(slots, hashes, count, needed)
+        code = codes[i]
+        count = _product_row(
+            a[code // nb], b[code % nb], nb, delta[i], i, count, dense,
+            lookup, slots, codes, hashes, parent, parent_class,
+        )  # fmt: skip
         i += 1
     return (
         codes[:count].copy(),
@@ -328,9 +357,15 @@ def product(
 
 
 # -- subset constructions ------------------------------------------------------------
+#
+# The subset kernels hold set s as pool[starts[s]:starts[s + 1]] (sorted) and
+# whether it meets the final states as accepting[s]. The open-addressing table
+# ``slots`` has one row per slot: the set's hash (as int64 bits), its number
+# (-1: empty slot), its start in the pool and its size, so that a probe reads
+# one row and, on a hash match, the members.
 
 
-@jit
+@inline_jit
 def _sort_segment(values: IntArray, lo: int, hi: int) -> None:
     if hi - lo <= 24:
         for i in range(lo + 1, hi):
@@ -344,47 +379,217 @@ def _sort_segment(values: IntArray, lo: int, hi: int) -> None:
         values[lo:hi] = np.sort(values[lo:hi])
 
 
-# The subset kernels hold set s as pool[starts[s]:starts[s + 1]] (sorted), its
-# hash as hashes[s], and an open-addressing table of set numbers as slots.
-
-
-@jit
-def _find_set(
-    slots: IntArray,
-    hashes: HashArray,
-    starts: IntArray,
-    pool: IntArray,
+@inline_jit
+def _intern(
     buf: IntArray,
     lo: int,
     hi: int,
-    h: np.uint64,
-) -> tuple[int, int]:
-    """``(set number or -1, slot)`` of the sorted members ``buf[lo:hi]``."""
-    mask = slots.size - 1
+    final: BoolArray,
+    pool: IntArray,
+    starts: IntArray,
+    accepting: BoolArray,
+    slots: IntArray,
+    count: int,
+) -> int:
+    """The number of the set ``buf[lo:hi]`` (sorted), added as set ``count`` if new.
+
+    The caller has reserved room for one more set and its members.
+    """
+    h = _mix(_SEED, hi - lo)
+    for t in range(lo, hi):
+        h = _mix(h, buf[t])
+    key = np.int64(h)
+    mask = slots.shape[0] - 1
     j = _slot(h, mask)
     length = hi - lo
-    while True:
-        s = slots[j]
-        if s < 0:
-            return -1, j
-        if hashes[s] == h and starts[s + 1] - starts[s] == length:
-            base = starts[s]
+    while slots[j, 1] >= 0:
+        if slots[j, 0] == key and slots[j, 3] == length:
+            base = slots[j, 2]
             same = True
             for t in range(length):
                 if pool[base + t] != buf[lo + t]:
                     same = False
                     break
             if same:
-                return s, j
+                return int(slots[j, 1])
         j = (j + 1) & mask
+    base = starts[count]
+    hit = False
+    for t in range(length):
+        pool[base + t] = buf[lo + t]
+        hit = hit or final[buf[lo + t]]
+    starts[count + 1] = base + length
+    accepting[count] = hit
+    slots[j, 0] = key
+    slots[j, 1] = count
+    slots[j, 2] = base
+    slots[j, 3] = length
+    return count
 
 
 @jit
-def _segment_hash(buf: IntArray, lo: int, hi: int) -> np.uint64:
-    h = _mix(_SEED, hi - lo)
-    for t in range(lo, hi):
-        h = _mix(h, buf[t])
-    return h
+def _rehash_sets(slots: IntArray, needed: int) -> IntArray:
+    """A set table of at least twice ``needed`` slots with the same entries."""
+    size = slots.shape[0]
+    if 2 * needed <= size:
+        return slots
+    while size < 2 * needed:
+        size *= 2
+    mask = size - 1
+    out = np.full((size, 4), -1, dtype=np.int64)
+    for e in range(slots.shape[0]):
+        if slots[e, 1] >= 0:
+            i = _slot(np.uint64(slots[e, 0]), mask)
+            while out[i, 1] >= 0:
+                i = (i + 1) & mask
+            out[i] = slots[e]
+    return out
+
+
+# What the image construction does with a state: leave it out (no final
+# state is reachable from it), keep it, or let it stand for the whole set (a
+# final state that loops on every class: a set holding it accepts every word).
+_DROP, _KEEP, _UNIVERSAL = 0, 1, 2
+
+
+@jit
+def _image_roles(
+    table: npt.NDArray[np.integer], rule_mask: BoolArray, rule_target: int, final: BoolArray
+) -> IntArray:
+    """The role of each state in :func:`image_subsets` (``_DROP``, ``_KEEP``, ``_UNIVERSAL``).
+
+    The array has one more entry: the first universal state, or -1.
+    """
+    w, m = table.shape
+    # Reversed edges s -> t (and s -> rule_target when t meets the rule), as CSR.
+    start = np.zeros(w + 1, dtype=np.int64)
+    for s in range(w):
+        for c in range(m):
+            t = table[s, c]
+            start[t + 1] += 1
+            if rule_target >= 0 and rule_mask[t]:
+                start[rule_target + 1] += 1
+    for q in range(w):
+        start[q + 1] += start[q]
+    fill = start[:-1].copy()
+    source = np.empty(start[w], dtype=np.int64)
+    for s in range(w):
+        for c in range(m):
+            t = table[s, c]
+            source[fill[t]] = s
+            fill[t] += 1
+            if rule_target >= 0 and rule_mask[t]:
+                source[fill[rule_target]] = s
+                fill[rule_target] += 1
+    # One more entry at the end: the first universal state (-1 if none).
+    role = np.zeros(w + 1, dtype=np.int64)
+    first_universal = -1
+    queue = np.empty(w, dtype=np.int64)
+    tail = 0
+    for q in range(w):
+        if final[q]:
+            role[q] = _KEEP
+            queue[tail] = q
+            tail += 1
+    head = 0
+    while head < tail:
+        q = queue[head]
+        head += 1
+        for x in range(start[q], start[q + 1]):
+            p = source[x]
+            if role[p] == _DROP:
+                role[p] = _KEEP
+                queue[tail] = p
+                tail += 1
+    for q in range(w):
+        if final[q]:
+            loops = True
+            for c in range(m):
+                if table[q, c] != q:
+                    loops = False
+                    break
+            if loops:
+                role[q] = _UNIVERSAL
+                if first_universal < 0:
+                    first_universal = q
+    role[w] = first_universal
+    return role
+
+
+@inline_jit
+def _reduce(buf: IntArray, k: int, universal: bool, role: IntArray) -> int:
+    """Sort the set ``buf[:k]``, or make it the universal state; returns its size.
+
+    ``role[-1]`` holds the first universal state (see :func:`_image_roles`).
+    """
+    if universal:
+        buf[0] = role[-1]
+        return 1
+    _sort_segment(buf, 0, k)
+    return k
+
+
+@jit
+def _image_row(
+    table: npt.NDArray[np.integer],
+    rule_mask: BoolArray,
+    rule_target: int,
+    role: IntArray,
+    final: BoolArray,
+    i: int,
+    row: Int32Array,
+    count: int,
+    generation: int,
+    stamp: IntArray,
+    buf: IntArray,
+    pool: IntArray,
+    starts: IntArray,
+    accepting: BoolArray,
+    slots: IntArray,
+) -> tuple[int, int]:
+    lo, hi = starts[i], starts[i + 1]
+    for c in range(row.size):
+        generation += 1
+        k = 0
+        meets = False
+        universal = False
+        for e in range(lo, hi):
+            t = table[pool[e], c]
+            if stamp[t] != generation:
+                stamp[t] = generation
+                meets = meets or rule_mask[t]
+                if role[t] == _KEEP:
+                    buf[k] = t
+                    k += 1
+                elif role[t] == _UNIVERSAL:
+                    universal = True
+        if meets and rule_target >= 0 and stamp[rule_target] != generation:
+            stamp[rule_target] = generation
+            if role[rule_target] == _KEEP:
+                buf[k] = rule_target
+                k += 1
+            elif role[rule_target] == _UNIVERSAL:
+                universal = True
+        k = _reduce(buf, k, universal, role)
+        found = _intern(buf, 0, k, final, pool, starts, accepting, slots, count)
+        if found == count:
+            count += 1
+        row[c] = found
+    return count, generation
+
+
+@jit
+def _new_sets(
+    first: IntArray, final: BoolArray, m: int
+) -> tuple[IntArray, IntArray, BoolArray, IntArray, Int32Array]:
+    """The set store holding only ``first``, and an empty table of ``m`` columns."""
+    pool = np.empty(max(256, 4 * first.size), dtype=np.int64)
+    starts = np.zeros(65, dtype=np.int64)
+    accepting = np.empty(64, dtype=np.bool_)
+    slots = np.full((128, 4), -1, dtype=np.int64)
+    delta = np.empty((64, m), dtype=np.int32)
+    _intern(first, 0, first.size, final, pool, starts, accepting, slots, 0)
+    return pool, starts, accepting, slots, delta
 
 
 @jit
@@ -401,76 +606,65 @@ def image_subsets(
     ``rule_target`` if that set meets ``rule_mask`` (no rule if
     ``rule_target < 0``). ``first`` is the initial set, sorted. Sets are
     numbered in breadth-first order. Returns the table over sets and, for
-    each set, whether it meets ``final``.
+    each set, whether it meets ``final`` (a set accepts iff it does).
+
+    Two reductions keep the sets few without changing any set's language:
+    states from which no final state can be reached are left out, and a set
+    holding a final state that loops on every class is replaced by that
+    state alone (both accept every word).
     """
     w, m = table.shape
-    cap = 64
-    starts = np.zeros(cap + 1, dtype=np.int64)
-    hashes = np.empty(cap, dtype=np.uint64)
-    accepting = np.empty(cap, dtype=np.bool_)
-    delta = np.empty((cap, m), dtype=np.int32)
-    pool = np.empty(max(256, 4 * first.size), dtype=np.int64)
-    slots = np.full(64, -1, dtype=np.int64)
-    stamp = np.zeros(w, dtype=np.int64)
+    role = _image_roles(table, rule_mask, rule_target, final)
     buf = np.empty(w + 1, dtype=np.int64)
+    k = 0
+    universal = False
     for t in range(first.size):
-        buf[t] = first[t]
-    h = _segment_hash(buf, 0, first.size)
-    _, j = _find_set(slots, hashes, starts, pool, buf, 0, first.size, h)
-    pool[: first.size] = first
-    starts[1] = first.size
-    hashes[0] = h
-    hit = False
-    for t in range(first.size):
-        hit = hit or final[first[t]]
-    accepting[0] = hit
-    slots[j] = 0
+        if role[first[t]] == _KEEP:
+            buf[k] = first[t]
+            k += 1
+        elif role[first[t]] == _UNIVERSAL:
+            universal = True
+    k = _reduce(buf, k, universal, role)
+    pool, starts, accepting, slots, delta = _new_sets(buf[:k].copy(), final, m)
+    stamp = np.zeros(w, dtype=np.int64)
     count = 1
     generation = 0
     i = 0
     while i < count:
-        lo, hi = starts[i], starts[i + 1]
-        for c in range(m):
-            generation += 1
-            k = 0
-            meets = False
-            for e in range(lo, hi):
-                t = table[pool[e], c]
-                if stamp[t] != generation:
-                    stamp[t] = generation
-                    buf[k] = t
-                    k += 1
-                    if rule_mask[t]:
-                        meets = True
-            if meets and rule_target >= 0 and stamp[rule_target] != generation:
-                stamp[rule_target] = generation
-                buf[k] = rule_target
-                k += 1
-            _sort_segment(buf, 0, k)
-            h = _segment_hash(buf, 0, k)
-            found, j = _find_set(slots, hashes, starts, pool, buf, 0, k, h)
-            if found < 0:
-                found = count
-                starts = _grow(starts, count + 2)
-                hashes = _grow_hashes(hashes, count + 1)
-                accepting = _grow_flags(accepting, count + 1)
-                delta = _grow_rows(delta, count + 1)
-                base = starts[count]
-                pool = _grow(pool, base + k)
-                hit = False
-                for t in range(k):
-                    pool[base + t] = buf[t]
-                    hit = hit or final[buf[t]]
-                starts[count + 1] = base + k
-                hashes[count] = h
-                accepting[count] = hit
-                slots[j] = count
-                count += 1
-                if 2 * count > slots.size:
-                    slots = _rehash(slots, hashes, count)
-            delta[i, c] = found
+        needed = count + m
+        starts = _grow(starts, needed + 1)
+        accepting = _grow_flags(accepting, needed)
+        delta = _grow_rows(delta, needed)
+        slots = _rehash_sets(slots, needed)
+        pool = _grow(pool, starts[count] + m * (starts[i + 1] - starts[i] + 1))
+        count, generation = _image_row(
+            table, rule_mask, rule_target, role, final, i, delta[i], count, generation,
+            stamp, buf, pool, starts, accepting, slots,
+        )  # fmt: skip
         i += 1
     return delta[:count].copy(), accepting[:count].copy()
+
+
+@jit
+def _preimage_row(
+    final: BoolArray,
+    row: Int32Array,
+    count: int,
+    per_class: IntArray,
+    buf: IntArray,
+    pool: IntArray,
+    starts: IntArray,
+    accepting: BoolArray,
+    slots: IntArray,
+) -> int:
+    for c in range(row.size):
+        lo, hi = per_class[c], per_class[c + 1]
+        _sort_segment(buf, lo, hi)
+        found = _intern(buf, lo, hi, final, pool, starts, accepting, slots, count)
+        if found == count:
+            count += 1
+        row[c] = found
+    return count
 
 
 @jit
@@ -501,32 +695,15 @@ def preimage_subsets(
             edge_class[fill[t]] = c
             fill[t] += 1
 
-    cap = 64
-    starts = np.zeros(cap + 1, dtype=np.int64)
-    hashes = np.empty(cap, dtype=np.uint64)
-    accepting = np.empty(cap, dtype=np.bool_)
-    out = np.empty((cap, m), dtype=np.int32)
-    pool = np.empty(max(256, 4 * first.size), dtype=np.int64)
-    slots = np.full(64, -1, dtype=np.int64)
+    pool, starts, accepting, slots, out = _new_sets(first, final, m)
     per_class = np.zeros(m + 1, dtype=np.int64)
     place = np.empty(m, dtype=np.int64)
-    buf = np.empty(max(256, first.size), dtype=np.int64)
-    for t in range(first.size):
-        buf[t] = first[t]
-    h = _segment_hash(buf, 0, first.size)
-    _, j = _find_set(slots, hashes, starts, pool, buf, 0, first.size, h)
-    pool[: first.size] = first
-    starts[1] = first.size
-    hashes[0] = h
-    hit = False
-    for t in range(first.size):
-        hit = hit or final[first[t]]
-    accepting[0] = hit
-    slots[j] = 0
+    buf = np.empty(256, dtype=np.int64)
     count = 1
     i = 0
     while i < count:
         lo, hi = starts[i], starts[i + 1]
+        # The predecessors of the set, bucketed by class.
         per_class[:] = 0
         for e in range(lo, hi):
             s = pool[e]
@@ -535,37 +712,200 @@ def preimage_subsets(
         for c in range(m):
             per_class[c + 1] += per_class[c]
             place[c] = per_class[c]
-        buf = _grow(buf, int(per_class[m]))
+        total = int(per_class[m])
+        buf = _grow(buf, total)
         for e in range(lo, hi):
             s = pool[e]
             for x in range(enter_start[s], enter_start[s + 1]):
                 c = edge_class[x]
                 buf[place[c]] = edge_source[x]
                 place[c] += 1
-        for c in range(m):
-            a, b = per_class[c], per_class[c + 1]
-            _sort_segment(buf, a, b)
-            h = _segment_hash(buf, a, b)
-            found, j = _find_set(slots, hashes, starts, pool, buf, a, b, h)
-            if found < 0:
-                found = count
-                starts = _grow(starts, count + 2)
-                hashes = _grow_hashes(hashes, count + 1)
-                accepting = _grow_flags(accepting, count + 1)
-                out = _grow_rows(out, count + 1)
-                base = starts[count]
-                pool = _grow(pool, base + b - a)
-                hit = False
-                for t in range(b - a):
-                    pool[base + t] = buf[a + t]
-                    hit = hit or final[buf[a + t]]
-                starts[count + 1] = base + b - a
-                hashes[count] = h
-                accepting[count] = hit
-                slots[j] = count
-                count += 1
-                if 2 * count > slots.size:
-                    slots = _rehash(slots, hashes, count)
-            out[i, c] = found
+        needed = count + m
+        starts = _grow(starts, needed + 1)
+        accepting = _grow_flags(accepting, needed)
+        out = _grow_rows(out, needed)
+        slots = _rehash_sets(slots, needed)
+        pool = _grow(pool, starts[count] + total)
+        count = _preimage_row(final, out[i], count, per_class, buf, pool, starts, accepting, slots)
         i += 1
     return out[:count].copy(), accepting[:count].copy()
+
+
+# -- Hopcroft's refinement -------------------------------------------------------------
+
+
+@jit
+def hopcroft(
+    delta: npt.NDArray[np.integer], partition: IntArray, weights: HashArray
+) -> tuple[IntArray, int]:
+    """Hopcroft's refinement with whole blocks as splitters: ``(block_of, n_blocks)``.
+
+    The compiled twin of :func:`_engine.hopcroft_blocks`: a splitter block B
+    splits every block by the set of classes on which its states enter B,
+    each set summarised by the sum of its classes' ``weights``. Of the parts
+    of a split block all but the largest join the worklist (the largest keeps
+    the block's number, so if the block was pending, all parts are), which
+    keeps the O(m n log n) bound; parts are moved into place by swaps, so a
+    split costs time in proportion to the states that enter B. The caller
+    checks the result, since equal sums of weights may hide different sets.
+    """
+    n, m = delta.shape
+    # Edges grouped by target; edge e = p * m + c enters delta[p, c].
+    enter_start = np.zeros(n + 1, dtype=np.int64)
+    for p in range(n):
+        for c in range(m):
+            enter_start[delta[p, c] + 1] += 1
+    for q in range(n):
+        enter_start[q + 1] += enter_start[q]
+    fill = enter_start[:-1].copy()
+    edges = np.empty(n * m, dtype=np.int64)
+    for p in range(n):
+        for c in range(m):
+            t = delta[p, c]
+            edges[fill[t]] = p * m + c
+            fill[t] += 1
+
+    # Blocks as segments of elems; the initial blocks are renumbered 0, 1, ...
+    # in the order of their first state.
+    number = np.full(int(partition.max()) + 1, -1, dtype=np.int64)
+    block_of = np.empty(n, dtype=np.int64)
+    n_blocks = 0
+    for q in range(n):
+        b = partition[q]
+        if number[b] < 0:
+            number[b] = n_blocks
+            n_blocks += 1
+        block_of[q] = number[b]
+    b_start = np.zeros(n + 1, dtype=np.int64)
+    b_end = np.zeros(n + 1, dtype=np.int64)
+    for q in range(n):
+        b_end[block_of[q]] += 1
+    position = 0
+    for b in range(n_blocks):
+        size = b_end[b]
+        b_start[b] = position
+        position += size
+        b_end[b] = b_start[b]
+    elems = np.empty(n, dtype=np.int64)
+    loc = np.empty(n, dtype=np.int64)
+    for q in range(n):
+        b = block_of[q]
+        elems[b_end[b]] = q
+        loc[q] = b_end[b]
+        b_end[b] += 1
+    largest = 0
+    for b in range(n_blocks):
+        if b_end[b] - b_start[b] > b_end[largest] - b_start[largest]:
+            largest = b
+    worklist = np.empty(n + 1, dtype=np.int64)
+    pending = 0
+    for b in range(n_blocks):
+        if b != largest:
+            worklist[pending] = b
+            pending += 1
+
+    signature = np.zeros(n, dtype=np.uint64)
+    entered = np.zeros(n, dtype=np.bool_)
+    touched = np.empty(n, dtype=np.int64)
+    keys = np.empty(n, dtype=np.int64)
+    part_start = np.empty(n + 1, dtype=np.int64)
+    while pending > 0:
+        pending -= 1
+        splitter = worklist[pending]
+        count = 0
+        for at in range(b_start[splitter], b_end[splitter]):
+            s = elems[at]
+            for x in range(enter_start[s], enter_start[s + 1]):
+                p = edges[x] // m
+                if not entered[p]:
+                    entered[p] = True
+                    touched[count] = p
+                    count += 1
+                signature[p] += weights[edges[x] % m]
+        if count == 0:
+            continue
+        # Touched states by (block, signature).
+        group = touched[:count].copy()
+        sig = np.empty(count, dtype=np.uint64)
+        for i in range(count):
+            sig[i] = signature[group[i]]
+        order = np.argsort(sig, kind="mergesort")
+        group = group[order]
+        for i in range(count):
+            keys[i] = block_of[group[i]]
+        order = np.argsort(keys[:count], kind="mergesort")
+        group = group[order]
+        lo = 0
+        while lo < count:
+            block = block_of[group[lo]]
+            hi = lo
+            while hi < count and block_of[group[hi]] == block:
+                hi += 1
+            first, end = b_start[block], b_end[block]
+            size = end - first
+            hit = hi - lo
+            single = signature[group[lo]] == signature[group[hi - 1]]
+            if not (single and hit == size):
+                # Move the touched states to the back of the block, in group
+                # order: the block becomes [rest][part 1][part 2]...
+                at = end - hit
+                for i in range(lo, hi):
+                    p = group[i]
+                    other = elems[at]
+                    elems[loc[p]] = other
+                    loc[other] = loc[p]
+                    elems[at] = p
+                    loc[p] = at
+                    at += 1
+                parts = 0
+                if hit < size:
+                    part_start[0] = first
+                    parts = 1
+                for i in range(lo, hi):
+                    if i == lo or signature[group[i]] != signature[group[i - 1]]:
+                        part_start[parts] = end - hit + (i - lo)
+                        parts += 1
+                part_start[parts] = end
+                keep = 0
+                for k in range(1, parts):
+                    if part_start[k + 1] - part_start[k] > part_start[keep + 1] - part_start[keep]:
+                        keep = k
+                for k in range(parts):
+                    if k == keep:
+                        b_start[block] = part_start[k]
+                        b_end[block] = part_start[k + 1]
+                        continue
+                    b_start[n_blocks] = part_start[k]
+                    b_end[n_blocks] = part_start[k + 1]
+                    for at in range(part_start[k], part_start[k + 1]):
+                        block_of[elems[at]] = n_blocks
+                    worklist[pending] = n_blocks
+                    pending += 1
+                    n_blocks += 1
+            lo = hi
+        for i in range(count):
+            p = touched[i]
+            entered[p] = False
+            signature[p] = np.uint64(0)
+    return block_of, n_blocks
+
+
+@jit
+def is_refinement_congruence(
+    delta: npt.NDArray[np.integer], partition: IntArray, block_of: IntArray, n_blocks: int
+) -> bool:
+    """Whether ``block_of`` refines ``partition`` and is a congruence of ``delta``."""
+    n, m = delta.shape
+    first = np.full(n_blocks, -1, dtype=np.int64)
+    for q in range(n):
+        b = block_of[q]
+        r = first[b]
+        if r < 0:
+            first[b] = q
+            continue
+        if partition[r] != partition[q]:
+            return False
+        for c in range(m):
+            if block_of[delta[r, c]] != block_of[delta[q, c]]:
+                return False
+    return True

@@ -378,6 +378,11 @@ class DFA:
 
     def __invert__(self) -> DFA:
         """Complement with respect to all words (the empty word included)."""
+        if self._minimal:
+            # Flipping acceptance keeps a minimal DFA minimal, in the same numbering.
+            return DFA._make(
+                self._alphabet, self._delta, self._initial, ~self._accepting, minimal=True
+            )
         class_of, reps = self._classes()
         return DFA._from_classes(
             self._alphabet,
