@@ -28,12 +28,12 @@ settings.register_profile(
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
 
 
-@pytest.fixture(scope="module", params=["numpy", "compiled"])
+@pytest.fixture(scope="module", params=["interpreted", "compiled"])
 def engine_path(request: pytest.FixtureRequest) -> Iterator[str]:
     """Run a module's tests on both paths of the automata engine.
 
     ``compiled`` sends every table, however small, to the numba kernels;
-    ``numpy`` keeps every table on the vectorised numpy code.
+    ``interpreted`` keeps every table on the numpy and plain-Python code.
     """
     from nmrl.automata import _engine
 

@@ -4,7 +4,14 @@ Everything here works on plain numpy tables (``delta[q, c]`` is the successor of
 state ``q`` on symbol class ``c``) so that the public objects stay thin. Large
 alphabets are handled by *symbol classes*: symbols whose columns are equal in
 every table involved behave identically, so algorithms run on one
-representative column per class and expand at the end.
+representative column per class.
+
+Each algorithm has two paths. Tables of at least ``_KERNEL_CELLS`` cells go
+to the compiled kernels of :mod:`nmrl.automata._kernels`; smaller ones stay
+on numpy and plain Python, so that compiling a small spec never loads numba.
+The subset constructions cannot know their output's size in advance: they
+start in Python and hand over to the kernel once the output passes the same
+bound.
 """
 
 from __future__ import annotations
@@ -17,23 +24,19 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
-    "PAD",
     "BoolArray",
     "IntArray",
-    "any_member",
     "bfs_order",
     "canonical_tables",
     "explore",
     "explore_product",
-    "explore_sets",
     "hopcroft",
     "hopcroft_blocks",
     "image_subsets",
-    "image_successors",
+    "joint_classes",
     "minimal_tables",
     "moore_rounds",
     "preimage_subsets",
-    "preimage_successors",
     "shortest_path",
     "symbol_classes",
 ]
@@ -42,8 +45,6 @@ IntArray = npt.NDArray[np.int64]
 Int32Array = npt.NDArray[np.int32]
 BoolArray = npt.NDArray[np.bool_]
 
-# Cells (sets x classes x set size) handled by one batch of a subset construction.
-_BATCH_CELLS = 1 << 22
 # Tables up to this many cells are handled in plain Python (numpy's per-call
 # overhead dominates below it).
 _SMALL_CELLS = 1 << 9
@@ -116,6 +117,29 @@ def symbol_classes(*deltas: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray
         _, first, inverse = np.unique(stacked, axis=1, return_index=True, return_inverse=True)
         class_of, representatives = _ranked(first, inverse.reshape(-1))
     return class_of, representatives
+
+
+def joint_classes(class_ofs: Sequence[npt.NDArray[np.integer]]) -> tuple[IntArray, IntArray]:
+    """The common refinement of several symbol partitions: ``(class_of, representatives)``.
+
+    Each ``class_ofs[i][a]`` is the class of symbol ``a`` in one partition;
+    symbols share a joint class iff they share a class in every partition.
+    Joint classes are numbered in the order of their smallest symbol, which
+    represents them.
+    """
+    class_of = np.asarray(class_ofs[0], dtype=np.int64)
+    for other in class_ofs[1:]:
+        other = np.asarray(other, dtype=np.int64)
+        if other is class_of or np.array_equal(other, class_of):
+            continue
+        key = class_of * (int(other.max()) + 1) + other
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        class_of, _ = _ranked(first, inverse.reshape(-1))
+    # Classes are numbered in order of first symbol: a symbol is the first of
+    # its class iff its class is above every class before it.
+    firsts = np.ones(class_of.size, dtype=bool)
+    firsts[1:] = class_of[1:] > np.maximum.accumulate(class_of)[:-1]
+    return class_of, np.flatnonzero(firsts).astype(np.int64)
 
 
 def _ranked(first: IntArray, inverse: IntArray) -> tuple[IntArray, IntArray]:
@@ -594,10 +618,6 @@ def explore(
     )
 
 
-#: Padding of successor-set rows; larger than any state, so it sorts last.
-PAD = np.iinfo(np.int64).max
-
-
 def _explore_small(
     initial: int,
     successors: Callable[[IntArray], IntArray],
@@ -632,207 +652,6 @@ def _explore_small(
         np.array(parent, dtype=np.int64),
         np.array(parent_class, dtype=np.int64),
     )
-
-
-def explore_sets(
-    initial: IntArray,
-    successors: Callable[[IntArray], IntArray],
-    width: int,
-    n_classes: int,
-) -> tuple[Int32Array, IntArray]:
-    """Subset construction over sets of states held as sorted arrays.
-
-    ``successors(batch)`` gets an ``(f, L)`` array of sets (sorted states
-    below ``width``, padded on the right with :data:`PAD`) and returns the
-    ``(f, n_classes, L')`` array of their successor sets, in the same form.
-    Sets are processed a batch at a time, so the cost is a few numpy calls
-    per batch plus work proportional to the sets' sizes times the number of
-    classes. Sets of up to a few states are packed exactly into one integer
-    and looked up in bulk; larger ones go through a dictionary of their bytes.
-
-    Returns the transition table over the discovered sets (numbered
-    deterministically) and the sets as rows of a :data:`PAD`-padded array.
-    """
-    bits = int(width + 1).bit_length()
-    packable = max(0, 62 // bits)
-    slots = max(packable, 1)
-    shifts = np.arange(slots, dtype=np.int64) * bits
-    digit = (1 << bits) - 1
-    known_codes = np.empty(0, dtype=np.int64)
-    known_ids = np.empty(0, dtype=np.int64)
-    wide_table: dict[bytes, int] = {}
-    wide_members: dict[int, IntArray] = {}
-    # Code of each set, or -1 for a set too large to pack (kept in wide_members).
-    set_codes: list[IntArray] = []
-    count = 0
-
-    def pack(rows: IntArray) -> IntArray:
-        values = np.where(rows == PAD, 0, rows + 1)
-        return np.asarray(
-            np.bitwise_or.reduce(values << shifts[None, : rows.shape[1]], axis=1), dtype=np.int64
-        )
-
-    def unpack(codes: IntArray) -> IntArray:
-        values = (codes[:, None] >> shifts[None, :]) & digit
-        return np.where(values == 0, PAD, values - 1)
-
-    def index_packed(codes: IntArray, ids: IntArray) -> None:
-        nonlocal known_codes, known_ids
-        merged = np.concatenate([known_codes, codes])
-        order = np.argsort(merged, kind="stable")
-        known_codes = merged[order]
-        known_ids = np.concatenate([known_ids, ids])[order]
-
-    def add_wide(members: IntArray) -> int:
-        nonlocal count
-        index = count
-        count += 1
-        wide_table[members.tobytes()] = index
-        wide_members[index] = members
-        set_codes.append(np.array([-1], dtype=np.int64))
-        return index
-
-    first_set = np.asarray(initial, dtype=np.int64)
-    if first_set.size <= packable:
-        first_code = pack(first_set[None, :])
-        set_codes.append(first_code)
-        index_packed(first_code, np.zeros(1, dtype=np.int64))
-        count = 1
-    else:
-        add_wide(first_set)
-    rows: list[Int32Array] = []
-    done = 0
-    widest = max(1, first_set.size)
-    while done < count:
-        batch_size = max(1, min(4096, _BATCH_CELLS // (n_classes * (widest + 2))))
-        stop = min(count, done + batch_size)
-        if len(set_codes) > 1:
-            set_codes = [np.concatenate(set_codes)]
-        codes_now = set_codes[0][done:stop]
-        is_wide = codes_now < 0
-        wide_rows = np.flatnonzero(is_wide).tolist()
-        longest = max([slots, *(wide_members[done + i].size for i in wide_rows)])
-        batch = np.full((stop - done, longest), PAD, dtype=np.int64)
-        batch[~is_wide, :slots] = unpack(codes_now[~is_wide])
-        for i in wide_rows:
-            members = wide_members[done + i]
-            batch[i, : members.size] = members
-        successor_sets = successors(batch)
-        f = successor_sets.shape[0]
-        flat = successor_sets.reshape(f * n_classes, -1)
-        ids = np.empty(flat.shape[0], dtype=np.int64)
-        sizes = (flat != PAD).sum(axis=1)
-        widest = max(widest, int(sizes.max()))
-        small = sizes <= packable
-        if small.any():
-            codes = pack(flat[small][:, :slots])
-            unique, inverse = np.unique(codes, return_inverse=True)
-            if known_codes.size:
-                at = np.minimum(np.searchsorted(known_codes, unique), known_codes.size - 1)
-                found = known_codes[at] == unique
-                unique_ids = np.where(found, known_ids[at], -1)
-            else:
-                found = np.zeros(unique.size, dtype=bool)
-                unique_ids = np.full(unique.size, -1, dtype=np.int64)
-            fresh = np.flatnonzero(~found)
-            if fresh.size:
-                unique_ids[fresh] = np.arange(count, count + fresh.size)
-                count += fresh.size
-                set_codes.append(unique[fresh])
-                index_packed(unique[fresh], unique_ids[fresh])
-            ids[small] = unique_ids[inverse.reshape(-1)]
-        if not small.all():
-            unique_rows, inverse = np.unique(flat[~small], axis=0, return_inverse=True)
-            wide_ids = np.empty(unique_rows.shape[0], dtype=np.int64)
-            for j, row in enumerate(unique_rows):
-                members = row[row != PAD]
-                found_id = wide_table.get(members.tobytes())
-                wide_ids[j] = add_wide(members) if found_id is None else found_id
-            ids[~small] = wide_ids[inverse.reshape(-1)]
-        rows.append(ids.reshape(f, n_classes).astype(np.int32))
-        done = stop
-    all_codes = np.concatenate(set_codes)
-    longest = max([slots, *(m.size for m in wide_members.values())])
-    sets = np.full((count, longest), PAD, dtype=np.int64)
-    packed_rows = all_codes >= 0
-    sets[packed_rows, :slots] = unpack(all_codes[packed_rows])
-    for index, members in wide_members.items():
-        sets[index, : members.size] = members
-    return np.concatenate(rows, axis=0), sets
-
-
-def any_member(sets: IntArray, mask: BoolArray) -> BoolArray:
-    """For each :data:`PAD`-padded row of ``sets``, whether some member is in ``mask``."""
-    extended = np.concatenate([np.asarray(mask, dtype=bool), [False]])
-    return np.asarray(extended[np.where(sets == PAD, mask.size, sets)].any(axis=1), dtype=bool)
-
-
-def image_successors(
-    tables: npt.NDArray[np.integer], rules: Sequence[tuple[BoolArray, int]]
-) -> Callable[[IntArray], IntArray]:
-    """Successor sets under a (block-diagonal) deterministic table, closed under rules.
-
-    A rule ``(mask, target)`` adds state ``target`` to every successor set
-    that meets ``mask``; rules are applied once, in order.
-    """
-    width = tables.shape[0]
-    extended = np.concatenate(
-        [np.asarray(tables, dtype=np.int64), np.full((1, tables.shape[1]), PAD, dtype=np.int64)]
-    )
-    masks = [(np.concatenate([mask, [False]]), target) for mask, target in rules]
-
-    def successors(batch: IntArray) -> IntArray:
-        # (f, m, L): each successor set contiguous, so the sorts run along rows.
-        image = np.ascontiguousarray(
-            extended[np.where(batch == PAD, width, batch)].transpose(0, 2, 1)
-        )
-        if masks:
-            states = np.where(image == PAD, width, image)
-            extra = [
-                np.where(mask[states].any(axis=2), target, PAD)[:, :, None]
-                for mask, target in masks
-            ]
-            image = np.concatenate([image, *extra], axis=2)
-        image.sort(axis=2)
-        repeated = np.zeros(image.shape, dtype=bool)
-        repeated[:, :, 1:] = image[:, :, 1:] == image[:, :, :-1]
-        image[repeated] = PAD
-        image.sort(axis=2)
-        return image
-
-    return successors
-
-
-def preimage_successors(delta: npt.NDArray[np.integer]) -> Callable[[IntArray], IntArray]:
-    """Predecessor sets of a deterministic table: row ``c`` is ``{p : delta[p, c] in S}``."""
-    n, m = delta.shape
-    flat = np.asarray(delta, dtype=np.int64).ravel()
-    by_target = np.argsort(flat, kind="stable")
-    start = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(flat, minlength=n), out=start[1:])
-
-    def successors(batch: IntArray) -> IntArray:
-        f = batch.shape[0]
-        owner, column = np.nonzero(batch != PAD)
-        states = batch[owner, column]
-        lengths = start[states + 1] - start[states]
-        total = int(lengths.sum())
-        if total == 0:
-            return np.full((f, m, 1), PAD, dtype=np.int64)
-        offsets = np.repeat(start[states] - np.cumsum(lengths) + lengths, lengths)
-        edges = by_target[offsets + np.arange(total)]
-        sources, classes = edges // m, edges % m
-        owners = np.repeat(owner, lengths)
-        order = np.lexsort((sources, classes, owners))
-        sources = sources[order]
-        groups = owners[order] * m + classes[order]
-        counts = np.bincount(groups, minlength=f * m)
-        group_start = np.cumsum(counts) - counts
-        out = np.full((f * m, int(counts.max())), PAD, dtype=np.int64)
-        out[groups, np.arange(total) - group_start[groups]] = sources
-        return out.reshape(f, m, -1)
-
-    return successors
 
 
 def shortest_path(parent: IntArray, parent_class: IntArray, state: int) -> list[int]:
@@ -904,17 +723,25 @@ def image_subsets(
     initial set, sorted. Returns the table over the sets (breadth-first
     numbering) and which sets meet ``final``.
     """
-    width = table.shape[0]
-    if _compiled(table.size):
-        mask, target = rule if rule is not None else (np.zeros(width, dtype=bool), -1)
-        compiled: tuple[Int32Array, BoolArray] = _kernels().image_subsets(
-            _int32(table), _flags(mask), int(target), np.asarray(first, dtype=np.int64),
-            _flags(final),
-        )  # fmt: skip
-        return compiled
-    successors = image_successors(table, [rule] if rule is not None else [])
-    delta, sets = explore_sets(np.asarray(first, dtype=np.int64), successors, width, table.shape[1])
-    return delta, any_member(sets, final)
+    width, m = table.shape
+    mask, target = rule if rule is not None else (np.zeros(width, dtype=bool), -1)
+    if not _compiled(table.size):
+        rows = np.asarray(table).tolist()
+        triggers = np.asarray(mask, dtype=bool).tolist()
+
+        def image(members: tuple[int, ...], c: int) -> set[int]:
+            out = {rows[s][c] for s in members}
+            if target >= 0 and any(triggers[t] for t in out):
+                out.add(target)
+            return out
+
+        small = _small_subsets(first, image, m, final)
+        if small is not None:
+            return small
+    compiled: tuple[Int32Array, BoolArray] = _kernels().image_subsets(
+        _int32(table), _flags(mask), int(target), np.asarray(first, dtype=np.int64), _flags(final)
+    )
+    return compiled
 
 
 def preimage_subsets(
@@ -926,13 +753,53 @@ def preimage_subsets(
     ``first`` is the initial set, sorted. Returns the table over the sets
     (breadth-first numbering) and which sets meet ``final``.
     """
-    if _compiled(delta.size):
-        compiled: tuple[Int32Array, BoolArray] = _kernels().preimage_subsets(
-            _int32(delta), np.asarray(first, dtype=np.int64), _flags(final)
-        )
-        return compiled
-    table, sets = explore_sets(
-        np.asarray(first, dtype=np.int64), preimage_successors(delta), delta.shape[0],
-        delta.shape[1],
-    )  # fmt: skip
-    return table, any_member(sets, final)
+    n, m = delta.shape
+    if not _compiled(delta.size):
+        preds: list[list[list[int]]] = [[[] for _ in range(n)] for _ in range(m)]
+        for p, row in enumerate(np.asarray(delta).tolist()):
+            for c, t in enumerate(row):
+                preds[c][t].append(p)
+
+        def preimage(members: tuple[int, ...], c: int) -> set[int]:
+            column = preds[c]
+            return {p for s in members for p in column[s]}
+
+        small = _small_subsets(first, preimage, m, final)
+        if small is not None:
+            return small
+    compiled: tuple[Int32Array, BoolArray] = _kernels().preimage_subsets(
+        _int32(delta), np.asarray(first, dtype=np.int64), _flags(final)
+    )
+    return compiled
+
+
+def _small_subsets(
+    first: IntArray,
+    successor: Callable[[tuple[int, ...], int], set[int]],
+    m: int,
+    final: BoolArray,
+) -> tuple[Int32Array, BoolArray] | None:
+    """A subset construction in plain Python, or None once it passes ``_KERNEL_CELLS`` cells.
+
+    Small constructions are done before numba's kernels could be loaded;
+    larger ones are left to them.
+    """
+    start = tuple(sorted(np.asarray(first).tolist()))
+    number = {start: 0}
+    sets = [start]
+    rows: list[list[int]] = []
+    for members in sets:
+        if len(sets) * m > _KERNEL_CELLS:
+            return None
+        row = []
+        for c in range(m):
+            key = tuple(sorted(successor(members, c)))
+            found = number.get(key)
+            if found is None:
+                found = number[key] = len(sets)
+                sets.append(key)
+            row.append(found)
+        rows.append(row)
+    is_final = np.asarray(final, dtype=bool).tolist()
+    accepting = [any(is_final[q] for q in members) for members in sets]
+    return np.array(rows, dtype=np.int32).reshape(len(sets), m), np.array(accepting, dtype=bool)

@@ -61,7 +61,24 @@ class DFA:
     ()
     """
 
-    __slots__ = ("_accepting", "_alphabet", "_delta", "_hash", "_initial", "_minimal")
+    # The transitions are held in one or both of two forms, each computed from
+    # the other when first needed: the full table ``_delta`` (one column per
+    # symbol), and ``_table`` over symbol classes with ``_class_of`` (the class
+    # of each symbol). Classes group the symbols whose columns are equal and
+    # are numbered in the order of their smallest symbol, so no two columns of
+    # ``_table`` are equal and the compressed form is as canonical as the full
+    # one. Operations work on the compressed form: on a wide alphabet it is
+    # often far smaller.
+    __slots__ = (
+        "_accepting",
+        "_alphabet",
+        "_class_of",
+        "_delta",
+        "_hash",
+        "_initial",
+        "_minimal",
+        "_table",
+    )
 
     def __init__(
         self,
@@ -94,7 +111,9 @@ class DFA:
             raise AutomatonError(f"initial state {initial} is not in 0..{n - 1}")
         mask = self._accepting_mask(accepting, n)
         self._alphabet = alphabet
-        self._delta = _readonly(table.astype(np.int32))
+        self._delta: npt.NDArray[np.int32] | None = _readonly(table.astype(np.int32))
+        self._table: npt.NDArray[np.int32] | None = None
+        self._class_of: npt.NDArray[np.int64] | None = None
         self._initial = int(initial)
         self._accepting = _readonly(mask)
         self._hash: int | None = None
@@ -135,6 +154,31 @@ class DFA:
         self = object.__new__(cls)
         self._alphabet = alphabet
         self._delta = _readonly(np.ascontiguousarray(delta, dtype=np.int32))
+        self._table = None
+        self._class_of = None
+        self._initial = int(initial)
+        self._accepting = _readonly(np.ascontiguousarray(accepting, dtype=bool))
+        self._hash = None
+        self._minimal = minimal
+        return self
+
+    @classmethod
+    def _from_table(
+        cls,
+        alphabet: Alphabet,
+        table: npt.NDArray[np.integer],
+        class_of: npt.NDArray[np.integer],
+        initial: int,
+        accepting: npt.NDArray[np.bool_],
+        *,
+        minimal: bool = False,
+    ) -> DFA:
+        """Build from a table over classes whose columns are pairwise distinct."""
+        self = object.__new__(cls)
+        self._alphabet = alphabet
+        self._delta = None
+        self._table = _readonly(np.ascontiguousarray(table, dtype=np.int32))
+        self._class_of = _readonly(np.ascontiguousarray(class_of, dtype=np.int64))
         self._initial = int(initial)
         self._accepting = _readonly(np.ascontiguousarray(accepting, dtype=bool))
         self._hash = None
@@ -151,14 +195,23 @@ class DFA:
         *,
         initial: int = 0,
         minimize: bool = True,
+        minimal: bool = False,
     ) -> DFA:
-        """Build from a class-compressed table, minimising by default."""
+        """Build from a table over symbol classes, minimising by default.
+
+        ``class_of[a]`` is the column of symbol ``a`` in ``delta``. Columns
+        that are equal (after minimisation) are merged. ``minimal`` records
+        that a table passed with ``minimize=False`` is minimal and canonical.
+        """
         if minimize:
             delta, accepting = _engine.minimal_tables(delta, accepting, initial)
             initial = 0
-        return cls._make(
-            alphabet, np.asarray(delta)[:, class_of], initial, accepting, minimal=minimize
-        )
+            minimal = True
+        merged_of, kept = _engine.symbol_classes(delta)
+        if kept.size < delta.shape[1]:
+            delta = np.asarray(delta)[:, kept]
+            class_of = merged_of[np.asarray(class_of)]
+        return cls._from_table(alphabet, delta, class_of, initial, accepting, minimal=minimal)
 
     # -- constructors of simple languages ------------------------------------
 
@@ -218,6 +271,9 @@ class DFA:
     @property
     def delta(self) -> npt.NDArray[np.int32]:
         """The read-only transition table, shape ``(n_states, n_symbols)``."""
+        if self._delta is None:
+            table, class_of = self._compressed()
+            self._delta = _readonly(table[:, class_of])
         return self._delta
 
     @property
@@ -238,12 +294,12 @@ class DFA:
     @property
     def n_states(self) -> int:
         """The number of states."""
-        return int(self._delta.shape[0])
+        return int(self._accepting.shape[0])
 
     @property
     def n_symbols(self) -> int:
         """The number of symbols of the alphabet."""
-        return int(self._delta.shape[1])
+        return len(self._alphabet)
 
     def __len__(self) -> int:
         return self.n_states
@@ -252,12 +308,12 @@ class DFA:
 
     def step(self, state: int, symbol: Symbol | Iterable[str]) -> int:
         """The successor of ``state`` on ``symbol``."""
-        return int(self._delta[state, self._alphabet.index(symbol)])
+        return int(self.delta[state, self._alphabet.index(symbol)])
 
     def run(self, word: Iterable[Symbol | Iterable[str]], state: int | None = None) -> int:
         """The state reached after reading ``word`` from ``state`` (default: initial)."""
         q = self._initial if state is None else int(state)
-        delta = self._delta
+        delta = self.delta
         index = self._alphabet.index
         for symbol in word:
             q = int(delta[q, index(symbol)])
@@ -266,7 +322,7 @@ class DFA:
     def run_indices(self, indices: npt.ArrayLike, state: int | None = None) -> int:
         """Like :meth:`run`, for a word given by symbol indices."""
         q = self._initial if state is None else int(state)
-        delta = self._delta
+        delta = self.delta
         for i in np.asarray(indices, dtype=np.int64).tolist():
             q = int(delta[q, i])
         return q
@@ -283,7 +339,7 @@ class DFA:
         q = self._initial
         states = [q]
         for symbol in word:
-            q = int(self._delta[q, self._alphabet.index(symbol)])
+            q = int(self.delta[q, self._alphabet.index(symbol)])
             states.append(q)
         return tuple(states)
 
@@ -297,14 +353,37 @@ class DFA:
 
     # -- structure -----------------------------------------------------------
 
+    def _compressed(self) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int64]]:
+        """``(table, class_of)``: the transitions over symbol classes."""
+        if self._table is None or self._class_of is None:
+            assert self._delta is not None
+            class_of, reps = _engine.symbol_classes(self._delta)
+            self._table = _readonly(np.ascontiguousarray(self._delta[:, reps]))
+            self._class_of = _readonly(class_of)
+        return self._table, self._class_of
+
     def _classes(self, *others: DFA) -> tuple[_engine.IntArray, _engine.IntArray]:
+        """The symbol classes common to this DFA and ``others``: ``(class_of, representatives)``.
+
+        Symbols in one class have equal columns in every DFA given; each
+        class is represented by its smallest symbol, and classes are numbered
+        in that order. Read each DFA's table over them with :meth:`_columns`.
+        """
         for other in others:
             if other._alphabet != self._alphabet:
                 raise AutomatonError(
                     f"cannot combine DFAs over different alphabets: "
                     f"{self._alphabet!r} and {other._alphabet!r}"
                 )
-        return _engine.symbol_classes(self._delta, *(o._delta for o in others))
+        return _engine.joint_classes([d._compressed()[1] for d in (self, *others)])
+
+    def _columns(self, representatives: _engine.IntArray) -> npt.NDArray[np.int32]:
+        """The table over classes given by their representative symbols (see :meth:`_classes`)."""
+        table, class_of = self._compressed()
+        columns = class_of[representatives]
+        if columns.size == table.shape[1] and bool((columns == np.arange(columns.size)).all()):
+            return table
+        return table[:, columns]
 
     def minimize(self) -> DFA:
         """The minimal complete DFA of the same language, canonically numbered.
@@ -323,30 +402,31 @@ class DFA:
         """
         if self._minimal:
             return self
-        class_of, reps = self._classes()
+        table, class_of = self._compressed()
         return DFA._from_classes(
-            self._alphabet, self._delta[:, reps], self._accepting, class_of, initial=self._initial
+            self._alphabet, table, self._accepting, class_of, initial=self._initial
         )
 
     def canonical(self) -> DFA:
         """The reachable part, numbered breadth-first (not merged: see :meth:`minimize`)."""
-        delta, accepting = _engine.canonical_tables(self._delta, self._accepting, self._initial)
-        return DFA._make(self._alphabet, delta, 0, accepting)
+        table, class_of = self._compressed()
+        delta, accepting = _engine.canonical_tables(table, self._accepting, self._initial)
+        return DFA._from_classes(self._alphabet, delta, accepting, class_of, minimize=False)
 
     def is_minimal(self) -> bool:
         """Whether this DFA is already minimal and canonically numbered.
 
         Always recomputed from the tables, whatever this DFA is known to be.
         """
-        fresh = DFA._make(self._alphabet, self._delta, self._initial, self._accepting)
+        fresh = DFA._make(self._alphabet, self.delta, self._initial, self._accepting)
         return self == fresh.minimize()
 
     # -- language algebra ----------------------------------------------------
 
     def _product(self, other: DFA, op: str) -> DFA:
         class_of, reps = self._classes(other)
-        a = self._delta[:, reps]
-        b = other._delta[:, reps]
+        a = self._columns(reps)
+        b = other._columns(reps)
         codes, delta, _, _ = _engine.explore_product(a, b, self._initial, other._initial)
         fa = self._accepting[codes // other.n_states]
         fb = other._accepting[codes % other.n_states]
@@ -380,16 +460,15 @@ class DFA:
         """Complement with respect to all words (the empty word included)."""
         if self._minimal:
             # Flipping acceptance keeps a minimal DFA minimal, in the same numbering.
-            return DFA._make(
-                self._alphabet, self._delta, self._initial, ~self._accepting, minimal=True
+            table, class_of = self._compressed()
+            flipped = DFA._from_table(
+                self._alphabet, table, class_of, self._initial, ~self._accepting, minimal=True
             )
-        class_of, reps = self._classes()
+            flipped._delta = self._delta
+            return flipped
+        table, class_of = self._compressed()
         return DFA._from_classes(
-            self._alphabet,
-            self._delta[:, reps],
-            ~self._accepting,
-            class_of,
-            initial=self._initial,
+            self._alphabet, table, ~self._accepting, class_of, initial=self._initial
         )
 
     def shortest_word(self) -> Word | None:
@@ -402,7 +481,7 @@ class DFA:
         ('a',)
         """
         _, reps = self._classes()
-        successors = self._delta[:, reps]
+        successors = np.asarray(self._columns(reps), dtype=np.int64)
         codes, _, parent, pclass = _engine.explore(
             self._initial,
             lambda c: successors[c],
@@ -417,7 +496,7 @@ class DFA:
 
     def is_empty(self) -> bool:
         """Whether the language is empty."""
-        number, _ = _engine.bfs_order(self._delta, self._initial)
+        number, _ = _engine.bfs_order(self._compressed()[0], self._initial)
         return not bool(self._accepting[number >= 0].any())
 
     def counterexample(self, other: DFA) -> Word | None:
@@ -433,8 +512,8 @@ class DFA:
         ('a', 'a')
         """
         _, reps = self._classes(other)
-        a = self._delta[:, reps]
-        b = other._delta[:, reps]
+        a = self._columns(reps)
+        b = other._columns(reps)
         codes, _, parent, pclass = _engine.explore_product(a, b, self._initial, other._initial)
         differ = (
             self._accepting[codes // other.n_states] != other._accepting[codes % other.n_states]
@@ -459,18 +538,29 @@ class DFA:
         """
         if not isinstance(other, DFA):
             return NotImplemented
-        return (
+        if not (
             self._alphabet == other._alphabet
             and self._initial == other._initial
-            and self._delta.shape == other._delta.shape
             and bool(np.array_equal(self._accepting, other._accepting))
-            and bool(np.array_equal(self._delta, other._delta))
-        )
+        ):
+            return False
+        # The compressed forms are canonical: equal iff the full tables are.
+        table, class_of = self._compressed()
+        other_table, other_class_of = other._compressed()
+        return bool(np.array_equal(class_of, other_class_of) and np.array_equal(table, other_table))
 
     def __hash__(self) -> int:
         if self._hash is None:
+            table, class_of = self._compressed()
             self._hash = hash(
-                (self._alphabet, self._initial, self._delta.tobytes(), self._accepting.tobytes())
+                (
+                    self._alphabet,
+                    self._initial,
+                    table.shape,
+                    table.tobytes(),
+                    class_of.tobytes(),
+                    self._accepting.tobytes(),
+                )
             )
         return self._hash
 

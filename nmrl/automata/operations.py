@@ -95,7 +95,7 @@ def _union_tables(*dfas: DFA) -> tuple[np.ndarray, list[int], np.ndarray, np.nda
     offsets = np.cumsum([0] + [d.n_states for d in dfas[:-1]]).tolist()
     table = np.concatenate(
         [
-            np.asarray(d.delta[:, reps], dtype=np.int64) + off
+            np.asarray(d._columns(reps), dtype=np.int64) + off
             for d, off in zip(dfas, offsets, strict=True)
         ]
     )
@@ -192,7 +192,7 @@ def reverse(dfa: DFA) -> DFA:
     grows with the sizes of the sets met, not with the number of states.
     """
     class_of, reps = dfa._classes()
-    delta, accepting = _engine.canonical_tables(dfa.delta[:, reps], dfa.accepting, dfa.initial)
+    delta, accepting = _engine.canonical_tables(dfa._columns(reps), dfa.accepting, dfa.initial)
     initial_state = np.zeros(delta.shape[0], dtype=bool)
     initial_state[0] = True
     table, final = _engine.preimage_subsets(
@@ -200,7 +200,9 @@ def reverse(dfa: DFA) -> DFA:
     )
     canon, canon_final = _engine.canonical_tables(table, final, 0)
     # Brzozowski: determinising the reversal of an accessible DFA is minimal.
-    return DFA._make(dfa.alphabet, canon[:, class_of], 0, canon_final, minimal=True)
+    return DFA._from_classes(
+        dfa.alphabet, canon, canon_final, class_of, minimize=False, minimal=True
+    )
 
 
 def without_empty_word(dfa: DFA) -> DFA:
@@ -212,7 +214,7 @@ def without_empty_word(dfa: DFA) -> DFA:
     if not dfa.accepting[dfa.initial]:
         return dfa.minimize()
     class_of, reps = dfa._classes()
-    table = np.asarray(dfa.delta[:, reps], dtype=np.int64)
+    table = np.asarray(dfa._columns(reps), dtype=np.int64)
     table = np.concatenate([table, table[dfa.initial][None, :]])
     accepting = np.concatenate([dfa.accepting, [False]])
     return DFA._from_classes(dfa.alphabet, table, accepting, class_of, initial=dfa.n_states)

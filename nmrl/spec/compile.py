@@ -168,7 +168,7 @@ def _with_bit(alphabet: Alphabet, args: list[DFA], update: Update) -> DFA:
     (state, class) pair; a state accepts iff its bit is true.
     """
     class_of, reps = args[0]._classes(*args[1:])
-    tables = [np.asarray(d.delta[:, reps], dtype=np.int64) for d in args]
+    tables = [np.asarray(d._columns(reps), dtype=np.int64) for d in args]
     sizes = [d.n_states for d in args]
     radices = [int(np.prod(sizes[i + 1 :], dtype=np.int64)) for i in range(len(sizes))]
     n_classes = reps.size
@@ -402,7 +402,7 @@ class _LtlfCompiler(_Compiler["_Oriented"]):
         """
         tail = arg.get("forward")
         class_of, reps = tail._classes()
-        table = np.asarray(tail.delta[:, reps], dtype=np.int64)
+        table = np.asarray(tail._columns(reps), dtype=np.int64)
         n = tail.n_states
         start = np.full((1, reps.size), tail.initial, dtype=np.int64)
         accepting = np.asarray(tail.accepting, dtype=bool)
