@@ -10,10 +10,15 @@ Usage::
 The competitors are installed in their own virtual environments, never in
 nmrl's (see benchmarks/RESULTS.md for the commands). For each family and
 n = 1..max-n it prints the compile time (best of ``--repeat`` runs for runs
-under a second) and the number of states: nmrl's minimal complete DFA, Spot's
+under a second, for every tool) and the number of states: nmrl's minimal complete DFA, Spot's
 DFA (no rejecting sink) and MONA's DFA via ltlf2dfa (an extra initial state,
 since MONA's automaton also reads the empty trace). A family stops at the
 first n where a tool exceeds ``--timeout`` seconds.
+
+Start-up is excluded for every tool: the competitors are timed inside their
+own process after import, and nmrl after :func:`nmrl.automata.load_kernels`.
+The one-off cost of that call in a fresh process (loading numba and the
+compiled kernels) is measured and printed first.
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from families import FAMILIES
 
-from nmrl.automata import Alphabet
+from nmrl.automata import Alphabet, load_kernels
 from nmrl.spec import compile_body, parse_body
 
 HERE = Path(__file__).resolve().parent
@@ -50,10 +55,20 @@ def time_nmrl(text: str, language: str, props: list[str], repeat: int) -> tuple[
     return best, states
 
 
+def kernel_load_seconds() -> float:
+    """Seconds for ``load_kernels()`` in a fresh process (numba import included)."""
+    code = (
+        "import time, nmrl.automata as a; t = time.perf_counter(); a.load_kernels(); "
+        "print(time.perf_counter() - t)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
 def time_external(
-    python: str, script: str, text: str, props: list[str], timeout: float
+    python: str, script: str, text: str, props: list[str], timeout: float, repeat: int
 ) -> tuple[float | None, int | None]:
-    job = json.dumps({"formula": text, "props": props})
+    job = json.dumps({"formula": text, "props": props, "repeat": repeat})
     try:
         proc = subprocess.run(
             [python, str(HERE / "competitors" / script)],
@@ -90,6 +105,8 @@ def main() -> None:
     print(
         f"# machine: {platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}"
     )
+    print(f"# nmrl: load_kernels() in a fresh process takes {kernel_load_seconds():.2f} s")
+    load_kernels()
     header = "| family | n | nmrl | states | Spot | states | ltlf2dfa | states |"
     print(header)
     print("|" + "---|" * 8)
@@ -108,12 +125,17 @@ def main() -> None:
             if family.language == "ltlf":
                 if args.spot_python and not stopped["spot"]:
                     spot = time_external(
-                        args.spot_python, "spot_compile.py", text, props, args.timeout
+                        args.spot_python, "spot_compile.py", text, props, args.timeout, args.repeat
                     )
                     stopped["spot"] = spot[0] is None
                 if args.ltlf2dfa_python and not stopped["ltlf2dfa"]:
                     mona = time_external(
-                        args.ltlf2dfa_python, "ltlf2dfa_compile.py", text, props, args.timeout
+                        args.ltlf2dfa_python,
+                        "ltlf2dfa_compile.py",
+                        text,
+                        props,
+                        args.timeout,
+                        args.repeat,
                     )
                     stopped["ltlf2dfa"] = mona[0] is None
             cells = [family.name, str(n), fmt(ours[0]), str(ours[1])]

@@ -37,9 +37,13 @@ def engine_path(request: pytest.FixtureRequest) -> Iterator[str]:
     """
     from nmrl.automata import _engine
 
-    saved = _engine._KERNEL_CELLS
-    _engine._KERNEL_CELLS = 0 if request.param == "compiled" else 1 << 62
+    saved = _engine._KERNEL_CELLS, _engine._LOADED_KERNEL_CELLS
+    never = 1 << 62
+    if request.param == "compiled":
+        _engine._KERNEL_CELLS = _engine._LOADED_KERNEL_CELLS = 0
+    else:
+        _engine._KERNEL_CELLS = _engine._LOADED_KERNEL_CELLS = never
     try:
         yield request.param
     finally:
-        _engine._KERNEL_CELLS = saved
+        _engine._KERNEL_CELLS, _engine._LOADED_KERNEL_CELLS = saved

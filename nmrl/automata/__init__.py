@@ -13,6 +13,7 @@ Examples
 True
 """
 
+from nmrl.automata._engine import load_kernels
 from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet, Symbol
 from nmrl.automata.dfa import DFA, Word
 from nmrl.automata.io import (
@@ -60,6 +61,7 @@ __all__ = [
     "equivalent",
     "intersection",
     "is_empty",
+    "load_kernels",
     "minimize",
     "plus",
     "power",

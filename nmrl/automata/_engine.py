@@ -6,16 +6,17 @@ alphabets are handled by *symbol classes*: symbols whose columns are equal in
 every table involved behave identically, so algorithms run on one
 representative column per class.
 
-Each algorithm has two paths. Tables of at least ``_KERNEL_CELLS`` cells go
-to the compiled kernels of :mod:`nmrl.automata._kernels`; smaller ones stay
-on numpy and plain Python, so that compiling a small spec never loads numba.
-The subset constructions cannot know their output's size in advance: they
-start in Python and hand over to the kernel once the output passes the same
-bound.
+Each algorithm has two paths: the compiled kernels of
+:mod:`nmrl.automata._kernels` for large tables, numpy and plain Python for
+the others (see ``_compiled`` for where the line is), so that compiling a
+small spec never loads numba. The subset constructions cannot know their
+output's size in advance: they start in Python and hand over to the kernel
+once the output passes the same line.
 """
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from functools import cache
 from types import ModuleType
@@ -34,6 +35,7 @@ __all__ = [
     "hopcroft_blocks",
     "image_subsets",
     "joint_classes",
+    "load_kernels",
     "minimal_tables",
     "moore_rounds",
     "preimage_subsets",
@@ -52,10 +54,14 @@ _SMALL_CELLS = 1 << 9
 _EXACT_MOORE_CELLS = 1 << 12
 # Dense lookup tables for explored state codes are used up to this many codes.
 _DENSE_CODES = 1 << 25
-#: Tables of at least this many cells go to the compiled kernels of
-#: :mod:`nmrl.automata._kernels` (numba is loaded on first use, so smaller
-#: automata never pay for it).
-_KERNEL_CELLS = 1 << 10
+# When to use the compiled kernels of :mod:`nmrl.automata._kernels`. Loading
+# numba costs about a second in a fresh process (import, then the first
+# dispatch), so tables go to the kernels from _KERNEL_CELLS cells on, where
+# they pay that back, and from _LOADED_KERNEL_CELLS cells on once numba is
+# loaded anyway (by an earlier large table, by nmrl's agents, or by
+# :func:`load_kernels`). Both paths give identical results.
+_KERNEL_CELLS = 1 << 18
+_LOADED_KERNEL_CELLS = 1 << 9
 
 
 def _kernels() -> ModuleType:
@@ -65,7 +71,39 @@ def _kernels() -> ModuleType:
 
 
 def _compiled(cells: int) -> bool:
-    return cells >= _KERNEL_CELLS
+    if cells >= _KERNEL_CELLS:
+        return True
+    return cells >= _LOADED_KERNEL_CELLS and "numba" in sys.modules
+
+
+def load_kernels() -> None:
+    """Load numba and the compiled automata kernels now rather than on first need.
+
+    After this, every table of 512 cells or more is handled by the compiled
+    kernels (before, only tables large enough to pay for loading numba
+    are). Compiling many specs in one process, or timing compilation, is
+    faster this way; results are the same either way.
+
+    Examples
+    --------
+    >>> from nmrl.automata import load_kernels
+    >>> load_kernels()
+    """
+    kernels = _kernels()
+    table = np.zeros((2, 2), dtype=np.int32)
+    table[0] = 1
+    accepting = np.array([False, True])
+    kernels.canonical(table, accepting, 0)
+    blocks, count, _ = kernels.moore(table, accepting, 2)
+    kernels.quotient(table, accepting, blocks, count)
+    kernels.column_classes(table)
+    kernels.product(table, table, 0, 0)
+    start = np.zeros(1, dtype=np.int64)
+    kernels.image_subsets(table, accepting, 0, start, accepting)
+    kernels.preimage_subsets(table, start, accepting)
+    partition = np.zeros(2, dtype=np.int64)
+    found, n_found = kernels.hopcroft(table, partition, _hash_coefficients(2))
+    kernels.is_refinement_congruence(table, partition, found, n_found)
 
 
 def _int32(table: npt.NDArray[np.integer]) -> Int32Array:
@@ -779,7 +817,7 @@ def _small_subsets(
     m: int,
     final: BoolArray,
 ) -> tuple[Int32Array, BoolArray] | None:
-    """A subset construction in plain Python, or None once it passes ``_KERNEL_CELLS`` cells.
+    """A subset construction in plain Python, or None once its table is one for the kernels.
 
     Small constructions are done before numba's kernels could be loaded;
     larger ones are left to them.
@@ -789,7 +827,7 @@ def _small_subsets(
     sets = [start]
     rows: list[list[int]] = []
     for members in sets:
-        if len(sets) * m > _KERNEL_CELLS:
+        if _compiled(len(sets) * m):
             return None
         row = []
         for c in range(m):

@@ -334,12 +334,13 @@ def product(
     count = 1
     i = 0
     while i < count:
-        needed = count + m
+        # A row adds at most m states (and never more than the pairs left).
+        needed = count + min(m, space - count)
         codes = _grow(codes, needed)
         hashes = _grow_hashes(hashes, needed)
         parent = _grow(parent, needed)
         parent_class = _grow(parent_class, needed)
-        delta = _grow_rows(delta, needed)
+        delta = _grow_rows(delta, i + 1)
         if not dense:
             slots = _rehash(slots, hashes, count, needed)
         code = codes[i]
@@ -546,9 +547,15 @@ def _image_row(
     starts: IntArray,
     accepting: BoolArray,
     slots: IntArray,
-) -> tuple[int, int]:
+    c0: int,
+) -> tuple[int, int, int]:
+    """Fill ``row`` from class ``c0`` on: ``(count, generation, next class)``.
+
+    Stops early, at the class it could not finish, when the pool has no room
+    for a new set; the caller grows the pool and calls again from there.
+    """
     lo, hi = starts[i], starts[i + 1]
-    for c in range(row.size):
+    for c in range(c0, row.size):
         generation += 1
         k = 0
         meets = False
@@ -571,11 +578,13 @@ def _image_row(
             elif role[rule_target] == _UNIVERSAL:
                 universal = True
         k = _reduce(buf, k, universal, role)
+        if starts[count] + k > pool.size:
+            return count, generation, c
         found = _intern(buf, 0, k, final, pool, starts, accepting, slots, count)
         if found == count:
             count += 1
         row[c] = found
-    return count, generation
+    return count, generation, row.size
 
 
 @jit
@@ -634,13 +643,16 @@ def image_subsets(
         needed = count + m
         starts = _grow(starts, needed + 1)
         accepting = _grow_flags(accepting, needed)
-        delta = _grow_rows(delta, needed)
+        delta = _grow_rows(delta, i + 1)
         slots = _rehash_sets(slots, needed)
-        pool = _grow(pool, starts[count] + m * (starts[i + 1] - starts[i] + 1))
-        count, generation = _image_row(
-            table, rule_mask, rule_target, role, final, i, delta[i], count, generation,
-            stamp, buf, pool, starts, accepting, slots,
-        )  # fmt: skip
+        c = 0
+        while c < m:
+            # An image has at most one member more than its set.
+            pool = _grow(pool, starts[count] + starts[i + 1] - starts[i] + 1)
+            count, generation, c = _image_row(
+                table, rule_mask, rule_target, role, final, i, delta[i], count, generation,
+                stamp, buf, pool, starts, accepting, slots, c,
+            )  # fmt: skip
         i += 1
     return delta[:count].copy(), accepting[:count].copy()
 
@@ -723,7 +735,7 @@ def preimage_subsets(
         needed = count + m
         starts = _grow(starts, needed + 1)
         accepting = _grow_flags(accepting, needed)
-        out = _grow_rows(out, needed)
+        out = _grow_rows(out, i + 1)
         slots = _rehash_sets(slots, needed)
         pool = _grow(pool, starts[count] + total)
         count = _preimage_row(final, out[i], count, per_class, buf, pool, starts, accepting, slots)
