@@ -36,6 +36,7 @@ __all__ = [
     "image_subsets",
     "joint_classes",
     "load_kernels",
+    "minimal_compressed",
     "minimal_tables",
     "moore_rounds",
     "preimage_subsets",
@@ -57,11 +58,12 @@ _DENSE_CODES = 1 << 25
 # When to use the compiled kernels of :mod:`nmrl.automata._kernels`. Loading
 # numba costs about a second in a fresh process (import, then the first
 # dispatch), so tables go to the kernels from _KERNEL_CELLS cells on, where
-# they pay that back, and from _LOADED_KERNEL_CELLS cells on once numba is
-# loaded anyway (by an earlier large table, by nmrl's agents, or by
-# :func:`load_kernels`). Both paths give identical results.
+# they pay that back, and all of them once numba is loaded anyway (by an
+# earlier large table, by nmrl's agents, or by :func:`load_kernels`): one
+# kernel call costs a few microseconds, less than numpy's or Python's
+# overhead on even the smallest table. Both paths give identical results.
 _KERNEL_CELLS = 1 << 18
-_LOADED_KERNEL_CELLS = 1 << 9
+_LOADED_KERNEL_CELLS = 0
 
 
 def _kernels() -> ModuleType:
@@ -79,10 +81,10 @@ def _compiled(cells: int) -> bool:
 def load_kernels() -> None:
     """Load numba and the compiled automata kernels now rather than on first need.
 
-    After this, every table of 512 cells or more is handled by the compiled
-    kernels (before, only tables large enough to pay for loading numba
-    are). Compiling many specs in one process, or timing compilation, is
-    faster this way; results are the same either way.
+    After this, every table is handled by the compiled kernels (before,
+    only tables large enough to pay for loading numba are). Compiling many
+    specs in one process, or timing compilation, is faster this way; results
+    are the same either way.
 
     Examples
     --------
@@ -97,6 +99,8 @@ def load_kernels() -> None:
     blocks, count, _ = kernels.moore(table, accepting, 2)
     kernels.quotient(table, accepting, blocks, count)
     kernels.column_classes(table)
+    kernels.refine(np.zeros(2, dtype=np.int64), np.arange(2, dtype=np.int64))
+    kernels.minimal(table, accepting, 0, 2, _hash_coefficients(2))
     kernels.product(table, table, 0, 0)
     start = np.zeros(1, dtype=np.int64)
     kernels.image_subsets(table, accepting, 0, start, accepting)
@@ -160,15 +164,19 @@ def symbol_classes(*deltas: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray
 def joint_classes(class_ofs: Sequence[npt.NDArray[np.integer]]) -> tuple[IntArray, IntArray]:
     """The common refinement of several symbol partitions: ``(class_of, representatives)``.
 
-    Each ``class_ofs[i][a]`` is the class of symbol ``a`` in one partition;
-    symbols share a joint class iff they share a class in every partition.
-    Joint classes are numbered in the order of their smallest symbol, which
-    represents them.
+    Each ``class_ofs[i][a]`` is the class of symbol ``a`` in one partition,
+    classes numbered in the order of their smallest symbol; symbols share a
+    joint class iff they share a class in every partition. Joint classes are
+    numbered the same way, and represented by their smallest symbol.
     """
     class_of = np.asarray(class_ofs[0], dtype=np.int64)
+    compiled = _compiled(class_of.size * len(class_ofs))
     for other in class_ofs[1:]:
         other = np.asarray(other, dtype=np.int64)
         if other is class_of or np.array_equal(other, class_of):
+            continue
+        if compiled:
+            class_of = _kernels().refine(class_of, other)
             continue
         key = class_of * (int(other.max()) + 1) + other
         _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
@@ -566,6 +574,27 @@ def minimal_tables(
                 quotient, accepting[representative], int(block_of[0])
             )
     return delta, accepting
+
+
+def minimal_compressed(
+    delta: npt.NDArray[np.integer], accepting: BoolArray, initial: int
+) -> tuple[Int32Array, BoolArray, IntArray]:
+    """:func:`minimal_tables`, then equal columns merged: ``(table, accepting, column_of)``.
+
+    ``column_of[c]`` is the column of the result that column ``c`` of the
+    input became.
+    """
+    if _compiled(delta.size):
+        table, acc, column_of, ok = _kernels().minimal(
+            _int32(delta), _flags(accepting), int(initial), 8, _hash_coefficients(delta.shape[1])
+        )
+        if ok:
+            return table, acc, column_of
+    table, acc = minimal_tables(delta, accepting, initial)
+    column_of, kept = symbol_classes(table)
+    if kept.size < table.shape[1]:
+        table = table[:, kept]
+    return table, acc, column_of
 
 
 def _compiled_hopcroft(delta: Int32Array, partition: IntArray) -> tuple[IntArray, int]:

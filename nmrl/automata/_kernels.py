@@ -921,3 +921,62 @@ def is_refinement_congruence(
             if block_of[delta[r, c]] != block_of[delta[q, c]]:
                 return False
     return True
+
+
+# -- minimisation in one call ------------------------------------------------------------
+
+
+@jit
+def minimal(
+    delta: npt.NDArray[np.integer],
+    accepting: BoolArray,
+    initial: int,
+    max_rounds: int,
+    weights: HashArray,
+) -> tuple[Int32Array, BoolArray, IntArray, bool]:
+    """The minimal DFA in canonical numbering, its equal columns merged.
+
+    Canonical numbering, Moore rounds, Hopcroft if Moore has not settled
+    after ``max_rounds``, the quotient, canonical numbering again, and the
+    merging of equal columns, in one call. Returns ``(table, accepting,
+    column_of, ok)``: ``column_of[c]`` is the column of ``table`` that
+    class ``c`` of the input became. ``ok`` is False if Hopcroft's hashed
+    splitting could not be confirmed; the caller then minimises exactly.
+    """
+    table, acc = canonical(delta, accepting, initial)
+    n = table.shape[0]
+    if n > 1:
+        block_of, n_blocks, stable = moore(table, acc, max_rounds)
+        if not stable:
+            partition = block_of
+            block_of, n_blocks = hopcroft(table, partition, weights)
+            if not is_refinement_congruence(table, partition, block_of, n_blocks):
+                return table, acc, np.arange(table.shape[1]), False
+        if n_blocks < n:
+            merged, merged_acc = quotient(table, acc, block_of, n_blocks)
+            table, acc = canonical(merged, merged_acc, block_of[0])
+    column_of, kept = column_classes(table)
+    if kept.size < table.shape[1]:
+        narrow = np.empty((table.shape[0], kept.size), dtype=np.int32)
+        for q in range(table.shape[0]):
+            for c in range(kept.size):
+                narrow[q, c] = table[q, kept[c]]
+        table = narrow
+    return table, acc, column_of, True
+
+
+@jit
+def refine(first: IntArray, second: IntArray) -> IntArray:
+    """The common refinement of two partitions, classes numbered by first member."""
+    k = first.size
+    width = second.max() + 1
+    number = np.full((first.max() + 1) * width, -1, dtype=np.int64)
+    out = np.empty(k, dtype=np.int64)
+    count = 0
+    for a in range(k):
+        key = first[a] * width + second[a]
+        if number[key] < 0:
+            number[key] = count
+            count += 1
+        out[a] = number[key]
+    return out

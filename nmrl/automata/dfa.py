@@ -204,12 +204,14 @@ class DFA:
         that a table passed with ``minimize=False`` is minimal and canonical.
         """
         if minimize:
-            delta, accepting = _engine.minimal_tables(delta, accepting, initial)
+            delta, accepting, merged_of = _engine.minimal_compressed(delta, accepting, initial)
             initial = 0
             minimal = True
-        merged_of, kept = _engine.symbol_classes(delta)
-        if kept.size < delta.shape[1]:
-            delta = np.asarray(delta)[:, kept]
+        else:
+            merged_of, kept = _engine.symbol_classes(delta)
+            if kept.size < delta.shape[1]:
+                delta = np.asarray(delta)[:, kept]
+        if merged_of.size != merged_of[-1] + 1:
             class_of = merged_of[np.asarray(class_of)]
         return cls._from_table(alphabet, delta, class_of, initial, accepting, minimal=minimal)
 
@@ -224,21 +226,46 @@ class DFA:
         >>> DFA.empty(Alphabet.events("ab")).is_empty()
         True
         """
-        k = len(alphabet)
-        return cls._make(alphabet, np.zeros((1, k), np.int32), 0, np.zeros(1, bool))
+        return cls._uniform(alphabet, [0], [False])
 
     @classmethod
     def universal(cls, alphabet: Alphabet) -> DFA:
         """The DFA of all words, the empty word included."""
-        k = len(alphabet)
-        return cls._make(alphabet, np.zeros((1, k), np.int32), 0, np.ones(1, bool))
+        return cls._uniform(alphabet, [0], [True])
 
     @classmethod
     def epsilon(cls, alphabet: Alphabet) -> DFA:
         """The DFA of the language holding only the empty word."""
-        k = len(alphabet)
-        delta = np.ones((2, k), np.int32)
-        return cls._make(alphabet, delta, 0, np.array([True, False]))
+        return cls._uniform(alphabet, [1, 1], [True, False])
+
+    @classmethod
+    def _uniform(cls, alphabet: Alphabet, successors: list[int], accepting: list[bool]) -> DFA:
+        """A minimal canonical DFA whose every symbol moves state ``q`` to ``successors[q]``."""
+        table = np.array(successors, dtype=np.int32)[:, None]
+        class_of = np.zeros(len(alphabet), dtype=np.int64)
+        return cls._from_table(alphabet, table, class_of, 0, np.array(accepting), minimal=True)
+
+    @classmethod
+    def _by_mask(
+        cls,
+        alphabet: Alphabet,
+        mask: npt.NDArray[np.bool_],
+        inside: list[int],
+        outside: list[int],
+        accepting: list[bool],
+    ) -> DFA:
+        """The minimal DFA moving state ``q`` to ``inside[q]`` on the symbols of ``mask``.
+
+        On the other symbols it moves to ``outside[q]``; the initial state is 0.
+        The table has one column per kind of symbol, so no full table is built.
+        """
+        first_inside = bool(mask[0])
+        class_of = (mask != first_inside).astype(np.int64)
+        columns = [inside, outside] if first_inside else [outside, inside]
+        if not class_of.any():
+            columns = columns[:1]
+        table = np.array(columns, dtype=np.int64).T
+        return cls._from_classes(alphabet, table, np.array(accepting), class_of)
 
     @classmethod
     def symbols(cls, alphabet: Alphabet, mask: npt.ArrayLike) -> DFA:
@@ -254,12 +281,7 @@ class DFA:
         selected = np.asarray(mask, dtype=bool)
         if selected.shape != (len(alphabet),):
             raise AutomatonError(f"mask must have shape ({len(alphabet)},)")
-        k = len(alphabet)
-        if not selected.any():
-            return cls.empty(alphabet)
-        delta = np.full((3, k), 2, np.int32)
-        delta[0, selected] = 1
-        return cls._make(alphabet, delta, 0, np.array([False, True, False]))
+        return cls._by_mask(alphabet, selected, [1, 2, 2], [2, 2, 2], [False, True, False])
 
     # -- accessors -----------------------------------------------------------
 

@@ -192,25 +192,20 @@ def _with_bit(alphabet: Alphabet, args: list[DFA], update: Update) -> DFA:
 
 def _last_symbol(alphabet: Alphabet, mask: BoolArray) -> DFA:
     """Non-empty words whose last symbol is selected by ``mask``."""
-    delta = np.where(mask, 1, 0)[None, :].repeat(2, axis=0)
-    return DFA._make(alphabet, delta, 0, np.array([False, True])).minimize()
+    return DFA._by_mask(alphabet, mask, [1, 1], [0, 0], [False, True])
 
 
 def _first_symbol(alphabet: Alphabet, mask: BoolArray) -> DFA:
     """Non-empty words whose first symbol is selected by ``mask``."""
-    delta = np.empty((3, len(alphabet)), dtype=np.int64)
-    delta[0] = np.where(mask, 1, 2)
-    delta[1] = 1
-    delta[2] = 2
-    return DFA._make(alphabet, delta, 0, np.array([False, True, False])).minimize()
+    return DFA._by_mask(alphabet, mask, [1, 1, 2], [2, 1, 2], [False, True, False])
 
 
 def _nonempty(alphabet: Alphabet) -> DFA:
-    return DFA._make(alphabet, np.ones((2, len(alphabet)), np.int32), 0, np.array([False, True]))
+    return DFA._uniform(alphabet, [1, 1], [False, True])
 
 
 def _single_step(alphabet: Alphabet) -> DFA:
-    return DFA.symbols(alphabet, np.ones(len(alphabet), dtype=bool))
+    return DFA._uniform(alphabet, [1, 2, 2], [False, True, False])
 
 
 def _past(alphabet: Alphabet, node: ast.Node, args: list[DFA]) -> DFA:
@@ -334,7 +329,9 @@ class _LtlfCompiler(_Compiler["_Oriented"]):
         ab = self.alphabet
         if isinstance(node, ast.Atom):
             mask = symbol_mask(node, ab)
-            return _Oriented(forward=_first_symbol(ab, mask), reversed_=_last_symbol(ab, mask))
+            return _Oriented(
+                lambda side: (_first_symbol if side == "forward" else _last_symbol)(ab, mask)
+            )
         if isinstance(node, ast.Truth):
             dfa = _nonempty(ab) if node.value else DFA.empty(ab)
             return _Oriented(forward=dfa, reversed_=dfa)
