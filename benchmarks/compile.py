@@ -9,8 +9,8 @@ Usage::
 
 The competitors are installed in their own virtual environments, never in
 nmrl's (see benchmarks/RESULTS.md for the commands). For each family and
-n = 1..max-n it prints the compile time (best of ``--repeat`` runs for runs
-under a second, for every tool) and the number of states: nmrl's minimal complete DFA, Spot's
+n = 1..max-n it prints the compile time (the same rule for every tool: the best of
+``--repeat`` runs, or of as many as fit in half a second, and one run past a second) and the number of states: nmrl's minimal complete DFA, Spot's
 DFA (no rejecting sink) and MONA's DFA via ltlf2dfa (an extra initial state,
 since MONA's automaton also reads the empty trace). A family stops at the
 first n where a tool exceeds ``--timeout`` seconds.
@@ -28,12 +28,14 @@ import json
 import platform
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from families import FAMILIES
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "competitors"))
+from timing import best_time
 
 from nmrl.automata import Alphabet, load_kernels
 from nmrl.spec import compile_body, parse_body
@@ -42,17 +44,16 @@ HERE = Path(__file__).resolve().parent
 
 
 def time_nmrl(text: str, language: str, props: list[str], repeat: int) -> tuple[float, int]:
+    """Best time of ``repeat`` runs (see ``competitors/timing.py`` for the rule)."""
     alphabet = Alphabet.propositions(props)
-    best = float("inf")
     states = 0
-    for _ in range(repeat):
-        start = time.perf_counter()
+
+    def run() -> None:
+        nonlocal states
         dfa = compile_body(parse_body(text, language), language, alphabet)  # type: ignore[arg-type]
-        best = min(best, time.perf_counter() - start)
         states = dfa.n_states
-        if best > 1.0:
-            break
-    return best, states
+
+    return best_time(run, repeat), states
 
 
 def kernel_load_seconds() -> float:

@@ -31,6 +31,7 @@ __all__ = [
     "canonical_tables",
     "explore",
     "explore_product",
+    "explore_with_bit",
     "hopcroft",
     "hopcroft_blocks",
     "image_subsets",
@@ -102,6 +103,9 @@ def load_kernels() -> None:
     kernels.refine(np.zeros(2, dtype=np.int64), np.arange(2, dtype=np.int64))
     kernels.minimal(table, accepting, 0, 2, _hash_coefficients(2))
     kernels.product(table, table, 0, 0)
+    kernels.product_with_bit(
+        table, table, 0, 0, accepting, accepting, np.zeros((3, 2, 2, 2), dtype=bool)
+    )
     start = np.zeros(1, dtype=np.int64)
     kernels.image_subsets(table, accepting, 0, start, accepting)
     kernels.preimage_subsets(table, start, accepting)
@@ -775,6 +779,50 @@ def explore_product(
     successors, space = product_successors([first, second])
     start = start_first * second.shape[0] + start_second
     return explore(start, successors, first.shape[1], space)
+
+
+def explore_with_bit(
+    first: npt.NDArray[np.integer],
+    second: npt.NDArray[np.integer],
+    start_first: int,
+    start_second: int,
+    accepting_first: BoolArray,
+    accepting_second: BoolArray,
+    rule: BoolArray,
+) -> tuple[IntArray, Int32Array]:
+    """Two tables run in parallel with one truth bit: ``(codes, delta)``.
+
+    States are codes ``(q1 * len(second) + q2) * 3 + t``, where ``t`` is the
+    bit (2 before the first step). After a step the bit is ``rule[t, was,
+    now, now2]``: ``was`` and ``now`` tell whether the first table's state
+    accepted before and after the step, ``now2`` whether the second's
+    accepts after it. States are numbered breadth-first.
+    """
+    n2 = second.shape[0]
+    m = first.shape[1]
+    rule = np.asarray(rule, dtype=bool)
+    if _compiled((first.shape[0] + n2) * m * 3):
+        compiled: tuple[IntArray, Int32Array] = _kernels().product_with_bit(
+            _int32(first), _int32(second), int(start_first), int(start_second),
+            _flags(accepting_first), _flags(accepting_second), rule,
+        )  # fmt: skip
+        return compiled
+    table1 = np.asarray(first, dtype=np.int64)
+    table2 = np.asarray(second, dtype=np.int64)
+    # As integers: boolean arrays would index as masks.
+    final1 = np.asarray(accepting_first, dtype=np.int64)
+    final2 = np.asarray(accepting_second, dtype=np.int64)
+
+    def successors(codes: IntArray) -> IntArray:
+        t = codes % 3
+        q1, q2 = (codes // 3) // n2, (codes // 3) % n2
+        new1, new2 = table1[q1], table2[q2]
+        bit = rule[t[:, None], final1[q1][:, None], final1[new1], final2[new2]]
+        return np.asarray((new1 * n2 + new2) * 3 + bit, dtype=np.int64)
+
+    start = (start_first * n2 + start_second) * 3 + 2
+    codes, delta, _, _ = explore(start, successors, m, first.shape[0] * n2 * 3)
+    return codes, delta
 
 
 def image_subsets(

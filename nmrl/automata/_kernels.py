@@ -980,3 +980,76 @@ def refine(first: IntArray, second: IntArray) -> IntArray:
             count += 1
         out[a] = number[key]
     return out
+
+
+@jit
+def product_with_bit(
+    a: npt.NDArray[np.integer],
+    b: npt.NDArray[np.integer],
+    start_a: int,
+    start_b: int,
+    accepting_a: BoolArray,
+    accepting_b: BoolArray,
+    rule: BoolArray,
+) -> tuple[IntArray, Int32Array]:
+    """Breadth-first exploration of two tables run in parallel with one truth bit.
+
+    States are codes ``(qa * len(b) + qb) * 3 + t`` with ``t`` the bit
+    (2 before the first step). After a step on class c the bit is
+    ``rule[t, accepting_a[qa], accepting_a[qa'], accepting_b[qb']]``, where
+    ``qa'`` and ``qb'`` are the new states. Returns ``(codes, delta)``.
+    """
+    na, m = a.shape
+    nb = b.shape[0]
+    space = na * nb * 3
+    lookup = np.full(space, -1, dtype=np.int64)
+    codes = np.empty(min(space, 64), dtype=np.int64)
+    delta = np.empty((min(space, 64), m), dtype=np.int32)
+    start = (np.int64(start_a) * nb + start_b) * 3 + 2
+    codes[0] = start
+    lookup[start] = 0
+    count = 1
+    i = 0
+    while i < count:
+        codes = _grow(codes, count + min(m, space - count))
+        delta = _grow_rows(delta, i + 1)
+        count = _bit_row(a, b, nb, accepting_a, accepting_b, rule, codes[i], delta[i], count,
+                         lookup, codes)  # fmt: skip
+        i += 1
+    return codes[:count].copy(), delta[:count].copy()
+
+
+@jit
+def _bit_row(
+    a: npt.NDArray[np.integer],
+    b: npt.NDArray[np.integer],
+    nb: int,
+    accepting_a: BoolArray,
+    accepting_b: BoolArray,
+    rule: BoolArray,
+    code: int,
+    row: Int32Array,
+    count: int,
+    lookup: IntArray,
+    codes: IntArray,
+) -> int:
+    t = code % 3
+    pair = code // 3
+    qa = pair // nb
+    qb = pair % nb
+    was = 1 if accepting_a[qa] else 0
+    for c in range(row.size):
+        na_ = a[qa, c]
+        nb_ = b[qb, c]
+        now = 1 if accepting_a[na_] else 0
+        now2 = 1 if accepting_b[nb_] else 0
+        bit = rule[t, was, now, now2]
+        successor = (np.int64(na_) * nb + nb_) * 3 + (1 if bit else 0)
+        found = lookup[successor]
+        if found < 0:
+            found = count
+            lookup[successor] = count
+            codes[count] = successor
+            count += 1
+        row[c] = found
+    return count

@@ -158,35 +158,36 @@ def compile_regex(regex: ast.Node, alphabet: Alphabet) -> DFA:
 # the empty prefix.
 _FALSE, _TRUE, _START = 0, 1, 2
 
-Update = Callable[[list[_engine.IntArray], list[_engine.IntArray], _engine.IntArray], BoolArray]
+# Each past operator's truth value after a step, from its value before (t),
+# whether its first argument held before the step (was), and whether its
+# arguments hold after it (now, now2).
+BitRule = Callable[[int, bool, bool, bool], bool]
+_BIT_RULES: dict[type[ast.Node], BitRule] = {
+    ast.Yesterday: lambda t, was, now, now2: was,
+    ast.WeakYesterday: lambda t, was, now, now2: was or t == _START,
+    ast.Once: lambda t, was, now, now2: t == _TRUE or now,
+    ast.Historically: lambda t, was, now, now2: t != _FALSE and now,
+    ast.Since: lambda t, was, now, now2: now2 or (now and t == _TRUE),
+}
 
 
-def _with_bit(alphabet: Alphabet, args: list[DFA], update: Update) -> DFA:
-    """The DFA that runs ``args`` in parallel and tracks one truth bit.
+def _with_bit(alphabet: Alphabet, args: list[DFA], rule: BitRule) -> DFA:
+    """The DFA that runs one or two argument DFAs in parallel and tracks one truth bit.
 
-    ``update(old_states, new_states, old_t)`` gives the new bit for every
-    (state, class) pair; a state accepts iff its bit is true.
+    A state accepts iff its bit is true.
     """
+    table = np.array(
+        [rule(t, was, now, now2) for t in range(3) for was in (False, True)
+         for now in (False, True) for now2 in (False, True)],
+        dtype=bool,
+    ).reshape(3, 2, 2, 2)  # fmt: skip
     class_of, reps = args[0]._classes(*args[1:])
-    tables = [np.asarray(d._columns(reps), dtype=np.int64) for d in args]
-    sizes = [d.n_states for d in args]
-    radices = [int(np.prod(sizes[i + 1 :], dtype=np.int64)) for i in range(len(sizes))]
-    n_classes = reps.size
-
-    def successors(codes: _engine.IntArray) -> _engine.IntArray:
-        t_old = codes % 3
-        joint = codes // 3
-        old = [(joint // r) % s for r, s in zip(radices, sizes, strict=True)]
-        new = [table[q] for table, q in zip(tables, old, strict=True)]
-        bit = update(old, new, t_old[:, None])
-        out = np.zeros((codes.size, n_classes), dtype=np.int64)
-        for q, r in zip(new, radices, strict=True):
-            out += q * r
-        return out * 3 + bit.astype(np.int64)
-
-    start = sum(d.initial * r for d, r in zip(args, radices, strict=True)) * 3 + _START
-    space = int(np.prod(sizes, dtype=np.int64)) * 3
-    codes, delta, _, _ = _engine.explore(start, successors, n_classes, space)
+    first = args[0]
+    second = args[1] if len(args) > 1 else DFA.empty(alphabet)
+    codes, delta = _engine.explore_with_bit(
+        first._columns(reps), second._columns(reps), first.initial, second.initial,
+        first.accepting, second.accepting, table,
+    )  # fmt: skip
     return DFA._from_classes(alphabet, delta, codes % 3 == _TRUE, class_of)
 
 
@@ -210,24 +211,10 @@ def _single_step(alphabet: Alphabet) -> DFA:
 
 def _past(alphabet: Alphabet, node: ast.Node, args: list[DFA]) -> DFA:
     """The past operator of ``node`` applied to argument DFAs (prefix languages)."""
-    finals = [np.asarray(d.accepting) for d in args]
-    if isinstance(node, ast.Yesterday):
-        return _with_bit(alphabet, args, lambda old, new, t: np.broadcast_to(
-            finals[0][old[0]][:, None], new[0].shape))  # fmt: skip
-    if isinstance(node, ast.WeakYesterday):
-        return _with_bit(alphabet, args, lambda old, new, t: np.broadcast_to(
-            (finals[0][old[0]][:, None] | (t == _START)), new[0].shape))  # fmt: skip
-    if isinstance(node, ast.Once):
-        return _with_bit(alphabet, args, lambda old, new, t: (t == _TRUE) | finals[0][new[0]])
-    if isinstance(node, ast.Historically):
-        return _with_bit(alphabet, args, lambda old, new, t: (t != _FALSE) & finals[0][new[0]])
-    if isinstance(node, ast.Since):
-        return _with_bit(
-            alphabet,
-            args,
-            lambda old, new, t: finals[1][new[1]] | (finals[0][new[0]] & (t == _TRUE)),
-        )
-    raise TypeError(f"{type(node).__name__} is not a past operator")
+    rule = _BIT_RULES.get(type(node))
+    if rule is None:
+        raise TypeError(f"{type(node).__name__} is not a past operator")
+    return _with_bit(alphabet, args, rule)
 
 
 def _boolean(alphabet: Alphabet, node: ast.Node, args: list[DFA]) -> DFA:
