@@ -14,6 +14,8 @@ compared exactly, so a hash collision costs time, never correctness.
 
 from __future__ import annotations
 
+from typing import Any, TypeVar
+
 import numpy as np
 import numpy.typing as npt
 
@@ -23,6 +25,8 @@ IntArray = npt.NDArray[np.int64]
 Int32Array = npt.NDArray[np.int32]
 BoolArray = npt.NDArray[np.bool_]
 HashArray = npt.NDArray[np.uint64]
+#: A one-dimensional array of any dtype (numba compiles one version per dtype).
+Grown = TypeVar("Grown", bound=npt.NDArray[Any])
 
 _SEED = np.uint64(0x243F6A8885A308D3)
 _MUL = np.uint64(0x9E3779B97F4A7C15)
@@ -210,28 +214,11 @@ def _grow_rows(rows: Int32Array, needed: int) -> Int32Array:
 
 
 @jit
-def _grow(values: IntArray, needed: int) -> IntArray:
+def _grow(values: Grown, needed: int) -> Grown:
+    """``values``, or a copy with room for at least ``needed`` entries (doubling)."""
     if needed <= values.size:
         return values
-    bigger = np.empty(max(needed, 2 * values.size), dtype=values.dtype)
-    bigger[: values.size] = values
-    return bigger
-
-
-@jit
-def _grow_flags(values: BoolArray, needed: int) -> BoolArray:
-    if needed <= values.size:
-        return values
-    bigger = np.empty(max(needed, 2 * values.size), dtype=values.dtype)
-    bigger[: values.size] = values
-    return bigger
-
-
-@jit
-def _grow_hashes(values: HashArray, needed: int) -> HashArray:
-    if needed <= values.size:
-        return values
-    bigger = np.empty(max(needed, 2 * values.size), dtype=values.dtype)
+    bigger: Grown = np.empty(max(needed, 2 * values.size), dtype=values.dtype)  # type: ignore[assignment]
     bigger[: values.size] = values
     return bigger
 
@@ -337,7 +324,7 @@ def product(
         # A row adds at most m states (and never more than the pairs left).
         needed = count + min(m, space - count)
         codes = _grow(codes, needed)
-        hashes = _grow_hashes(hashes, needed)
+        hashes = _grow(hashes, needed)
         parent = _grow(parent, needed)
         parent_class = _grow(parent_class, needed)
         delta = _grow_rows(delta, i + 1)
@@ -642,7 +629,7 @@ def image_subsets(
     while i < count:
         needed = count + m
         starts = _grow(starts, needed + 1)
-        accepting = _grow_flags(accepting, needed)
+        accepting = _grow(accepting, needed)
         delta = _grow_rows(delta, i + 1)
         slots = _rehash_sets(slots, needed)
         c = 0
@@ -734,7 +721,7 @@ def preimage_subsets(
                 place[c] += 1
         needed = count + m
         starts = _grow(starts, needed + 1)
-        accepting = _grow_flags(accepting, needed)
+        accepting = _grow(accepting, needed)
         out = _grow_rows(out, i + 1)
         slots = _rehash_sets(slots, needed)
         pool = _grow(pool, starts[count] + total)

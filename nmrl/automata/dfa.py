@@ -151,16 +151,8 @@ class DFA:
         ``minimal`` records that the tables are already minimal and canonical,
         so that :meth:`minimize` returns the DFA itself instead of redoing it.
         """
-        self = object.__new__(cls)
-        self._alphabet = alphabet
-        self._delta = _readonly(np.ascontiguousarray(delta, dtype=np.int32))
-        self._table = None
-        self._class_of = None
-        self._initial = int(initial)
-        self._accepting = _readonly(np.ascontiguousarray(accepting, dtype=bool))
-        self._hash = None
-        self._minimal = minimal
-        return self
+        full = _readonly(np.ascontiguousarray(delta, dtype=np.int32))
+        return cls._assemble(alphabet, full, None, None, initial, accepting, minimal)
 
     @classmethod
     def _from_table(
@@ -174,11 +166,27 @@ class DFA:
         minimal: bool = False,
     ) -> DFA:
         """Build from a table over classes whose columns are pairwise distinct."""
+        compressed = _readonly(np.ascontiguousarray(table, dtype=np.int32))
+        classes = _readonly(np.ascontiguousarray(class_of, dtype=np.int64))
+        return cls._assemble(alphabet, None, compressed, classes, initial, accepting, minimal)
+
+    @classmethod
+    def _assemble(
+        cls,
+        alphabet: Alphabet,
+        delta: npt.NDArray[np.int32] | None,
+        table: npt.NDArray[np.int32] | None,
+        class_of: npt.NDArray[np.int64] | None,
+        initial: int,
+        accepting: npt.NDArray[np.bool_],
+        minimal: bool,
+    ) -> DFA:
+        """Set the fields of a new DFA (one of the two forms of the transitions given)."""
         self = object.__new__(cls)
         self._alphabet = alphabet
-        self._delta = None
-        self._table = _readonly(np.ascontiguousarray(table, dtype=np.int32))
-        self._class_of = _readonly(np.ascontiguousarray(class_of, dtype=np.int64))
+        self._delta = delta
+        self._table = table
+        self._class_of = class_of
         self._initial = int(initial)
         self._accepting = _readonly(np.ascontiguousarray(accepting, dtype=bool))
         self._hash = None
