@@ -90,6 +90,8 @@ def time_external(
 def fmt(seconds: float | None) -> str:
     if seconds is None:
         return "timeout"
+    if seconds < 0.01:
+        return f"{seconds * 1000:.2f} ms"
     return f"{seconds * 1000:.1f} ms" if seconds < 1 else f"{seconds:.2f} s"
 
 
