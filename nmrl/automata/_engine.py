@@ -57,12 +57,15 @@ _EXACT_MOORE_CELLS = 1 << 12
 # Dense lookup tables for explored state codes are used up to this many codes.
 _DENSE_CODES = 1 << 25
 # When to use the compiled kernels of :mod:`nmrl.automata._kernels`. Loading
-# numba costs about a second in a fresh process (import, then the first
-# dispatch), so tables go to the kernels from _KERNEL_CELLS cells on, where
-# they pay that back, and all of them once numba is loaded anyway (by an
-# earlier large table, by nmrl's agents, or by :func:`load_kernels`): one
-# kernel call costs a few microseconds, less than numpy's or Python's
-# overhead on even the smallest table. Both paths give identical results.
+# them costs about a second in a fresh process (numba's import, its first
+# dispatch, the kernels' cache), and compiling them on a machine that has no
+# cache yet about a minute, once. So tables go to the kernels from
+# _KERNEL_CELLS cells on, where they pay that back, and all of them once the
+# kernels are loaded (by an earlier large table or by :func:`load_kernels`):
+# one kernel call costs a few microseconds, less than numpy's or Python's
+# overhead on even the smallest table. Numba loaded for other reasons (the
+# agents) does not count, so that a small spec never waits for the kernels'
+# first compilation. Both paths give identical results.
 _KERNEL_CELLS = 1 << 18
 _LOADED_KERNEL_CELLS = 0
 
@@ -76,7 +79,7 @@ def _kernels() -> ModuleType:
 def _compiled(cells: int) -> bool:
     if cells >= _KERNEL_CELLS:
         return True
-    return cells >= _LOADED_KERNEL_CELLS and "numba" in sys.modules
+    return cells >= _LOADED_KERNEL_CELLS and "nmrl.automata._kernels" in sys.modules
 
 
 def load_kernels() -> None:
