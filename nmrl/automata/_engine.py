@@ -104,6 +104,7 @@ def load_kernels() -> None:
     kernels.quotient(table, accepting, blocks, count)
     kernels.column_classes(table)
     kernels.refine(np.zeros(2, dtype=np.int64), np.arange(2, dtype=np.int64))
+    kernels.representatives(np.zeros(2, dtype=np.int64))
     kernels.minimal(table, accepting, 0, 2, _hash_coefficients(2))
     kernels.product(table, table, 0, 0)
     kernels.product_with_bit(
@@ -177,13 +178,18 @@ def joint_classes(class_ofs: Sequence[npt.NDArray[np.integer]]) -> tuple[IntArra
     numbered the same way, and represented by their smallest symbol.
     """
     class_of = np.asarray(class_ofs[0], dtype=np.int64)
-    compiled = _compiled(class_of.size * len(class_ofs))
+    if _compiled(class_of.size * len(class_ofs)):
+        kernels = _kernels()
+        reps: IntArray | None = None
+        for other in class_ofs[1:]:
+            if other is not class_of and not np.array_equal(other, class_of):
+                class_of, reps = kernels.refine(class_of, np.asarray(other, dtype=np.int64))
+        if reps is None:
+            reps = kernels.representatives(class_of)
+        return class_of, reps
     for other in class_ofs[1:]:
         other = np.asarray(other, dtype=np.int64)
         if other is class_of or np.array_equal(other, class_of):
-            continue
-        if compiled:
-            class_of = _kernels().refine(class_of, other)
             continue
         key = class_of * (int(other.max()) + 1) + other
         _, first, inverse = np.unique(key, return_index=True, return_inverse=True)

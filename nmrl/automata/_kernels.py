@@ -953,20 +953,37 @@ def minimal(
 
 
 @jit
-def refine(first: IntArray, second: IntArray) -> IntArray:
-    """The common refinement of two partitions, classes numbered by first member."""
+def refine(first: IntArray, second: IntArray) -> tuple[IntArray, IntArray]:
+    """The common refinement of two partitions: ``(class_of, representatives)``.
+
+    Classes are numbered by their first member, which represents them.
+    """
     k = first.size
     width = second.max() + 1
     number = np.full((first.max() + 1) * width, -1, dtype=np.int64)
     out = np.empty(k, dtype=np.int64)
+    reps = np.empty(k, dtype=np.int64)
     count = 0
     for a in range(k):
         key = first[a] * width + second[a]
         if number[key] < 0:
             number[key] = count
+            reps[count] = a
             count += 1
         out[a] = number[key]
-    return out
+    return out, reps[:count].copy()
+
+
+@jit
+def representatives(class_of: IntArray) -> IntArray:
+    """The first member of each class of a partition numbered by first member."""
+    reps = np.empty(class_of.size, dtype=np.int64)
+    count = 0
+    for a in range(class_of.size):
+        if class_of[a] == count:
+            reps[count] = a
+            count += 1
+    return reps[:count].copy()
 
 
 @jit

@@ -405,7 +405,10 @@ class DFA:
                     f"cannot combine DFAs over different alphabets: "
                     f"{self._alphabet!r} and {other._alphabet!r}"
                 )
-        return _engine.joint_classes([d._compressed()[1] for d in (self, *others)])
+        forms = [d._compressed() for d in (self, *others)]
+        # A DFA with one column constrains nothing.
+        wide = [class_of for table, class_of in forms if table.shape[1] > 1]
+        return _engine.joint_classes(wide or [forms[0][1]])
 
     def _columns(self, representatives: _engine.IntArray) -> npt.NDArray[np.int32]:
         """The table over classes given by their representative symbols (see :meth:`_classes`)."""

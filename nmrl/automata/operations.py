@@ -191,8 +191,8 @@ def reverse(dfa: DFA) -> DFA:
     canonical numbering. Sets of states are explored sparsely, so the cost
     grows with the sizes of the sets met, not with the number of states.
     """
-    class_of, reps = dfa._classes()
-    delta, accepting = _engine.canonical_tables(dfa._columns(reps), dfa.accepting, dfa.initial)
+    columns, class_of = dfa._compressed()
+    delta, accepting = _engine.canonical_tables(columns, dfa.accepting, dfa.initial)
     initial_state = np.zeros(delta.shape[0], dtype=bool)
     initial_state[0] = True
     table, final = _engine.preimage_subsets(
@@ -213,8 +213,7 @@ def without_empty_word(dfa: DFA) -> DFA:
     """
     if not dfa.accepting[dfa.initial]:
         return dfa.minimize()
-    class_of, reps = dfa._classes()
-    table = np.asarray(dfa._columns(reps), dtype=np.int64)
-    table = np.concatenate([table, table[dfa.initial][None, :]])
+    columns, class_of = dfa._compressed()
+    table = np.concatenate([columns, columns[dfa.initial][None, :]])
     accepting = np.concatenate([dfa.accepting, [False]])
     return DFA._from_classes(dfa.alphabet, table, accepting, class_of, initial=dfa.n_states)

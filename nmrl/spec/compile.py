@@ -385,10 +385,10 @@ class _LtlfCompiler(_Compiler["_Oriented"]):
         every symbol (for ``WX``, to an accepting copy of it).
         """
         tail = arg.get("forward")
-        class_of, reps = tail._classes()
-        table = np.asarray(tail._columns(reps), dtype=np.int64)
+        columns, class_of = tail._compressed()
+        table = np.asarray(columns, dtype=np.int64)
         n = tail.n_states
-        start = np.full((1, reps.size), tail.initial, dtype=np.int64)
+        start = np.full((1, table.shape[1]), tail.initial, dtype=np.int64)
         accepting = np.asarray(tail.accepting, dtype=bool)
         if weak:
             start[:] = n + 1
