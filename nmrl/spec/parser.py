@@ -61,8 +61,14 @@ def _parser(start: str) -> lark.Lark:
         return lark.Lark.open(
             str(grammar_path("spec")), parser="lalr", propagate_positions=True, start="start"
         )
+    # A body's grammar has no terminals that only the parser state can tell
+    # apart, so the basic lexer (faster than the contextual one) reads it.
     return lark.Lark.open(
-        str(grammar_path(start)), parser="lalr", propagate_positions=True, start=start
+        str(grammar_path(start)),
+        parser="lalr",
+        lexer="basic",
+        propagate_positions=True,
+        start=start,
     )
 
 
