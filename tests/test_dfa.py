@@ -416,3 +416,46 @@ def test_hash_collisions_fall_back_to_exact_comparison(monkeypatch):
     )
     assert dfa.minimize() == expected
     assert moore_classes(dfa) == expected.n_states
+
+
+def _two_chains(length: int) -> DFA:
+    """States p and q that both enter chains B and C, on opposite symbols.
+
+    B accepts after ``length`` more symbols and C after ``length + 1``, so
+    telling p from q takes ``length + 2`` Moore rounds, and a Hopcroft that
+    ignores which class enters a block cannot tell them apart at all.
+    """
+    ab = Alphabet.events("ab")
+    b0, c0 = 3, 3 + length + 1
+    sink = c0 + length + 2
+    n = sink + 1
+    delta = np.zeros((n, 2), dtype=np.int64)
+    delta[0] = [1, 2]
+    delta[1] = [b0, c0]  # p: a -> B, b -> C
+    delta[2] = [c0, b0]  # q: a -> C, b -> B
+    for q in range(b0, sink):
+        end = q in (b0 + length, c0 + length + 1)
+        delta[q] = sink if end else q + 1
+    delta[sink] = sink
+    accepting = np.zeros(n, dtype=bool)
+    accepting[[b0 + length, c0 + length + 1]] = True
+    return DFA(alphabet=ab, delta=delta, accepting=accepting)
+
+
+def test_colliding_hopcroft_weights_fall_back_to_the_exact_hopcroft(monkeypatch):
+    # All class weights zero: the compiled Hopcroft sees only whether a state
+    # enters a block, not on which class, so it leaves p and q together. Its
+    # check must notice, and the exact Hopcroft finishes.
+    from nmrl.automata import _engine, _kernels
+
+    dfa = _two_chains(20)
+    expected = moore_classes(dfa)
+    table, _ = dfa._compressed()
+    zero = np.zeros(table.shape[1], dtype=np.uint64)
+    *_, ok = _kernels.minimal(_engine._int32(table), dfa.accepting, 0, 8, zero)
+    assert not ok
+    monkeypatch.setattr(_engine, "_KERNEL_CELLS", 0)
+    monkeypatch.setattr(_engine, "_hash_coefficients", lambda m: np.zeros(m, dtype=np.uint64))
+    result = dfa.minimize()
+    assert result.n_states == expected
+    assert result.equivalent(dfa)

@@ -70,6 +70,7 @@ _KERNEL_CELLS = 1 << 18
 _LOADED_KERNEL_CELLS = 0
 
 
+@cache
 def _kernels() -> ModuleType:
     from nmrl.automata import _kernels
 
@@ -552,7 +553,7 @@ def moore_rounds(
 
 
 def minimal_tables(
-    delta: npt.NDArray[np.integer], accepting: BoolArray, initial: int
+    delta: npt.NDArray[np.integer], accepting: BoolArray, initial: int, *, hashed: bool = True
 ) -> tuple[Int32Array, BoolArray]:
     """The minimal DFA's tables, canonically numbered (class-compressed input allowed).
 
@@ -560,26 +561,18 @@ def minimal_tables(
     few passes when states are told apart by short words (the common case,
     and the only one for wide alphabets); if the partition is still refining
     after a few dozen rounds, Hopcroft's algorithm finishes from there, which
-    bounds the worst case by O(m n log n).
+    bounds the worst case by O(m n log n). ``hashed=False`` uses the exact
+    per-class Hopcroft there, for when the hashed one is known to collide.
     """
     delta, accepting = canonical_tables(delta, accepting, initial)
     n = delta.shape[0]
     if n > 1:
-        compiled = _compiled(delta.size)
-        # Compiled rounds are cheap, but so is compiled Hopcroft: give up on
-        # Moore sooner there.
-        max_rounds = 8 if compiled else 8 + 2 * int(np.log2(n))
+        max_rounds = 8 + 2 * int(np.log2(n))
         block_of, n_blocks, stable = moore_rounds(delta, accepting, max_rounds)
-        if not stable and compiled:
-            block_of, n_blocks = _compiled_hopcroft(delta, block_of)
-        elif not stable:
-            block_of, n_blocks = hopcroft_blocks(delta, block_of)
-        if n_blocks < n and _compiled(delta.size):
-            table, table_accepting = _kernels().quotient(
-                _int32(delta), _flags(accepting), block_of, n_blocks
-            )
-            delta, accepting = canonical_tables(table, table_accepting, int(block_of[0]))
-        elif n_blocks < n:
+        if not stable:
+            refine = hopcroft_blocks if hashed else hopcroft
+            block_of, n_blocks = refine(delta, block_of)
+        if n_blocks < n:
             representative = np.zeros(n_blocks, dtype=np.int64)
             representative[block_of[::-1]] = np.arange(n)[::-1]
             quotient = block_of[np.asarray(delta[representative], dtype=np.int64)]
@@ -603,21 +596,15 @@ def minimal_compressed(
         )
         if ok:
             return table, acc, column_of
-    table, acc = minimal_tables(delta, accepting, initial)
+        # The compiled Hopcroft's sums of class weights collided; numpy's
+        # hopcroft_blocks uses the same weights, so go to the exact one.
+        table, acc = minimal_tables(delta, accepting, initial, hashed=False)
+    else:
+        table, acc = minimal_tables(delta, accepting, initial)
     column_of, kept = symbol_classes(table)
     if kept.size < table.shape[1]:
         table = table[:, kept]
     return table, acc, column_of
-
-
-def _compiled_hopcroft(delta: Int32Array, partition: IntArray) -> tuple[IntArray, int]:
-    """The compiled :func:`hopcroft_blocks`, checked; the exact :func:`hopcroft` on a collision."""
-    kernels = _kernels()
-    table = _int32(delta)
-    block_of, n_blocks = kernels.hopcroft(table, partition, _hash_coefficients(delta.shape[1]))
-    if kernels.is_refinement_congruence(table, partition, block_of, n_blocks):
-        return block_of, int(n_blocks)
-    return hopcroft(delta, partition)
 
 
 def explore(

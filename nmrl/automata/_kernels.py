@@ -667,6 +667,30 @@ def _preimage_row(
 
 
 @jit
+def _edges_by_target(delta: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray]:
+    """The transitions grouped by target, as CSR: ``(enter_start, edges)``.
+
+    The edges entering state q are ``edges[enter_start[q]:enter_start[q + 1]]``;
+    edge ``p * m + c`` is the transition of state p on class c.
+    """
+    n, m = delta.shape
+    enter_start = np.zeros(n + 1, dtype=np.int64)
+    for p in range(n):
+        for c in range(m):
+            enter_start[delta[p, c] + 1] += 1
+    for q in range(n):
+        enter_start[q + 1] += enter_start[q]
+    fill = enter_start[:-1].copy()
+    edges = np.empty(n * m, dtype=np.int64)
+    for p in range(n):
+        for c in range(m):
+            t = delta[p, c]
+            edges[fill[t]] = p * m + c
+            fill[t] += 1
+    return enter_start, edges
+
+
+@jit
 def preimage_subsets(
     delta: npt.NDArray[np.integer], first: IntArray, final: BoolArray
 ) -> tuple[Int32Array, BoolArray]:
@@ -676,23 +700,8 @@ def preimage_subsets(
     ``first`` (sorted) is the initial set. Returns the table over sets, in
     breadth-first order, and for each set whether it meets ``final``.
     """
-    n, m = delta.shape
-    # Edges grouped by target: edge e = p * m + c enters delta[p, c].
-    enter_start = np.zeros(n + 1, dtype=np.int64)
-    for p in range(n):
-        for c in range(m):
-            enter_start[delta[p, c] + 1] += 1
-    for q in range(n):
-        enter_start[q + 1] += enter_start[q]
-    fill = enter_start[:-1].copy()
-    edge_source = np.empty(n * m, dtype=np.int64)
-    edge_class = np.empty(n * m, dtype=np.int64)
-    for p in range(n):
-        for c in range(m):
-            t = delta[p, c]
-            edge_source[fill[t]] = p
-            edge_class[fill[t]] = c
-            fill[t] += 1
+    m = delta.shape[1]
+    enter_start, edges = _edges_by_target(delta)
 
     pool, starts, accepting, slots, out = _new_sets(first, final, m)
     per_class = np.zeros(m + 1, dtype=np.int64)
@@ -707,7 +716,7 @@ def preimage_subsets(
         for e in range(lo, hi):
             s = pool[e]
             for x in range(enter_start[s], enter_start[s + 1]):
-                per_class[edge_class[x] + 1] += 1
+                per_class[edges[x] % m + 1] += 1
         for c in range(m):
             per_class[c + 1] += per_class[c]
             place[c] = per_class[c]
@@ -716,8 +725,8 @@ def preimage_subsets(
         for e in range(lo, hi):
             s = pool[e]
             for x in range(enter_start[s], enter_start[s + 1]):
-                c = edge_class[x]
-                buf[place[c]] = edge_source[x]
+                c = edges[x] % m
+                buf[place[c]] = edges[x] // m
                 place[c] += 1
         needed = count + m
         starts = _grow(starts, needed + 1)
@@ -749,20 +758,7 @@ def hopcroft(
     checks the result, since equal sums of weights may hide different sets.
     """
     n, m = delta.shape
-    # Edges grouped by target; edge e = p * m + c enters delta[p, c].
-    enter_start = np.zeros(n + 1, dtype=np.int64)
-    for p in range(n):
-        for c in range(m):
-            enter_start[delta[p, c] + 1] += 1
-    for q in range(n):
-        enter_start[q + 1] += enter_start[q]
-    fill = enter_start[:-1].copy()
-    edges = np.empty(n * m, dtype=np.int64)
-    for p in range(n):
-        for c in range(m):
-            t = delta[p, c]
-            edges[fill[t]] = p * m + c
-            fill[t] += 1
+    enter_start, edges = _edges_by_target(delta)
 
     # Blocks as segments of elems; the initial blocks are renumbered 0, 1, ...
     # in the order of their first state.

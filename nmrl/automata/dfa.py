@@ -219,7 +219,7 @@ class DFA:
             merged_of, kept = _engine.symbol_classes(delta)
             if kept.size < delta.shape[1]:
                 delta = np.asarray(delta)[:, kept]
-        if merged_of.size != merged_of[-1] + 1:
+        if merged_of[-1] + 1 < merged_of.size:  # some columns were merged
             class_of = merged_of[np.asarray(class_of)]
         return cls._from_table(alphabet, delta, class_of, initial, accepting, minimal=minimal)
 
