@@ -105,3 +105,35 @@ def test_ltlf_on_events_follows_one_event_per_step():
     dfa = compile_body(parse_body("a & b", "ltlf"), "ltlf", ab)
     assert dfa.is_empty()
     assert dfa == DFA.empty(ab)
+
+
+# Propositional sub-formulas are compiled as one-step conditions, and F, G, U
+# (O, H, S) over them have direct constructions. `& (last | !last)` (`first`
+# in the past) makes an argument non-propositional with the same meaning, so
+# the general constructions give the DFA to compare with.
+PROPOSITIONAL_CASES = [
+    ("ltlf", "F {0}"),
+    ("ltlf", "G {0}"),
+    ("ltlf", "{0} U {1}"),
+    ("ltlf", "{1} R {0}"),
+    ("ltlf", "{0} W {1}"),
+    ("ltlf", "X {0} & {1}"),
+    ("ppltl", "O {0}"),
+    ("ppltl", "H {0}"),
+    ("ppltl", "{0} S {1}"),
+    ("ppltl", "Y {0} | {1}"),
+]
+PROPOSITIONAL_ARGS = [("p", "q"), ("!p & q", "p -> q"), ("true", "p <-> q"), ("false", "!q")]
+
+
+@pytest.mark.parametrize(("language", "template"), PROPOSITIONAL_CASES)
+@pytest.mark.parametrize("args", PROPOSITIONAL_ARGS)
+@pytest.mark.parametrize("kind", ["events", "propositions"])
+def test_propositional_arguments_match_the_general_constructions(language, template, args, kind):
+    ab = Alphabet.events(["p", "q", "r"]) if kind == "events" else Alphabet.propositions(["p", "q"])
+    marker = "(last | !last)" if language == "ltlf" else "(first | !first)"
+    direct_text = template.format(*(f"({a})" for a in args))
+    direct = compile_body(parse_body(direct_text, language), language, ab)
+    wrapped = template.format(*(f"(({a}) & {marker})" for a in args))
+    general = compile_body(parse_body(wrapped, language), language, ab)
+    assert direct == general

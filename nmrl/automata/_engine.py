@@ -202,6 +202,21 @@ def joint_classes(class_ofs: Sequence[npt.NDArray[np.integer]]) -> tuple[IntArra
     return class_of, np.flatnonzero(firsts).astype(np.int64)
 
 
+def label_classes(labels: npt.ArrayLike) -> tuple[IntArray, IntArray]:
+    """Symbols grouped by equal labels: ``(class_of, representatives)``.
+
+    Classes are numbered in the order of their smallest symbol.
+    """
+    values = np.asarray(labels, dtype=np.int64)
+    if _compiled(values.size):
+        compiled: tuple[IntArray, IntArray] = _kernels().refine(
+            np.zeros(values.size, dtype=np.int64), values
+        )
+        return compiled
+    _, first, inverse = np.unique(values, return_index=True, return_inverse=True)
+    return _ranked(first, inverse.reshape(-1))
+
+
 def _ranked(first: IntArray, inverse: IntArray) -> tuple[IntArray, IntArray]:
     """Renumber groups by their first member: ``(group of each item, first member of each)``."""
     order = np.argsort(first, kind="stable")

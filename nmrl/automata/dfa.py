@@ -254,25 +254,21 @@ class DFA:
         return cls._from_table(alphabet, table, class_of, 0, np.array(accepting), minimal=True)
 
     @classmethod
-    def _by_mask(
+    def _by_kinds(
         cls,
         alphabet: Alphabet,
-        mask: npt.NDArray[np.bool_],
-        inside: list[int],
-        outside: list[int],
+        kind_of: npt.ArrayLike,
+        columns: list[list[int]],
         accepting: list[bool],
     ) -> DFA:
-        """The minimal DFA moving state ``q`` to ``inside[q]`` on the symbols of ``mask``.
+        """The minimal DFA moving state ``q`` to ``columns[k][q]`` on the symbols of kind ``k``.
 
-        On the other symbols it moves to ``outside[q]``; the initial state is 0.
-        The table has one column per kind of symbol, so no full table is built.
+        ``kind_of[a]`` is the kind of symbol ``a``; the initial state is 0. The
+        table has one column per kind that occurs, so no full table is built.
         """
-        first_inside = bool(mask[0])
-        class_of = (mask != first_inside).astype(np.int64)
-        columns = [inside, outside] if first_inside else [outside, inside]
-        if not class_of.any():
-            columns = columns[:1]
-        table = np.array(columns, dtype=np.int64).T
+        kinds = np.asarray(kind_of, dtype=np.int64)
+        class_of, reps = _engine.label_classes(kinds)
+        table = np.asarray(columns, dtype=np.int64)[kinds[reps]].T
         return cls._from_classes(alphabet, table, np.array(accepting), class_of)
 
     @classmethod
@@ -289,7 +285,7 @@ class DFA:
         selected = np.asarray(mask, dtype=bool)
         if selected.shape != (len(alphabet),):
             raise AutomatonError(f"mask must have shape ({len(alphabet)},)")
-        return cls._by_mask(alphabet, selected, [1, 2, 2], [2, 2, 2], [False, True, False])
+        return cls._by_kinds(alphabet, selected, [[2, 2, 2], [1, 2, 2]], [False, True, False])
 
     # -- accessors -----------------------------------------------------------
 

@@ -20,6 +20,11 @@ sub-expression.
   is obtained by determinising the reversed automaton of the other, which by
   Brzozowski's theorem yields the minimal DFA directly.
 
+In both logics a propositional sub-formula (atoms, ``true``, ``false`` and
+connectives) is a condition on one symbol: it is compiled as one step, not
+connective by connective, and ``F``, ``G``, ``U`` (``O``, ``H``, ``S``) over
+such conditions have direct constructions.
+
 The DFA of a reward never accepts the empty word (a reward is paid at steps
 t ≥ 1); :func:`compile_body` removes it from a regex's language.
 
@@ -54,6 +59,9 @@ __all__ = ["compile_body", "compile_ltlf", "compile_ppltl", "compile_regex", "sy
 BoolArray = npt.NDArray[np.bool_]
 T = TypeVar("T")
 
+_BOOLEAN = (ast.Not, ast.And, ast.Or, ast.Implies, ast.Equiv)
+_PROPOSITIONAL = (ast.Atom, ast.Truth, *_BOOLEAN)
+
 
 def symbol_mask(formula: ast.Node, alphabet: Alphabet) -> BoolArray:
     """The symbols of ``alphabet`` that satisfy a propositional formula.
@@ -76,19 +84,23 @@ def symbol_mask(formula: ast.Node, alphabet: Alphabet) -> BoolArray:
         return alphabet.holds(formula.name)
     if isinstance(formula, ast.Truth):
         return np.full(len(alphabet), formula.value, dtype=bool)
-    if isinstance(formula, ast.Not):
-        return ~symbol_mask(formula.arg, alphabet)
-    if isinstance(formula, (ast.And, ast.Or, ast.Implies, ast.Equiv)):
-        left = symbol_mask(formula.left, alphabet)
-        right = symbol_mask(formula.right, alphabet)
-        if isinstance(formula, ast.And):
-            return left & right
-        if isinstance(formula, ast.Or):
-            return left | right
-        if isinstance(formula, ast.Implies):
-            return ~left | right
-        return np.asarray(left == right, dtype=bool)
+    if isinstance(formula, _BOOLEAN):
+        return _connect(formula, [symbol_mask(c, alphabet) for c in ast.children(formula)])
     raise TypeError(f"{type(formula).__name__} is not a propositional formula")
+
+
+def _connect(node: ast.Node, masks: list[BoolArray]) -> BoolArray:
+    """The symbols that satisfy a boolean connective, given those of its arguments."""
+    if isinstance(node, ast.Not):
+        return ~masks[0]
+    left, right = masks
+    if isinstance(node, ast.And):
+        return left & right
+    if isinstance(node, ast.Or):
+        return left | right
+    if isinstance(node, ast.Implies):
+        return ~left | right
+    return np.asarray(left == right, dtype=bool)
 
 
 def _undeclared(atom: ast.Atom, alphabet: Alphabet) -> SpecSemanticError:
@@ -113,6 +125,7 @@ class _Compiler(Generic[T]):
     def __init__(self, alphabet: Alphabet) -> None:
         self.alphabet = alphabet
         self.cache: dict[ast.Node, T] = {}
+        self.masks: dict[ast.Node, BoolArray | None] = {}
 
     def __call__(self, node: ast.Node) -> T:
         cached = self.cache.get(node)
@@ -122,6 +135,27 @@ class _Compiler(Generic[T]):
 
     def _compile(self, node: ast.Node) -> T:
         raise NotImplementedError
+
+    def propositional(self, node: ast.Node) -> BoolArray | None:
+        """The symbols satisfying ``node`` if it is a propositional formula, else None.
+
+        In the logics a propositional sub-formula is a condition on one symbol,
+        so it is compiled as one step rather than connective by connective.
+        """
+        if not isinstance(node, _PROPOSITIONAL):
+            return None
+        if node in self.masks:
+            return self.masks[node]
+        mask: BoolArray | None
+        if isinstance(node, ast.Atom):
+            mask = symbol_mask(node, self.alphabet)
+        elif isinstance(node, ast.Truth):
+            mask = np.full(len(self.alphabet), node.value, dtype=bool)
+        else:
+            parts = [self.propositional(c) for c in ast.children(node)]
+            mask = None if any(p is None for p in parts) else _connect(node, parts)  # type: ignore[arg-type]
+        self.masks[node] = mask
+        return mask
 
 
 class _RegexCompiler(_Compiler[DFA]):
@@ -193,12 +227,34 @@ def _with_bit(alphabet: Alphabet, args: list[DFA], rule: BitRule) -> DFA:
 
 def _last_symbol(alphabet: Alphabet, mask: BoolArray) -> DFA:
     """Non-empty words whose last symbol is selected by ``mask``."""
-    return DFA._by_mask(alphabet, mask, [1, 1], [0, 0], [False, True])
+    return DFA._by_kinds(alphabet, mask, [[0, 0], [1, 1]], [False, True])
 
 
 def _first_symbol(alphabet: Alphabet, mask: BoolArray) -> DFA:
     """Non-empty words whose first symbol is selected by ``mask``."""
-    return DFA._by_mask(alphabet, mask, [1, 1, 2], [2, 1, 2], [False, True, False])
+    return DFA._by_kinds(alphabet, mask, [[2, 1, 2], [1, 1, 2]], [False, True, False])
+
+
+def _some_symbol(alphabet: Alphabet, mask: BoolArray) -> DFA:
+    """Words with a symbol selected by ``mask`` (``F φ`` and ``O φ`` for propositional φ)."""
+    return DFA._by_kinds(alphabet, mask, [[0, 1], [1, 1]], [False, True])
+
+
+def _every_symbol(alphabet: Alphabet, mask: BoolArray) -> DFA:
+    """Non-empty words whose every symbol is selected by ``mask`` (``G φ``, ``H φ``)."""
+    return DFA._by_kinds(alphabet, mask, [[2, 2, 2], [1, 1, 2]], [False, True, False])
+
+
+def _until_symbols(alphabet: Alphabet, hold: BoolArray, goal: BoolArray) -> DFA:
+    """``φ U ψ`` forward for propositional φ and ψ: φ-symbols, then a ψ-symbol."""
+    kind_of = np.where(goal, 2, np.where(hold, 1, 0))
+    return DFA._by_kinds(alphabet, kind_of, [[2, 1, 2], [0, 1, 2], [1, 1, 2]], [False, True, False])
+
+
+def _since_symbols(alphabet: Alphabet, hold: BoolArray, goal: BoolArray) -> DFA:
+    """``φ S ψ`` for propositional φ and ψ: a ψ-symbol, then φ-symbols."""
+    kind_of = np.where(goal, 2, np.where(hold, 1, 0))
+    return DFA._by_kinds(alphabet, kind_of, [[0, 0], [0, 1], [1, 1]], [False, True])
 
 
 def _nonempty(alphabet: Alphabet) -> DFA:
@@ -233,23 +289,27 @@ def _boolean(alphabet: Alphabet, node: ast.Node, args: list[DFA]) -> DFA:
     raise TypeError(f"{type(node).__name__} is not a boolean connective")
 
 
-_BOOLEAN = (ast.Not, ast.And, ast.Or, ast.Implies, ast.Equiv)
 _PAST = (ast.Yesterday, ast.WeakYesterday, ast.Once, ast.Historically, ast.Since)
 
 
 class _PpltlCompiler(_Compiler[DFA]):
     def _compile(self, node: ast.Node) -> DFA:
         ab = self.alphabet
-        if isinstance(node, ast.Atom):
-            return _last_symbol(ab, symbol_mask(node, ab))
-        if isinstance(node, ast.Truth):
-            return _nonempty(ab) if node.value else DFA.empty(ab)
+        mask = self.propositional(node)
+        if mask is not None:
+            return _last_symbol(ab, mask)
         if isinstance(node, ast.First):
             return _single_step(ab)
         if isinstance(node, _BOOLEAN):
             return _boolean(ab, node, [self(c) for c in ast.children(node)])
         if isinstance(node, _PAST):
-            return _past(ab, node, [self(c) for c in ast.children(node)])
+            children = ast.children(node)
+            masks = [self.propositional(c) for c in children]
+            if isinstance(node, (ast.Once, ast.Historically)) and masks[0] is not None:
+                return (_some_symbol if isinstance(node, ast.Once) else _every_symbol)(ab, masks[0])
+            if isinstance(node, ast.Since) and masks[0] is not None and masks[1] is not None:
+                return _since_symbols(ab, masks[0], masks[1])
+            return _past(ab, node, [self(c) for c in children])
         raise _unsupported(node, "PPLTL")
 
 
@@ -281,7 +341,7 @@ class _Oriented:
     natively is obtained by reversing the other one.
     """
 
-    __slots__ = ("_build", "_sides", "prefers")
+    __slots__ = ("_build", "_sides", "mask", "prefers")
 
     def __init__(
         self,
@@ -290,8 +350,10 @@ class _Oriented:
         forward: DFA | None = None,
         reversed_: DFA | None = None,
         prefers: Side | None = None,
+        mask: BoolArray | None = None,
     ) -> None:
         self.prefers = prefers
+        self.mask = mask
         self._sides: dict[Side, DFA] = {}
         if forward is not None:
             self._sides["forward"] = forward
@@ -314,14 +376,14 @@ class _Oriented:
 class _LtlfCompiler(_Compiler["_Oriented"]):
     def _compile(self, node: ast.Node) -> _Oriented:
         ab = self.alphabet
-        if isinstance(node, ast.Atom):
-            mask = symbol_mask(node, ab)
+        mask = self.propositional(node)
+        if mask is not None:
+            # A condition on the first symbol; its reversal, on the last one.
+            found = mask
             return _Oriented(
-                lambda side: (_first_symbol if side == "forward" else _last_symbol)(ab, mask)
+                lambda side: (_first_symbol if side == "forward" else _last_symbol)(ab, found),
+                mask=mask,
             )
-        if isinstance(node, ast.Truth):
-            dfa = _nonempty(ab) if node.value else DFA.empty(ab)
-            return _Oriented(forward=dfa, reversed_=dfa)
         if isinstance(node, ast.Last):
             dfa = _single_step(ab)
             return _Oriented(forward=dfa, reversed_=dfa)
@@ -346,11 +408,15 @@ class _LtlfCompiler(_Compiler["_Oriented"]):
             # Reversed, it is the deterministic O φ'. Use the forward side only
             # when the argument leans forward.
             arg = self(node.arg)
+            always = isinstance(node, ast.Always)
+            if arg.mask is not None:
+                # Some symbol (every symbol) satisfies φ: a language closed under reversal.
+                dfa = (_every_symbol if always else _some_symbol)(ab, arg.mask)
+                return _Oriented(forward=dfa, reversed_=dfa)
             past: ast.Node = (
                 ast.Once(node.arg) if isinstance(node, ast.Eventually) else
                 ast.Historically(node.arg)
             )  # fmt: skip
-            always = isinstance(node, ast.Always)
             native = "forward" if arg.prefers == "forward" else "reversed"
 
             def build_eventually(side: Side) -> DFA | None:
@@ -364,14 +430,17 @@ class _LtlfCompiler(_Compiler["_Oriented"]):
         if isinstance(node, ast.Until):
             left, right = self(node.left), self(node.right)
             since = ast.Since(node.left, node.right)
-            return _Oriented(
-                lambda side: (
-                    None
-                    if side == "forward"
-                    else _past(ab, since, [left.get("reversed"), right.get("reversed")])
-                ),
-                prefers="reversed",
-            )
+            hold, goal = left.mask, right.mask
+            direct = hold is not None and goal is not None
+
+            def build_until(side: Side) -> DFA | None:
+                if side == "reversed":
+                    return _past(ab, since, [left.get("reversed"), right.get("reversed")])
+                if hold is not None and goal is not None:
+                    return _until_symbols(ab, hold, goal)
+                return None
+
+            return _Oriented(build_until, prefers=None if direct else "reversed")
         if isinstance(node, ast.Release):
             return self(ast.Not(ast.Until(ast.Not(node.left), ast.Not(node.right))))
         if isinstance(node, ast.WeakUntil):
