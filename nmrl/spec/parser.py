@@ -1,16 +1,18 @@
 """Parsing spec texts and reward bodies with lark.
 
 The grammars live in ``grammars/*.lark`` (one per language, plus ``spec.lark``
-for whole files). Parse trees become the frozen dataclasses of
-:mod:`nmrl.spec.ast`; every syntax error becomes a :class:`SpecSyntaxError`
-carrying file, line, column and a caret excerpt.
+for whole files). The LALR parsers build the frozen dataclasses of
+:mod:`nmrl.spec.ast` as they reduce, without a parse tree in between; every
+syntax error becomes a :class:`SpecSyntaxError` carrying file, line, column
+and a caret excerpt.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, partial
 from typing import Any
 
 import lark
@@ -57,9 +59,20 @@ class ParsedSpec:
 
 @cache
 def _parser(start: str) -> lark.Lark:
+    """The LALR parser of a grammar; it builds the AST as it reduces.
+
+    Every grammar keeps all its tokens, so that a node can take the position
+    of its first token: lark's inline transformers get no positions of their
+    own.
+    """
+    transformer = _ToAst()
     if start == "spec":
         return lark.Lark.open(
-            str(grammar_path("spec")), parser="lalr", propagate_positions=True, start="start"
+            str(grammar_path("spec")),
+            parser="lalr",
+            keep_all_tokens=True,
+            start="start",
+            transformer=transformer,
         )
     # A body's grammar has no terminals that only the parser state can tell
     # apart, so the basic lexer (faster than the contextual one) reads it.
@@ -67,8 +80,9 @@ def _parser(start: str) -> lark.Lark:
         str(grammar_path(start)),
         parser="lalr",
         lexer="basic",
-        propagate_positions=True,
+        keep_all_tokens=True,
         start=start,
+        transformer=transformer,
     )
 
 
@@ -78,18 +92,24 @@ def _position(item: Any) -> ast.Position:
     return ast.Position(int(line or 1), int(column or 1))
 
 
-class _ToAst(Transformer[Token, Any]):
-    """Parse tree to AST; rule names may carry a ``regex__``-style namespace."""
+#: Terminals whose text the AST needs; the other tokens (keywords,
+#: punctuation) only give positions.
+_VALUE_TERMINALS = frozenset({"NAME", "INT", "NUMBER", "ALPHABET_KIND"})
 
-    def __init__(self, source: str, filename: str) -> None:
-        super().__init__()
-        self._source = source
-        self._filename = filename
+#: The rules whose only unnamed alternative is ``"(" expression ")"``.
+_PARENTHESISED = frozenset({"l_atom", "p_atom", "r_atom"})
+
+
+class _ToAst(Transformer[Token, Any]):
+    """AST nodes built as the parser reduces; rule names may carry a ``regex__`` namespace.
+
+    A node's position is that of its first token (parentheses around it
+    aside). Errors are raised without the source text, which :func:`_parse`
+    adds.
+    """
 
     def _error(self, message: str, pos: ast.Position) -> SpecSemanticError:
-        return SpecSemanticError(
-            message, source=self._source, filename=self._filename, line=pos.line, column=pos.column
-        )
+        return SpecSemanticError(message, line=pos.line, column=pos.column)
 
     def _name(self, token: Token, what: str) -> str:
         name = str(token)
@@ -97,12 +117,34 @@ class _ToAst(Transformer[Token, Any]):
             raise self._error(f"{name!r} is a keyword and cannot name {what}", _position(token))
         return name
 
-    def __default__(self, data: Any, children: list[Any], meta: Any) -> Any:
-        rule = str(data).rsplit("__", 1)[-1]
-        method = getattr(self, f"rule_{rule.rstrip('_')}", None)
-        if method is None:  # pragma: no cover - every grammar rule has a method
-            raise AssertionError(f"no AST rule for {rule}")
-        return method(children, ast.Position(meta.line, meta.column) if not meta.empty else None)
+    def __getattr__(self, name: str) -> Callable[[list[Any]], Any]:
+        # lark asks for one callback per rule name. Rules without one (those
+        # it inlines into their parent, such as ``NAME*``) build lark trees.
+        rule = name.rsplit("__", 1)[-1]
+        if rule in _PARENTHESISED:
+            return partial(self._reduce, self._inner)
+        method = getattr(type(self), f"rule_{rule.rstrip('_')}", None)
+        if name.startswith("_") or method is None:
+            raise AttributeError(name)
+        return partial(self._reduce, partial(method, self))
+
+    @staticmethod
+    def _reduce(
+        method: Callable[[list[Any], ast.Position | None], Any], children: list[Any]
+    ) -> Any:
+        head = children[0] if children else None
+        pos = _position(head) if isinstance(head, Token) else getattr(head, "pos", None)
+        kept = [
+            c
+            for c in children
+            if not isinstance(c, Token) or c.type.rsplit("__", 1)[-1] in _VALUE_TERMINALS
+        ]
+        return method(kept, pos)
+
+    @staticmethod
+    def _inner(c: list[Any], pos: ast.Position | None) -> Any:
+        (node,) = c
+        return node
 
     # -- spec file --------------------------------------------------------
 
@@ -380,7 +422,7 @@ def _syntax_error(
             message = f"unexpected {str(token)!r}"
         message += f"; expected {_describe_expected(parser, set(exc.expected))}"
         if start == "spec":
-            label = exc.match_examples(_parser("spec").parse, _EXAMPLES, use_accepts=True)
+            label = exc.match_examples(_parse_example, _EXAMPLES, use_accepts=True)
             if label is not None:
                 message = f"{label} ({message})"
     else:  # pragma: no cover - lark raises only the two kinds above with LALR
@@ -390,18 +432,25 @@ def _syntax_error(
     return SpecSyntaxError(message, source=source, filename=filename, line=line, column=column)
 
 
+def _parse_example(text: str) -> Any:
+    # Only the syntax error of an example counts (lark compares parser states,
+    # so the examples go through the same parser instance).
+    try:
+        return _parser("spec").parse(text)
+    except SpecSemanticError:
+        return None
+
+
 def _parse(text: str, start: str, filename: str) -> Any:
     parser = _parser(start)
     try:
-        tree = parser.parse(text)
+        return parser.parse(text)
     except lark.exceptions.UnexpectedInput as exc:
         raise _syntax_error(exc, parser, start, text, filename) from None
-    try:
-        return _ToAst(text, filename).transform(tree)
-    except lark.exceptions.VisitError as exc:
-        if isinstance(exc.orig_exc, SpecSemanticError):
-            raise exc.orig_exc from None
-        raise
+    except SpecSemanticError as exc:
+        raise SpecSemanticError(
+            exc.message, source=text, filename=filename, line=exc.line, column=exc.column
+        ) from None
 
 
 def parse_spec_tree(text: str, *, filename: str = "<string>") -> ParsedSpec:
