@@ -108,6 +108,10 @@ def load_kernels() -> None:
     kernels.representatives(np.zeros(2, dtype=np.int64))
     kernels.minimal(table, accepting, 0, 2, _hash_coefficients(2))
     kernels.product(table, table, 0, 0)
+    classes = np.zeros(2, dtype=np.int64)
+    kernels.product_minimal(
+        table, classes, accepting, 0, table, classes, accepting, 0, 0, 2, _hash_coefficients(2)
+    )
     kernels.product_with_bit(
         table, table, 0, 0, accepting, accepting, np.zeros((3, 2, 2, 2), dtype=bool)
     )
@@ -790,6 +794,36 @@ def explore_product(
     successors, space = product_successors([first, second])
     start = start_first * second.shape[0] + start_second
     return explore(start, successors, first.shape[1], space)
+
+
+#: The acceptance rules of :func:`product_minimal`.
+PRODUCT_OPS = {"and": 0, "or": 1, "xor": 2, "sub": 3}
+
+
+def product_minimal(
+    first: tuple[Int32Array, IntArray, BoolArray, int],
+    second: tuple[Int32Array, IntArray, BoolArray, int],
+    op: str,
+) -> tuple[Int32Array, BoolArray, IntArray] | None:
+    """The minimal product of two DFAs given as ``(table, class_of, accepting, initial)``.
+
+    One kernel call: common classes, product, acceptance by ``op`` (a key of
+    :data:`PRODUCT_OPS`), minimisation. Returns ``(table, accepting,
+    class_of)``, or None when the tables are left to the interpreted path (or
+    the kernel's hashed Hopcroft could not be confirmed), for the caller to
+    take the step-by-step route.
+    """
+    table_a, class_a, acc_a, start_a = first
+    table_b, class_b, acc_b, start_b = second
+    width = min(class_a.size, table_a.shape[1] * table_b.shape[1])
+    if not _compiled((table_a.shape[0] + table_b.shape[0]) * width):
+        return None
+    table, acc, class_of, ok = _kernels().product_minimal(
+        _int32(table_a), class_a, _flags(acc_a), int(start_a),
+        _int32(table_b), class_b, _flags(acc_b), int(start_b),
+        PRODUCT_OPS[op], 8, _hash_coefficients(width),
+    )  # fmt: skip
+    return (table, acc, class_of) if ok else None
 
 
 def explore_with_bit(

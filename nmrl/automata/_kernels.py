@@ -983,6 +983,76 @@ def representatives(class_of: IntArray) -> IntArray:
 
 
 @jit
+def joint_tables(
+    table_a: Int32Array, class_a: IntArray, table_b: Int32Array, class_b: IntArray
+) -> tuple[IntArray, Int32Array, Int32Array]:
+    """Two class-compressed tables read over their common classes: ``(class_of, a, b)``.
+
+    ``class_of`` numbers the common classes by their smallest symbol; a
+    table with one column constrains nothing.
+    """
+    if table_a.shape[1] == 1:
+        class_of = class_b.copy()
+    elif table_b.shape[1] == 1:
+        class_of = class_a.copy()
+    else:
+        class_of, _ = refine(class_a, class_b)
+    reps = representatives(class_of)
+    m = reps.size
+    a = np.empty((table_a.shape[0], m), dtype=np.int32)
+    for q in range(table_a.shape[0]):
+        for c in range(m):
+            a[q, c] = table_a[q, class_a[reps[c]]]
+    b = np.empty((table_b.shape[0], m), dtype=np.int32)
+    for q in range(table_b.shape[0]):
+        for c in range(m):
+            b[q, c] = table_b[q, class_b[reps[c]]]
+    return class_of, a, b
+
+
+@jit
+def product_minimal(
+    table_a: Int32Array,
+    class_a: IntArray,
+    accepting_a: BoolArray,
+    start_a: int,
+    table_b: Int32Array,
+    class_b: IntArray,
+    accepting_b: BoolArray,
+    start_b: int,
+    op: int,
+    max_rounds: int,
+    weights: HashArray,
+) -> tuple[Int32Array, BoolArray, IntArray, bool]:
+    """The minimal product of two class-compressed DFAs, in one call.
+
+    A pair accepts by ``op``: 0 and, 1 or, 2 xor, 3 the first but not the
+    second. Returns ``(table, accepting, class_of, ok)`` as :func:`minimal`
+    does, with ``class_of`` mapping every symbol to its column.
+    """
+    class_of, a, b = joint_tables(table_a, class_a, table_b, class_b)
+    codes, delta, _, _ = product(a, b, start_a, start_b)
+    nb = b.shape[0]
+    acc = np.empty(codes.size, dtype=np.bool_)
+    for i in range(codes.size):
+        fa = accepting_a[codes[i] // nb]
+        fb = accepting_b[codes[i] % nb]
+        if op == 0:
+            acc[i] = fa and fb
+        elif op == 1:
+            acc[i] = fa or fb
+        elif op == 2:
+            acc[i] = fa != fb
+        else:
+            acc[i] = fa and not fb
+    table, acc_out, column_of, ok = minimal(delta, acc, 0, max_rounds, weights)
+    out = np.empty(class_of.size, dtype=np.int64)
+    for x in range(class_of.size):
+        out[x] = column_of[class_of[x]]
+    return table, acc_out, out, ok
+
+
+@jit
 def product_with_bit(
     a: npt.NDArray[np.integer],
     b: npt.NDArray[np.integer],

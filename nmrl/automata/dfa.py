@@ -388,6 +388,18 @@ class DFA:
             self._class_of = _readonly(class_of)
         return self._table, self._class_of
 
+    def _parts(
+        self, *, other: DFA | None = None
+    ) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int64], npt.NDArray[np.bool_], int]:
+        """``(table, class_of, accepting, initial)``, after checking ``other``'s alphabet."""
+        if other is not None and other._alphabet != self._alphabet:
+            raise AutomatonError(
+                f"cannot combine DFAs over different alphabets: "
+                f"{other._alphabet!r} and {self._alphabet!r}"
+            )
+        table, class_of = self._compressed()
+        return table, class_of, self._accepting, self._initial
+
     def _classes(self, *others: DFA) -> tuple[_engine.IntArray, _engine.IntArray]:
         """The symbol classes common to this DFA and ``others``: ``(class_of, representatives)``.
 
@@ -453,6 +465,10 @@ class DFA:
     # -- language algebra ----------------------------------------------------
 
     def _product(self, other: DFA, op: str) -> DFA:
+        fused = _engine.product_minimal(self._parts(), other._parts(other=self), op)
+        if fused is not None:
+            table, accepting, class_of = fused
+            return DFA._from_table(self._alphabet, table, class_of, 0, accepting, minimal=True)
         class_of, reps = self._classes(other)
         a = self._columns(reps)
         b = other._columns(reps)

@@ -471,13 +471,32 @@ class _LtlfCompiler(_Compiler["_Oriented"]):
         )
 
     def _eventually(self, arg: _Oriented, always: bool) -> DFA:
-        """``F φ`` forward as Σ*·L(φ); ``G φ`` as the complement of ``F !φ``."""
-        ab = self.alphabet
+        """``F φ`` (``G φ``) forward: φ's DFA run from every position, by subset construction.
+
+        The word w1…wt satisfies ``F φ`` iff some suffix wi…wt is in L(φ),
+        and ``G φ`` iff every one is: a set holds the states of the runs
+        started so far, one run starts at each step, and the set accepts if
+        one of them accepts (for ``G``, if none rejects). Two copies of φ's
+        initial state, which no transition enters, mark the first run and
+        the later ones, so that the initial set (the empty word, which ``G``
+        must reject) never comes back.
+        """
         inner = arg.get("forward")
+        table, class_of = inner._compressed()
+        n = inner.n_states
+        first_row = table[inner.initial][None, :]
+        runs = np.concatenate([table, first_row, first_row])
+        final = np.zeros(n + 2, dtype=bool)
         if always:
-            inner = without_empty_word(~inner)
-        eventually = concatenate(DFA.universal(ab), inner)
-        return without_empty_word(~eventually) if always else eventually
+            final[:n] = ~inner.accepting
+            final[n] = True
+        else:
+            final[:n] = inner.accepting
+        every_step = np.ones(n + 2, dtype=bool)
+        delta, meets = _engine.image_subsets(
+            runs, (every_step, n + 1), np.array([n], dtype=np.int64), final
+        )
+        return DFA._from_classes(self.alphabet, delta, ~meets if always else meets, class_of)
 
 
 def compile_ltlf(formula: ast.Node, alphabet: Alphabet) -> DFA:
