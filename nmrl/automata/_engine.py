@@ -112,6 +112,7 @@ def load_kernels() -> None:
     kernels.product_minimal(
         table, classes, accepting, 0, table, classes, accepting, 0, 0, 2, _hash_coefficients(2)
     )
+    kernels.kinds_minimal(classes, table, accepting, 2, _hash_coefficients(2))
     kernels.product_with_bit(
         table, table, 0, 0, accepting, accepting, np.zeros((3, 2, 2, 2), dtype=bool)
     )
@@ -822,6 +823,23 @@ def product_minimal(
         _int32(table_a), class_a, _flags(acc_a), int(start_a),
         _int32(table_b), class_b, _flags(acc_b), int(start_b),
         PRODUCT_OPS[op], 8, _hash_coefficients(width),
+    )  # fmt: skip
+    return (table, acc, class_of) if ok else None
+
+
+def kinds_minimal(
+    kind_of: IntArray, columns: list[list[int]], accepting: list[bool]
+) -> tuple[Int32Array, BoolArray, IntArray] | None:
+    """The minimal DFA moving state q to ``columns[k][q]`` on the symbols of kind k.
+
+    One kernel call; returns ``(table, accepting, class_of)``, or None as
+    :func:`product_minimal` does.
+    """
+    if not _compiled(kind_of.size):
+        return None
+    table, acc, class_of, ok = _kernels().kinds_minimal(
+        kind_of, np.array(columns, dtype=np.int32), np.array(accepting, dtype=np.bool_), 8,
+        _hash_coefficients(len(columns)),
     )  # fmt: skip
     return (table, acc, class_of) if ok else None
 

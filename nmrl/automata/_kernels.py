@@ -1053,6 +1053,32 @@ def product_minimal(
 
 
 @jit
+def kinds_minimal(
+    kind_of: IntArray,
+    columns: Int32Array,
+    accepting: BoolArray,
+    max_rounds: int,
+    weights: HashArray,
+) -> tuple[Int32Array, BoolArray, IntArray, bool]:
+    """The minimal DFA moving state q to ``columns[k, q]`` on the symbols of kind k.
+
+    The initial state is 0. Returns ``(table, accepting, class_of, ok)`` as
+    :func:`product_minimal` does.
+    """
+    class_of, reps = refine(np.zeros(kind_of.size, dtype=np.int64), kind_of)
+    n = columns.shape[1]
+    table = np.empty((n, reps.size), dtype=np.int32)
+    for q in range(n):
+        for c in range(reps.size):
+            table[q, c] = columns[kind_of[reps[c]], q]
+    small, acc, column_of, ok = minimal(table, accepting, 0, max_rounds, weights)
+    out = np.empty(class_of.size, dtype=np.int64)
+    for x in range(class_of.size):
+        out[x] = column_of[class_of[x]]
+    return small, acc, out, ok
+
+
+@jit
 def product_with_bit(
     a: npt.NDArray[np.integer],
     b: npt.NDArray[np.integer],

@@ -267,6 +267,10 @@ class DFA:
         table has one column per kind that occurs, so no full table is built.
         """
         kinds = np.asarray(kind_of, dtype=np.int64)
+        fused = _engine.kinds_minimal(kinds, columns, accepting)
+        if fused is not None:
+            small, final, classes = fused
+            return cls._from_table(alphabet, small, classes, 0, final, minimal=True)
         class_of, reps = _engine.label_classes(kinds)
         table = np.asarray(columns, dtype=np.int64)[kinds[reps]].T
         return cls._from_classes(alphabet, table, np.array(accepting), class_of)
