@@ -159,28 +159,34 @@ def power(dfa: DFA, low: int, high: int | None) -> DFA:
     """
     if low < 0 or (high is not None and high < low):
         raise ValueError(f"invalid repetition bounds {{{low},{high}}}")
-    result = DFA.epsilon(dfa.alphabet)
     base = dfa.minimize()
-    # Square-and-multiply keeps the number of concatenations logarithmic in low.
-    exponent, square = low, base
-    while exponent:
-        if exponent & 1:
-            result = concatenate(result, square)
-        exponent >>= 1
-        if exponent:
-            square = concatenate(square, square)
+    head = _times(base, low)
     if high is None:
-        return concatenate(result, star(base))
-    optional = base | DFA.epsilon(dfa.alphabet)
-    tail = DFA.epsilon(dfa.alphabet)
-    exponent, square = high - low, optional
+        tail: DFA | None = star(base)
+    elif high == low:
+        tail = None
+    else:
+        tail = _times(base | DFA.epsilon(dfa.alphabet), high - low)
+    if head is None or tail is None:
+        found = head if head is not None else tail
+        return found if found is not None else DFA.epsilon(dfa.alphabet)
+    return concatenate(head, tail)
+
+
+def _times(base: DFA, exponent: int) -> DFA | None:
+    """``base`` concatenated ``exponent`` times, or None (the empty word) for 0.
+
+    Square-and-multiply keeps the number of concatenations logarithmic.
+    """
+    result: DFA | None = None
+    square = base
     while exponent:
         if exponent & 1:
-            tail = concatenate(tail, square)
+            result = square if result is None else concatenate(result, square)
         exponent >>= 1
         if exponent:
             square = concatenate(square, square)
-    return concatenate(result, tail)
+    return result
 
 
 def reverse(dfa: DFA) -> DFA:
