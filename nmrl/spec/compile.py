@@ -257,10 +257,6 @@ def _since_symbols(alphabet: Alphabet, hold: BoolArray, goal: BoolArray) -> DFA:
     return DFA._by_kinds(alphabet, kind_of, [[0, 0], [0, 1], [1, 1]], [False, True])
 
 
-def _nonempty(alphabet: Alphabet) -> DFA:
-    return DFA._uniform(alphabet, [1, 1], [False, True])
-
-
 def _single_step(alphabet: Alphabet) -> DFA:
     return DFA._uniform(alphabet, [1, 2, 2], [False, True, False])
 
