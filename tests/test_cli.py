@@ -90,6 +90,23 @@ def test_spec_errors_exit_2_with_location(capsys, tmp_path):
     assert lines[2] == "  " + " " * 23 + "^"
 
 
+@pytest.mark.parametrize(
+    ("language", "body"),
+    [
+        ("ltlf", "X " * 3000 + "a"),
+        ("regex", "a " * 3000),
+        ("ppltl", "O (a & " * 1500 + "b" + ")" * 1500),
+    ],
+)
+def test_too_deeply_nested_body_exits_2_with_location(capsys, tmp_path, language, body):
+    deep = tmp_path / "deep.nmr"
+    deep.write_text(f"alphabet propositions {{ a b }}\nreward r = 1 {language} {{ {body} }}\n")
+    status, out, err = run(capsys, "compile", str(deep))
+    assert status == 2 and out == "" and "Traceback" not in err
+    first = err.splitlines()[0]
+    assert first.startswith(f"{deep}:2:") and "too deep to compile" in first
+
+
 def test_missing_file_exits_2(capsys):
     status, _, err = run(capsys, "compile", "nowhere.nmr")
     assert status == 2 and "nowhere.nmr" in err and "Traceback" not in err

@@ -43,6 +43,7 @@ Examples
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from typing import Generic, TypeVar
 
@@ -506,12 +507,35 @@ def compile_body(body: ast.Node, language: ast.Language, alphabet: Alphabet) -> 
     Raises
     ------
     SpecSemanticError
-        If the body uses an undeclared atom.
+        If the body uses an undeclared atom, or nests its operators too deeply
+        to compile within Python's recursion limit.
     """
-    if language == "regex":
-        return without_empty_word(compile_regex(body, alphabet))
-    if language == "ltlf":
-        return compile_ltlf(body, alphabet)
-    if language == "ppltl":
+    if language not in ast.LANGUAGES:
+        raise ValueError(f"unknown language {language!r}")
+    try:
+        if language == "regex":
+            return without_empty_word(compile_regex(body, alphabet))
+        if language == "ltlf":
+            return compile_ltlf(body, alphabet)
         return compile_ppltl(body, alphabet)
-    raise ValueError(f"unknown language {language!r}")
+    except RecursionError:
+        # The compilers recurse on the syntax tree, one Python frame or more a level.
+        pos = getattr(body, "pos", None)
+        raise SpecSemanticError(
+            f"the body nests operators {_depth(body)} deep, too deep to compile within "
+            f"Python's recursion limit ({sys.getrecursionlimit()}); for a long sequence of "
+            "steps, a repetition such as 'any{500}' nests one level",
+            line=pos.line if pos else None,
+            column=pos.column if pos else None,
+        ) from None
+
+
+def _depth(node: ast.Node) -> int:
+    """The height of a syntax tree (counted without recursion)."""
+    deepest = 0
+    stack = [(node, 1)]
+    while stack:
+        current, level = stack.pop()
+        deepest = max(deepest, level)
+        stack.extend((child, level + 1) for child in ast.children(current))
+    return deepest
