@@ -572,6 +572,10 @@ def moore_rounds(
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+#: From this many classes on, numpy's minimisation uses Hopcroft with block splitters.
+_BLOCKWISE_CLASSES = 32
+
+
 def minimal_tables(
     delta: npt.NDArray[np.integer], accepting: BoolArray, initial: int, *, hashed: bool = True
 ) -> tuple[Int32Array, BoolArray]:
@@ -590,7 +594,11 @@ def minimal_tables(
         max_rounds = 8 + 2 * int(np.log2(n))
         block_of, n_blocks, stable = moore_rounds(delta, accepting, max_rounds)
         if not stable:
-            refine = hopcroft_blocks if hashed else hopcroft
+            # The per-class Hopcroft is exact and, over few classes, the faster
+            # one here (150-state chain: 1 ms against 50 ms); over many classes
+            # the block splitters win (the 10-bit counter: 10 s against 18 s).
+            blockwise = hashed and delta.shape[1] > _BLOCKWISE_CLASSES
+            refine = hopcroft_blocks if blockwise else hopcroft
             block_of, n_blocks = refine(delta, block_of)
         if n_blocks < n:
             representative = np.zeros(n_blocks, dtype=np.int64)
