@@ -125,6 +125,21 @@ class SpecError(NmrlError, ValueError):
         self.column = column
         super().__init__(self._render())
 
+    def located(self, source: str, filename: str) -> SpecError:
+        """The same error (same type, message and position) in ``source``, read from ``filename``.
+
+        Examples
+        --------
+        >>> err = SpecSemanticError("bad", line=1, column=3).located("a b c", "x.nmr")
+        >>> print(err)
+        x.nmr:1:3: error: bad
+          a b c
+            ^
+        """
+        return type(self)(
+            self.message, source=source, filename=filename, line=self.line, column=self.column
+        )
+
     @property
     def source_line(self) -> str | None:
         """The offending line of the source, or None if unknown."""

@@ -448,9 +448,7 @@ def _parse(text: str, start: str, filename: str) -> Any:
     except lark.exceptions.UnexpectedInput as exc:
         raise _syntax_error(exc, parser, start, text, filename) from None
     except SpecSemanticError as exc:
-        raise SpecSemanticError(
-            exc.message, source=text, filename=filename, line=exc.line, column=exc.column
-        ) from None
+        raise exc.located(text, filename) from None
 
 
 def parse_spec_tree(text: str, *, filename: str = "<string>") -> ParsedSpec:

@@ -123,13 +123,6 @@ class Spec:
         return json.dumps(self.to_json(), indent=2)
 
 
-def _located(exc: SpecError, source: str, filename: str) -> SpecError:
-    """The same error, with the source text and file name filled in."""
-    return type(exc)(
-        exc.message, source=source, filename=filename, line=exc.line, column=exc.column
-    )
-
-
 def parse_spec(text: str, *, filename: str = "<string>") -> Spec:
     """Parse, check and compile a spec text.
 
@@ -180,7 +173,7 @@ def parse_spec(text: str, *, filename: str = "<string>") -> Spec:
         try:
             dfa = compile_body(declared.body, declared.language, alphabet)
         except SpecError as exc:
-            raise _located(exc, text, filename) from None
+            raise exc.located(text, filename) from None
         rewards[declared.name] = Reward(
             declared.name, declared.value, declared.language, declared.body, dfa
         )
