@@ -983,6 +983,26 @@ def representatives(class_of: IntArray) -> IntArray:
 
 
 @jit
+def _minimal_over(
+    delta: Int32Array,
+    accepting: BoolArray,
+    class_of: IntArray,
+    max_rounds: int,
+    weights: HashArray,
+) -> tuple[Int32Array, BoolArray, IntArray, bool]:
+    """:func:`minimal` from state 0 of a table over classes, every symbol mapped to its column.
+
+    ``class_of[a]`` is the column of symbol ``a`` in ``delta``; the result's
+    ``class_of`` gives its column in the minimal table.
+    """
+    table, acc, column_of, ok = minimal(delta, accepting, 0, max_rounds, weights)
+    out = np.empty(class_of.size, dtype=np.int64)
+    for x in range(class_of.size):
+        out[x] = column_of[class_of[x]]
+    return table, acc, out, ok
+
+
+@jit
 def joint_tables(
     table_a: Int32Array, class_a: IntArray, table_b: Int32Array, class_b: IntArray
 ) -> tuple[IntArray, Int32Array, Int32Array]:
@@ -1045,11 +1065,7 @@ def product_minimal(
             acc[i] = fa != fb
         else:
             acc[i] = fa and not fb
-    table, acc_out, column_of, ok = minimal(delta, acc, 0, max_rounds, weights)
-    out = np.empty(class_of.size, dtype=np.int64)
-    for x in range(class_of.size):
-        out[x] = column_of[class_of[x]]
-    return table, acc_out, out, ok
+    return _minimal_over(delta, acc, class_of, max_rounds, weights)
 
 
 @jit
@@ -1071,11 +1087,7 @@ def kinds_minimal(
     for q in range(n):
         for c in range(reps.size):
             table[q, c] = columns[kind_of[reps[c]], q]
-    small, acc, column_of, ok = minimal(table, accepting, 0, max_rounds, weights)
-    out = np.empty(class_of.size, dtype=np.int64)
-    for x in range(class_of.size):
-        out[x] = column_of[class_of[x]]
-    return small, acc, out, ok
+    return _minimal_over(table, accepting, class_of, max_rounds, weights)
 
 
 @jit
