@@ -62,6 +62,7 @@ T = TypeVar("T")
 
 _BOOLEAN = (ast.Not, ast.And, ast.Or, ast.Implies, ast.Equiv)
 _PROPOSITIONAL = (ast.Atom, ast.Truth, *_BOOLEAN)
+_UNKNOWN = object()
 
 
 def symbol_mask(formula: ast.Node, alphabet: Alphabet) -> BoolArray:
@@ -145,8 +146,9 @@ class _Compiler(Generic[T]):
         """
         if not isinstance(node, _PROPOSITIONAL):
             return None
-        if node in self.masks:
-            return self.masks[node]
+        known = self.masks.get(node, _UNKNOWN)
+        if known is not _UNKNOWN:
+            return known  # type: ignore[return-value]
         mask: BoolArray | None
         if isinstance(node, ast.Atom):
             mask = symbol_mask(node, self.alphabet)
