@@ -345,6 +345,39 @@ def test_sigterm_stops_a_sweep_and_keeps_what_is_done(tiny, tmp_path):
     assert len({(r["task"], r["agent"], r["run"]) for r in read_results(out)}) == done
 
 
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def test_held_signals_run_their_handler_only_when_delivered():
+    # Raised inside concurrent.futures.wait, an interrupt can leave the futures'
+    # locks held, and the pool's manager thread and the interpreter's exit wait
+    # for them forever; so the sweep holds signals back and delivers them itself.
+    from nmrl.experiments.runner import _HeldSignals
+
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        with _HeldSignals() as held:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.05)  # the handler runs in this thread, between bytecodes
+            assert held.pending == [signal.SIGTERM]
+            with pytest.raises(KeyboardInterrupt):
+                held.deliver()
+            assert held.pending == []
+            held.deliver()  # nothing left to deliver
+        assert signal.getsignal(signal.SIGTERM) is _raise_interrupt
+        with pytest.raises(KeyboardInterrupt), _HeldSignals():
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.05)  # held until the block ends, then delivered
+        assert signal.getsignal(signal.SIGTERM) is _raise_interrupt
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        with _HeldSignals() as held:  # a default action is not a Python handler: left alone
+            assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+            assert held.previous.keys() == {signal.SIGINT}
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def test_workers_die_on_sigterm_whatever_handler_the_caller_set():
     # The CLI turns SIGTERM into an interrupt; forked workers must not inherit
     # that, or stopping them would wait for their runs to end.

@@ -25,6 +25,7 @@ import json
 import logging
 import os
 import signal
+import threading
 import time
 import traceback
 import warnings
@@ -305,11 +306,61 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         process.join(timeout=10)
 
 
+_INTERRUPTS = (signal.SIGINT, signal.SIGTERM)
+_POLL = 0.2  # seconds between looks at held-back signals while waiting for runs
+
+
+class _HeldSignals:
+    """Hold back Ctrl-C and SIGTERM while the pool is driven; run their handlers at safe points.
+
+    A handler that raises (Python's ``KeyboardInterrupt`` on Ctrl-C, the CLI's
+    on SIGTERM) may fire inside :func:`concurrent.futures.wait` while it holds
+    the futures' locks. The pool's manager thread then waits for those locks
+    forever, and so does the interpreter at exit, which joins that thread.
+    Here a signal is only noted; :meth:`deliver` calls the handler that was
+    set, where no lock is held. Only Python-level handlers are held back, and
+    only in the main thread (the only one that receives them).
+    """
+
+    def __init__(self) -> None:
+        self.previous: dict[int, Callable[[int, Any], Any]] = {}
+        self.pending: list[int] = []
+
+    def __enter__(self) -> _HeldSignals:
+        if threading.current_thread() is threading.main_thread():
+            for signum in _INTERRUPTS:
+                handler = signal.getsignal(signum)
+                if callable(handler):
+                    self.previous[signum] = handler
+                    signal.signal(signum, self._note)
+        return self
+
+    def _note(self, signum: int, frame: object) -> None:
+        self.pending.append(signum)
+
+    def deliver(self) -> None:
+        """Run the handlers of the signals noted so far (they may raise)."""
+        while self.pending:
+            signum = self.pending.pop(0)
+            self.previous[signum](signum, None)
+
+    def __exit__(self, kind: type[BaseException] | None, *rest: object) -> None:
+        for signum, handler in self.previous.items():
+            signal.signal(signum, handler)
+        if kind is None:
+            self.deliver()
+
+
 def _local(plans: list[RunPlan], workers: int) -> Iterator[dict[str, Any]]:
     if workers <= 1:
         for plan in plans:
             yield _attempt(plan)
         return
+    with _HeldSignals() as signals:
+        yield from _pooled(plans, workers, signals)
+
+
+def _pooled(plans: list[RunPlan], workers: int, signals: _HeldSignals) -> Iterator[dict[str, Any]]:
     pending = list(plans)
     stalled = 0  # pools lost in a row without a finished run
     while pending:
@@ -319,13 +370,15 @@ def _local(plans: list[RunPlan], workers: int) -> Iterator[dict[str, Any]]:
         }
         try:
             while futures:
-                finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+                finished, _ = wait(futures, timeout=_POLL, return_when=FIRST_COMPLETED)
+                signals.deliver()
                 for future in finished:
                     plan = futures.pop(future)
                     result = future.result()
                     pending.remove(plan)
                     stalled = 0
                     yield result
+                    signals.deliver()
         except BrokenProcessPool:
             # A worker died (killed, out of memory): a new pool for what is left.
             pool.shutdown(wait=False, cancel_futures=True)
