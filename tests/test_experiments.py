@@ -356,6 +356,7 @@ def test_held_signals_run_their_handler_only_when_delivered():
     from nmrl.experiments.runner import _HeldSignals
 
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    previous_int = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in a background job
     try:
         with _HeldSignals() as held:
             os.kill(os.getpid(), signal.SIGTERM)
@@ -371,11 +372,14 @@ def test_held_signals_run_their_handler_only_when_delivered():
             time.sleep(0.05)  # held until the block ends, then delivered
         assert signal.getsignal(signal.SIGTERM) is _raise_interrupt
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         with _HeldSignals() as held:  # a default action is not a Python handler: left alone
             assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
             assert held.previous.keys() == {signal.SIGINT}
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
 
 
 def test_workers_die_on_sigterm_whatever_handler_the_caller_set():
