@@ -19,7 +19,7 @@ from typing import Any, TextIO
 from nmrl import __version__
 from nmrl._files import write_atomically
 from nmrl._resources import data_dir
-from nmrl.automata import DFA, Alphabet
+from nmrl.automata import DEFAULT_MAX_STATES, DFA, Alphabet
 from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError
 from nmrl.spec import Spec, builtin_specs, load_spec
 
@@ -113,9 +113,17 @@ def _summary(out: TextIO, name: str, spec: Spec, table: bool) -> None:
             _write_table(out, dfa)
 
 
+def _max_states(args: argparse.Namespace) -> int | None:
+    if args.max_states is not None and args.max_states < 1:
+        raise FormatError(f"--max-states must be at least 1, not {args.max_states}")
+    limit: int | None = args.max_states
+    return limit
+
+
 def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
     files = _spec_files(args.spec)
-    specs = [(name, load_spec(name)) for name in files]
+    limit = _max_states(args)
+    specs = [(name, load_spec(name, max_states=limit)) for name in files]
     for name, spec in specs:
         if args.reward is not None and args.reward not in spec.rewards:
             raise FormatError(
@@ -147,7 +155,7 @@ def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec, max_states=_max_states(args))
     indices = parse_trace(args.trace, spec.alphabet)
     word = spec.alphabet.decode(indices)
     paid = spec.paid(word)
@@ -435,6 +443,7 @@ def _parser() -> argparse.ArgumentParser:
         "transition tables; json: the DFAs; dot: Graphviz drawings",
     )
     compile_.add_argument("--reward", help="only this reward")
+    compile_.add_argument("--max-states", type=int, help=_MAX_STATES_HELP)
     compile_.set_defaults(run=_cmd_compile)
 
     check = commands.add_parser(
@@ -449,6 +458,7 @@ def _parser() -> argparse.ArgumentParser:
         help='whitespace-separated symbols: "a1 a1 a3" or, for propositions, "{p,q} {} p"',
     )
     check.add_argument("--format", choices=("text", "json"), default="text")
+    check.add_argument("--max-states", type=int, help=_MAX_STATES_HELP)
     check.set_defaults(run=_cmd_check)
 
     learn_ = commands.add_parser(
@@ -538,6 +548,12 @@ def _parser() -> argparse.ArgumentParser:
     specs = commands.add_parser("specs", help="list the shipped specs")
     specs.set_defaults(run=_cmd_specs)
     return parser
+
+
+_MAX_STATES_HELP = (
+    "fail if compiling builds an automaton of more states than this "
+    f"(default: {DEFAULT_MAX_STATES:,})"
+)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -25,8 +25,10 @@ __all__ = [
     "NmrlError",
     "SpecError",
     "SpecFileError",
+    "SpecLimitError",
     "SpecSemanticError",
     "SpecSyntaxError",
+    "StateLimitError",
 ]
 
 
@@ -40,6 +42,28 @@ class AlphabetError(NmrlError, ValueError):
 
 class AutomatonError(NmrlError, ValueError):
     """A DFA is malformed, or two DFAs cannot be combined."""
+
+
+class StateLimitError(AutomatonError):
+    """An automaton under construction passed the state limit.
+
+    The limit is :func:`nmrl.automata.max_states`; :func:`nmrl.automata.state_limit`
+    raises it.
+
+    Parameters
+    ----------
+    limit : int
+        The limit that was passed.
+
+    Examples
+    --------
+    >>> print(StateLimitError(1000))
+    an automaton under construction passed the limit of 1,000 states
+    """
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        super().__init__(f"an automaton under construction passed the limit of {limit:,} states")
 
 
 class ConfigError(NmrlError, ValueError):
@@ -174,6 +198,10 @@ class SpecSyntaxError(SpecError):
 
 class SpecSemanticError(SpecError):
     """The spec text parses but means nothing (an undeclared atom, a duplicate name...)."""
+
+
+class SpecLimitError(SpecError):
+    """Compiling a reward body would build an automaton past the state limit."""
 
 
 class SpecFileError(SpecError):

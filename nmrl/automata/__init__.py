@@ -23,6 +23,7 @@ from nmrl.automata.io import (
     dfa_to_json,
     dfa_to_networkx,
 )
+from nmrl.automata.limits import DEFAULT_MAX_STATES, max_states, state_limit
 from nmrl.automata.operations import (
     complement,
     concatenate,
@@ -43,6 +44,7 @@ from nmrl.automata.operations import (
 from nmrl.automata.random import Seed, random_dfa
 
 __all__ = [
+    "DEFAULT_MAX_STATES",
     "DFA",
     "MAX_PROPOSITIONS",
     "Alphabet",
@@ -62,12 +64,14 @@ __all__ = [
     "intersection",
     "is_empty",
     "load_kernels",
+    "max_states",
     "minimize",
     "plus",
     "power",
     "random_dfa",
     "reverse",
     "star",
+    "state_limit",
     "symmetric_difference",
     "union",
     "without_empty_word",

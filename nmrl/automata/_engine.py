@@ -12,6 +12,9 @@ the others (see ``_compiled`` for where the line is), so that compiling a
 small spec never loads numba. The subset constructions cannot know their
 output's size in advance: they start in Python and hand over to the kernel
 once the output passes the same line.
+
+The constructions that can grow past their inputs' sizes (products, subset
+constructions) stop at the state limit of :mod:`nmrl.automata.limits`.
 """
 
 from __future__ import annotations
@@ -20,9 +23,13 @@ import sys
 from collections.abc import Callable, Sequence
 from functools import cache
 from types import ModuleType
+from typing import Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
+
+from nmrl.automata.limits import max_states
+from nmrl.errors import StateLimitError
 
 __all__ = [
     "BoolArray",
@@ -48,6 +55,7 @@ __all__ = [
 IntArray = npt.NDArray[np.int64]
 Int32Array = npt.NDArray[np.int32]
 BoolArray = npt.NDArray[np.bool_]
+_Built = TypeVar("_Built", bound=tuple[Any, ...])
 
 # Tables up to this many cells are handled in plain Python (numpy's per-call
 # overhead dominates below it).
@@ -107,18 +115,18 @@ def load_kernels() -> None:
     kernels.refine(np.zeros(2, dtype=np.int64), np.arange(2, dtype=np.int64))
     kernels.representatives(np.zeros(2, dtype=np.int64))
     kernels.minimal(table, accepting, 0, 2, _hash_coefficients(2))
-    kernels.product(table, table, 0, 0)
+    kernels.product(table, table, 0, 0, 4)
     classes = np.zeros(2, dtype=np.int64)
     kernels.product_minimal(
-        table, classes, accepting, 0, table, classes, accepting, 0, 0, 2, _hash_coefficients(2)
+        table, classes, accepting, 0, table, classes, accepting, 0, 0, 2, _hash_coefficients(2), 4
     )
     kernels.kinds_minimal(classes, table, accepting, 2, _hash_coefficients(2))
     kernels.product_with_bit(
-        table, table, 0, 0, accepting, accepting, np.zeros((3, 2, 2, 2), dtype=bool)
+        table, table, 0, 0, accepting, accepting, np.zeros((3, 2, 2, 2), dtype=bool), 12
     )
     start = np.zeros(1, dtype=np.int64)
-    kernels.image_subsets(table, accepting, 0, start, accepting)
-    kernels.preimage_subsets(table, start, accepting)
+    kernels.image_subsets(table, accepting, 0, start, accepting, 4)
+    kernels.preimage_subsets(table, start, accepting, 4)
     partition = np.zeros(2, dtype=np.int64)
     found, n_found = kernels.hopcroft(table, partition, _hash_coefficients(2))
     kernels.is_refinement_congruence(table, partition, found, n_found)
@@ -640,6 +648,7 @@ def explore(
     successors: Callable[[IntArray], IntArray],
     n_classes: int,
     code_space: int,
+    limit: int | None = None,
 ) -> tuple[IntArray, Int32Array, IntArray, IntArray]:
     """Breadth-first exploration of a deterministic automaton given by codes.
 
@@ -650,7 +659,8 @@ def explore(
 
     Returns ``(codes, delta, parent, parent_class)``: the code of each state,
     the transition table over state numbers, and for each state the state and
-    class it was first reached from (``-1`` for the initial state).
+    class it was first reached from (``-1`` for the initial state). Raises
+    :class:`StateLimitError` once more than ``limit`` states are found.
     """
     if code_space * n_classes <= 4 * _SMALL_CELLS:
         return _explore_small(initial, successors, n_classes, code_space)
@@ -669,6 +679,8 @@ def explore(
     frontier_start = 0
     count = 1
     while frontier.size:
+        if limit is not None and count > limit:
+            raise StateLimitError(limit)
         succ = np.asarray(successors(frontier), dtype=np.int64).reshape(frontier.size, n_classes)
         flat = succ.ravel()
         if dense:
@@ -794,15 +806,33 @@ def explore_product(
     """:func:`explore` of the product of two tables over the same classes.
 
     Pair codes are ``q1 * len(second) + q2``.
+
+    Raises
+    ------
+    StateLimitError
+        If the product has more states than :func:`~nmrl.automata.max_states`.
     """
+    limit = max_states()
     if _compiled((first.shape[0] + second.shape[0]) * first.shape[1]):
         compiled: tuple[IntArray, Int32Array, IntArray, IntArray] = _kernels().product(
-            _int32(first), _int32(second), int(start_first), int(start_second)
+            _int32(first), _int32(second), int(start_first), int(start_second), limit
         )
-        return compiled
+        return _within(compiled, limit)
     successors, space = product_successors([first, second])
     start = start_first * second.shape[0] + start_second
-    return explore(start, successors, first.shape[1], space)
+    return _within(explore(start, successors, first.shape[1], space, limit), limit)
+
+
+def _within(result: _Built, limit: int) -> _Built:
+    """A construction's result, checked against the state limit.
+
+    The kernels give up past the limit and return no states (an automaton
+    has at least one); the interpreted path builds it whole.
+    """
+    states = len(result[0])
+    if states == 0 or states > limit:
+        raise StateLimitError(limit)
+    return result
 
 
 #: The acceptance rules of :func:`product_minimal`.
@@ -827,10 +857,14 @@ def product_minimal(
     width = min(class_a.size, table_a.shape[1] * table_b.shape[1])
     if not _compiled((table_a.shape[0] + table_b.shape[0]) * width):
         return None
-    table, acc, class_of, ok = _kernels().product_minimal(
-        _int32(table_a), class_a, _flags(acc_a), int(start_a),
-        _int32(table_b), class_b, _flags(acc_b), int(start_b),
-        PRODUCT_OPS[op], 8, _hash_coefficients(width),
+    limit = max_states()
+    table, acc, class_of, ok = _within(
+        _kernels().product_minimal(
+            _int32(table_a), class_a, _flags(acc_a), int(start_a),
+            _int32(table_b), class_b, _flags(acc_b), int(start_b),
+            PRODUCT_OPS[op], 8, _hash_coefficients(width), limit,
+        ),
+        limit,
     )  # fmt: skip
     return (table, acc, class_of) if ok else None
 
@@ -872,12 +906,13 @@ def explore_with_bit(
     n2 = second.shape[0]
     m = first.shape[1]
     rule = np.asarray(rule, dtype=bool)
+    limit = max_states()
     if _compiled((first.shape[0] + n2) * m * 3):
         compiled: tuple[IntArray, Int32Array] = _kernels().product_with_bit(
             _int32(first), _int32(second), int(start_first), int(start_second),
-            _flags(accepting_first), _flags(accepting_second), rule,
+            _flags(accepting_first), _flags(accepting_second), rule, limit,
         )  # fmt: skip
-        return compiled
+        return _within(compiled, limit)
     table1 = np.asarray(first, dtype=np.int64)
     table2 = np.asarray(second, dtype=np.int64)
     # As integers: boolean arrays would index as masks.
@@ -892,7 +927,9 @@ def explore_with_bit(
         return np.asarray((new1 * n2 + new2) * 3 + bit, dtype=np.int64)
 
     start = (start_first * n2 + start_second) * 3 + 2
-    codes, delta, _, _ = explore(start, successors, m, first.shape[0] * n2 * 3)
+    codes, delta, _, _ = _within(
+        explore(start, successors, m, first.shape[0] * n2 * 3, limit), limit
+    )
     return codes, delta
 
 
@@ -907,8 +944,10 @@ def image_subsets(
     The successor of a set S on class c is ``{table[s, c] : s in S}``, plus
     the rule's target if that set meets the rule's mask. ``first`` is the
     initial set, sorted. Returns the table over the sets (breadth-first
-    numbering) and which sets meet ``final``.
+    numbering) and which sets meet ``final``. Raises :class:`StateLimitError`
+    past :func:`~nmrl.automata.max_states` sets.
     """
+    limit = max_states()
     width, m = table.shape
     mask, target = rule if rule is not None else (np.zeros(width, dtype=bool), -1)
     if not _compiled(table.size):
@@ -921,13 +960,14 @@ def image_subsets(
                 out.add(target)
             return out
 
-        small = _small_subsets(first, image, m, final)
+        small = _small_subsets(first, image, m, final, limit)
         if small is not None:
             return small
     compiled: tuple[Int32Array, BoolArray] = _kernels().image_subsets(
-        _int32(table), _flags(mask), int(target), np.asarray(first, dtype=np.int64), _flags(final)
-    )
-    return compiled
+        _int32(table), _flags(mask), int(target), np.asarray(first, dtype=np.int64),
+        _flags(final), limit,
+    )  # fmt: skip
+    return _within(compiled, limit)
 
 
 def preimage_subsets(
@@ -937,8 +977,10 @@ def preimage_subsets(
 
     The successor of a set S on class c is ``{p : delta[p, c] in S}``;
     ``first`` is the initial set, sorted. Returns the table over the sets
-    (breadth-first numbering) and which sets meet ``final``.
+    (breadth-first numbering) and which sets meet ``final``. Raises
+    :class:`StateLimitError` past :func:`~nmrl.automata.max_states` sets.
     """
+    limit = max_states()
     n, m = delta.shape
     if not _compiled(delta.size):
         preds: list[list[list[int]]] = [[[] for _ in range(n)] for _ in range(m)]
@@ -950,13 +992,13 @@ def preimage_subsets(
             column = preds[c]
             return {p for s in members for p in column[s]}
 
-        small = _small_subsets(first, preimage, m, final)
+        small = _small_subsets(first, preimage, m, final, limit)
         if small is not None:
             return small
     compiled: tuple[Int32Array, BoolArray] = _kernels().preimage_subsets(
-        _int32(delta), np.asarray(first, dtype=np.int64), _flags(final)
+        _int32(delta), np.asarray(first, dtype=np.int64), _flags(final), limit
     )
-    return compiled
+    return _within(compiled, limit)
 
 
 def _small_subsets(
@@ -964,17 +1006,21 @@ def _small_subsets(
     successor: Callable[[tuple[int, ...], int], set[int]],
     m: int,
     final: BoolArray,
+    limit: int,
 ) -> tuple[Int32Array, BoolArray] | None:
     """A subset construction in plain Python, or None once its table is one for the kernels.
 
     Small constructions are done before numba's kernels could be loaded;
-    larger ones are left to them.
+    larger ones are left to them. Past ``limit`` sets, raises
+    :class:`StateLimitError`, as the kernels stop.
     """
     start = tuple(sorted(np.asarray(first).tolist()))
     number = {start: 0}
     sets = [start]
     rows: list[list[int]] = []
     for members in sets:
+        if len(sets) > limit:
+            raise StateLimitError(limit)
         if _compiled(len(sets) * m):
             return None
         row = []

@@ -290,12 +290,17 @@ def _product_row(
 
 @jit
 def product(
-    a: npt.NDArray[np.integer], b: npt.NDArray[np.integer], start_a: int, start_b: int
+    a: npt.NDArray[np.integer],
+    b: npt.NDArray[np.integer],
+    start_a: int,
+    start_b: int,
+    limit: int,
 ) -> tuple[IntArray, Int32Array, IntArray, IntArray]:
     """Breadth-first exploration of the product of two tables over the same classes.
 
     Returns ``(codes, delta, parent, parent_class)`` as :func:`_engine.explore`
-    does, with pair codes ``qa * len(b) + qb``.
+    does, with pair codes ``qa * len(b) + qb``; no states at all once more
+    than ``limit`` are found.
     """
     na, m = a.shape
     nb = b.shape[0]
@@ -321,6 +326,8 @@ def product(
     count = 1
     i = 0
     while i < count:
+        if count > limit:
+            return codes[:0].copy(), delta[:0].copy(), parent[:0].copy(), parent_class[:0].copy()
         # A row adds at most m states (and never more than the pairs left).
         needed = count + min(m, space - count)
         codes = _grow(codes, needed)
@@ -595,6 +602,7 @@ def image_subsets(
     rule_target: int,
     first: IntArray,
     final: BoolArray,
+    limit: int,
 ) -> tuple[Int32Array, BoolArray]:
     """Subset construction over a deterministic table, closed under one rule.
 
@@ -602,7 +610,8 @@ def image_subsets(
     ``rule_target`` if that set meets ``rule_mask`` (no rule if
     ``rule_target < 0``). ``first`` is the initial set, sorted. Sets are
     numbered in breadth-first order. Returns the table over sets and, for
-    each set, whether it meets ``final`` (a set accepts iff it does).
+    each set, whether it meets ``final`` (a set accepts iff it does); no
+    sets at all once more than ``limit`` are found.
 
     Two reductions keep the sets few without changing any set's language:
     states from which no final state can be reached are left out, and a set
@@ -627,6 +636,8 @@ def image_subsets(
     generation = 0
     i = 0
     while i < count:
+        if count > limit:
+            return delta[:0].copy(), accepting[:0].copy()
         needed = count + m
         starts = _grow(starts, needed + 1)
         accepting = _grow(accepting, needed)
@@ -692,13 +703,14 @@ def _edges_by_target(delta: npt.NDArray[np.integer]) -> tuple[IntArray, IntArray
 
 @jit
 def preimage_subsets(
-    delta: npt.NDArray[np.integer], first: IntArray, final: BoolArray
+    delta: npt.NDArray[np.integer], first: IntArray, final: BoolArray, limit: int
 ) -> tuple[Int32Array, BoolArray]:
     """Subset construction of the reversed automaton of a deterministic table.
 
     The successor of set S on class c is ``{p : delta[p, c] in S}``;
     ``first`` (sorted) is the initial set. Returns the table over sets, in
-    breadth-first order, and for each set whether it meets ``final``.
+    breadth-first order, and for each set whether it meets ``final``; no
+    sets at all once more than ``limit`` are found.
     """
     m = delta.shape[1]
     enter_start, edges = _edges_by_target(delta)
@@ -710,6 +722,8 @@ def preimage_subsets(
     count = 1
     i = 0
     while i < count:
+        if count > limit:
+            return out[:0].copy(), accepting[:0].copy()
         lo, hi = starts[i], starts[i + 1]
         # The predecessors of the set, bucketed by class.
         per_class[:] = 0
@@ -1043,15 +1057,19 @@ def product_minimal(
     op: int,
     max_rounds: int,
     weights: HashArray,
+    limit: int,
 ) -> tuple[Int32Array, BoolArray, IntArray, bool]:
     """The minimal product of two class-compressed DFAs, in one call.
 
     A pair accepts by ``op``: 0 and, 1 or, 2 xor, 3 the first but not the
     second. Returns ``(table, accepting, class_of, ok)`` as :func:`minimal`
-    does, with ``class_of`` mapping every symbol to its column.
+    does, with ``class_of`` mapping every symbol to its column; a table of
+    no states if the product has more than ``limit``.
     """
     class_of, a, b = joint_tables(table_a, class_a, table_b, class_b)
-    codes, delta, _, _ = product(a, b, start_a, start_b)
+    codes, delta, _, _ = product(a, b, start_a, start_b, limit)
+    if codes.size == 0:
+        return delta, np.zeros(0, dtype=np.bool_), class_of, True
     nb = b.shape[0]
     acc = np.empty(codes.size, dtype=np.bool_)
     for i in range(codes.size):
@@ -1099,13 +1117,15 @@ def product_with_bit(
     accepting_a: BoolArray,
     accepting_b: BoolArray,
     rule: BoolArray,
+    limit: int,
 ) -> tuple[IntArray, Int32Array]:
     """Breadth-first exploration of two tables run in parallel with one truth bit.
 
     States are codes ``(qa * len(b) + qb) * 3 + t`` with ``t`` the bit
     (2 before the first step). After a step on class c the bit is
     ``rule[t, accepting_a[qa], accepting_a[qa'], accepting_b[qb']]``, where
-    ``qa'`` and ``qb'`` are the new states. Returns ``(codes, delta)``.
+    ``qa'`` and ``qb'`` are the new states. Returns ``(codes, delta)``; no
+    states at all once more than ``limit`` are found.
     """
     na, m = a.shape
     nb = b.shape[0]
@@ -1119,6 +1139,8 @@ def product_with_bit(
     count = 1
     i = 0
     while i < count:
+        if count > limit:
+            return codes[:0].copy(), delta[:0].copy()
         codes = _grow(codes, count + min(m, space - count))
         delta = _grow_rows(delta, i + 1)
         count = _bit_row(a, b, nb, accepting_a, accepting_b, rule, codes[i], delta[i], count,

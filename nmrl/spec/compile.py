@@ -50,9 +50,9 @@ from typing import Generic, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from nmrl.automata import DFA, Alphabet, _engine
+from nmrl.automata import DFA, Alphabet, _engine, state_limit
 from nmrl.automata.operations import concatenate, power, reverse, without_empty_word
-from nmrl.errors import SpecSemanticError
+from nmrl.errors import SpecError, SpecLimitError, SpecSemanticError, StateLimitError
 from nmrl.spec import ast
 
 __all__ = ["compile_body", "compile_ltlf", "compile_ppltl", "compile_regex", "symbol_mask"]
@@ -105,6 +105,23 @@ def _connect(node: ast.Node, masks: list[BoolArray]) -> BoolArray:
     return np.asarray(left == right, dtype=bool)
 
 
+def _too_large(node: ast.Node, err: StateLimitError) -> SpecError | StateLimitError:
+    """The state limit's error located at ``node``, the innermost sub-expression passing it.
+
+    A node without a position (one the compiler wrote, such as the ``U`` that
+    ``R`` is rewritten to) leaves the error for an enclosing node to locate.
+    """
+    pos = getattr(node, "pos", None)
+    if pos is None:
+        return err
+    return SpecLimitError(
+        f"the expression that starts here needs an automaton of more than {err.limit:,} "
+        "states, the state limit (raise it with --max-states, or max_states= in Python)",
+        line=pos.line,
+        column=pos.column,
+    )
+
+
 def _undeclared(atom: ast.Atom, alphabet: Alphabet) -> SpecSemanticError:
     hint = ""
     if len(atom.name) > 1 and atom.name[0] in "XFGYOH" and atom.name[1:] in alphabet.names:
@@ -132,7 +149,10 @@ class _Compiler(Generic[T]):
     def __call__(self, node: ast.Node) -> T:
         cached = self.cache.get(node)
         if cached is None:
-            cached = self.cache[node] = self._compile(node)
+            try:
+                cached = self.cache[node] = self._compile(node)
+            except StateLimitError as err:
+                raise _too_large(node, err) from None
         return cached
 
     def _compile(self, node: ast.Node) -> T:
@@ -340,7 +360,7 @@ class _Oriented:
     natively is obtained by reversing the other one.
     """
 
-    __slots__ = ("_build", "_sides", "mask", "prefers")
+    __slots__ = ("_build", "_sides", "mask", "node", "prefers")
 
     def __init__(
         self,
@@ -359,21 +379,33 @@ class _Oriented:
         if reversed_ is not None:
             self._sides["reversed"] = reversed_
         self._build = build
+        self.node: ast.Node | None = None  # the sub-formula, to locate errors of lazy builds
 
     def get(self, side: Side) -> DFA:
         found = self._sides.get(side)
         if found is None:
-            if self._build is not None:
-                found = self._build(side)
-            if found is None:
-                other = "reversed" if side == "forward" else "forward"
-                found = reverse(self.get(other))
+            try:
+                if self._build is not None:
+                    found = self._build(side)
+                if found is None:
+                    other = "reversed" if side == "forward" else "forward"
+                    found = reverse(self.get(other))
+            except StateLimitError as err:
+                if self.node is None:
+                    raise
+                raise _too_large(self.node, err) from None
             self._sides[side] = found
         return found
 
 
 class _LtlfCompiler(_Compiler["_Oriented"]):
     def _compile(self, node: ast.Node) -> _Oriented:
+        oriented = self._orient(node)
+        if oriented.node is None:
+            oriented.node = node
+        return oriented
+
+    def _orient(self, node: ast.Node) -> _Oriented:
         ab = self.alphabet
         mask = self.propositional(node)
         if mask is not None:
@@ -503,23 +535,57 @@ def compile_ltlf(formula: ast.Node, alphabet: Alphabet) -> DFA:
     return _LtlfCompiler(alphabet)(formula).get("forward")
 
 
-def compile_body(body: ast.Node, language: ast.Language, alphabet: Alphabet) -> DFA:
+def compile_body(
+    body: ast.Node, language: ast.Language, alphabet: Alphabet, *, max_states: int | None = None
+) -> DFA:
     """The DFA of a reward body: its language's non-empty words, minimal and canonical.
+
+    Parameters
+    ----------
+    body : ast.Node
+    language : {"regex", "ltlf", "ppltl"}
+    alphabet : Alphabet
+    max_states : int, optional
+        The state limit of every automaton built on the way (by default the
+        one in force, :func:`nmrl.automata.max_states`).
 
     Raises
     ------
     SpecSemanticError
         If the body uses an undeclared atom, or nests its operators too deeply
         to compile within Python's recursion limit.
+    SpecLimitError
+        If an automaton built on the way passes the state limit; it points at
+        the innermost sub-expression whose automaton does.
+
+    Examples
+    --------
+    >>> from nmrl.spec.parser import parse_body
+    >>> ab = Alphabet.propositions(["a", "b"])
+    >>> body = parse_body("F (a & X X X X X X b)", "ltlf")
+    >>> compile_body(body, "ltlf", ab).n_states
+    65
+    >>> compile_body(body, "ltlf", ab, max_states=20)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    nmrl.errors.SpecLimitError: <string>:1:1: error: the expression that starts here needs ...
     """
     if language not in ast.LANGUAGES:
         raise ValueError(f"unknown language {language!r}")
     try:
-        if language == "regex":
-            return without_empty_word(compile_regex(body, alphabet))
-        if language == "ltlf":
-            return compile_ltlf(body, alphabet)
-        return compile_ppltl(body, alphabet)
+        with state_limit(max_states):
+            if language == "regex":
+                return without_empty_word(compile_regex(body, alphabet))
+            if language == "ltlf":
+                return compile_ltlf(body, alphabet)
+            return compile_ppltl(body, alphabet)
+    except StateLimitError as err:
+        located = _too_large(body, err)
+        if isinstance(located, StateLimitError):
+            located = SpecLimitError(
+                located.args[0] + "; raise it with --max-states or max_states="
+            )
+        raise located from None
     except RecursionError:
         # The compilers recurse on the syntax tree, one Python frame or more a level.
         pos = getattr(body, "pos", None)

@@ -123,8 +123,17 @@ class Spec:
         return json.dumps(self.to_json(), indent=2)
 
 
-def parse_spec(text: str, *, filename: str = "<string>") -> Spec:
+def parse_spec(text: str, *, filename: str = "<string>", max_states: int | None = None) -> Spec:
     """Parse, check and compile a spec text.
+
+    Parameters
+    ----------
+    text : str
+    filename : str, optional
+        Where the text came from, for error messages.
+    max_states : int, optional
+        The state limit of every automaton built while compiling (by default
+        the one in force, :func:`nmrl.automata.max_states`).
 
     Raises
     ------
@@ -133,6 +142,8 @@ def parse_spec(text: str, *, filename: str = "<string>") -> Spec:
     SpecSemanticError
         If it uses an undeclared atom, repeats a reward name, declares an empty
         alphabet or no reward, or gives a non-finite value.
+    SpecLimitError
+        If compiling a reward builds an automaton past the state limit.
     """
     parsed = parse_spec_tree(text, filename=filename)
 
@@ -171,7 +182,7 @@ def parse_spec(text: str, *, filename: str = "<string>") -> Spec:
             )
         positions[declared.name] = declared.name_pos
         try:
-            dfa = compile_body(declared.body, declared.language, alphabet)
+            dfa = compile_body(declared.body, declared.language, alphabet, max_states=max_states)
         except SpecError as exc:
             raise exc.located(text, filename) from None
         rewards[declared.name] = Reward(
@@ -217,14 +228,20 @@ def resolve_spec(name_or_path: str | Path) -> Path:
     )
 
 
-def load_spec(name_or_path: str | Path) -> Spec:
+def load_spec(name_or_path: str | Path, *, max_states: int | None = None) -> Spec:
     """Read, parse, check and compile a spec file (a path or a shipped spec's name).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+    max_states : int, optional
+        As for :func:`parse_spec`.
 
     Raises
     ------
     SpecFileError
         If the file is missing, unreadable, or not UTF-8.
-    SpecSyntaxError, SpecSemanticError
+    SpecSyntaxError, SpecSemanticError, SpecLimitError
         As for :func:`parse_spec`.
 
     Examples
@@ -254,4 +271,4 @@ def load_spec(name_or_path: str | Path) -> Spec:
             line=line,
             column=column,
         ) from None
-    return parse_spec(text, filename=filename)
+    return parse_spec(text, filename=filename, max_states=max_states)
