@@ -663,7 +663,10 @@ def explore(
     :class:`StateLimitError` once more than ``limit`` states are found.
     """
     if code_space * n_classes <= 4 * _SMALL_CELLS:
-        return _explore_small(initial, successors, n_classes, code_space)
+        found = _explore_small(initial, successors, n_classes, code_space)
+        if limit is not None and found[0].size > limit:
+            raise StateLimitError(limit)
+        return found
     dense = code_space <= _DENSE_CODES
     lookup_dense = np.full(code_space if dense else 1, -1, dtype=np.int64)
     lookup_dict: dict[int, int] = {}
@@ -820,17 +823,15 @@ def explore_product(
         return _within(compiled, limit)
     successors, space = product_successors([first, second])
     start = start_first * second.shape[0] + start_second
-    return _within(explore(start, successors, first.shape[1], space, limit), limit)
+    return explore(start, successors, first.shape[1], space, limit)
 
 
 def _within(result: _Built, limit: int) -> _Built:
-    """A construction's result, checked against the state limit.
+    """A kernel's result: no states at all (an automaton has one) means it stopped past ``limit``.
 
-    The kernels give up past the limit and return no states (an automaton
-    has at least one); the interpreted path builds it whole.
+    The interpreted paths raise :class:`StateLimitError` themselves.
     """
-    states = len(result[0])
-    if states == 0 or states > limit:
+    if len(result[0]) == 0:
         raise StateLimitError(limit)
     return result
 
@@ -927,9 +928,7 @@ def explore_with_bit(
         return np.asarray((new1 * n2 + new2) * 3 + bit, dtype=np.int64)
 
     start = (start_first * n2 + start_second) * 3 + 2
-    codes, delta, _, _ = _within(
-        explore(start, successors, m, first.shape[0] * n2 * 3, limit), limit
-    )
+    codes, delta, _, _ = explore(start, successors, m, first.shape[0] * n2 * 3, limit)
     return codes, delta
 
 

@@ -28,9 +28,9 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 
-from nmrl.errors import AutomatonError, StateLimitError
+from nmrl.errors import AutomatonError
 
-__all__ = ["DEFAULT_MAX_STATES", "check_states", "max_states", "state_limit"]
+__all__ = ["DEFAULT_MAX_STATES", "max_states", "state_limit"]
 
 #: The limit unless :func:`state_limit` sets another: 2^22 = 4,194,304 states.
 DEFAULT_MAX_STATES = 1 << 22
@@ -85,20 +85,3 @@ def state_limit(limit: int | None) -> Iterator[int]:
         yield limit
     finally:
         _MAX_STATES.reset(token)
-
-
-def check_states(states: int) -> None:
-    """Raise :class:`~nmrl.errors.StateLimitError` if ``states`` passes the limit.
-
-    Examples
-    --------
-    >>> with state_limit(5):
-    ...     check_states(5)
-    ...     check_states(6)
-    Traceback (most recent call last):
-        ...
-    nmrl.errors.StateLimitError: an automaton under construction passed the limit of 5 states
-    """
-    limit = _MAX_STATES.get()
-    if states > limit:
-        raise StateLimitError(limit)

@@ -105,20 +105,22 @@ def _connect(node: ast.Node, masks: list[BoolArray]) -> BoolArray:
     return np.asarray(left == right, dtype=bool)
 
 
-def _too_large(node: ast.Node, err: StateLimitError) -> SpecError | StateLimitError:
+def _too_large(node: ast.Node | None, err: StateLimitError) -> SpecError | StateLimitError:
     """The state limit's error located at ``node``, the innermost sub-expression passing it.
 
     A node without a position (one the compiler wrote, such as the ``U`` that
     ``R`` is rewritten to) leaves the error for an enclosing node to locate.
     """
     pos = getattr(node, "pos", None)
-    if pos is None:
-        return err
+    return err if pos is None else _limit_error(err.limit, pos)
+
+
+def _limit_error(limit: int, pos: ast.Position | None) -> SpecLimitError:
     return SpecLimitError(
-        f"the expression that starts here needs an automaton of more than {err.limit:,} "
+        f"the expression that starts here needs an automaton of more than {limit:,} "
         "states, the state limit (raise it with --max-states, or max_states= in Python)",
-        line=pos.line,
-        column=pos.column,
+        line=pos.line if pos else None,
+        column=pos.column if pos else None,
     )
 
 
@@ -391,8 +393,6 @@ class _Oriented:
                     other = "reversed" if side == "forward" else "forward"
                     found = reverse(self.get(other))
             except StateLimitError as err:
-                if self.node is None:
-                    raise
                 raise _too_large(self.node, err) from None
             self._sides[side] = found
         return found
@@ -580,12 +580,8 @@ def compile_body(
                 return compile_ltlf(body, alphabet)
             return compile_ppltl(body, alphabet)
     except StateLimitError as err:
-        located = _too_large(body, err)
-        if isinstance(located, StateLimitError):
-            located = SpecLimitError(
-                located.args[0] + "; raise it with --max-states or max_states="
-            )
-        raise located from None
+        # Not located deeper (the body was written by a program, without positions).
+        raise _limit_error(err.limit, getattr(body, "pos", None)) from None
     except RecursionError:
         # The compilers recurse on the syntax tree, one Python frame or more a level.
         pos = getattr(body, "pos", None)
