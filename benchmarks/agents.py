@@ -5,8 +5,8 @@ Usage::
     python benchmarks/agents.py                 # 5M steps per compiled run
     python benchmarks/agents.py --steps 20000000
 
-For the bandit (reward 4) and Robot World (reward 4), on one core: Q-learning
-and R-max, vanilla and oracle, on the compiled fast path and on the Python
+For the bandit (reward 4) and Robot World (reward 4), on one core: every RL
+algorithm (``nmrl.agents.ALGORITHMS``), vanilla and oracle, on the compiled fast path and on the Python
 path, next to a plain gymnasium-API loop (``gym.make`` with the reward spec,
 random actions, no learning) on the same task. The compiled runs are timed
 after a warm-up call (numba's compilation or cache load is excluded); the
@@ -25,8 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 import nmrl
-from nmrl.agents import QLearning, RMax
-from nmrl.envs import ProductObservation
+from nmrl.agents import make as make_agent
 
 TASKS = {
     "bandit": ("nmrl/NonMarkovianBandit-v0", "bandit/reward4"),
@@ -34,14 +33,13 @@ TASKS = {
 }
 
 
-def make(task: str, oracle: bool, flatten: bool = True) -> gym.Env:  # type: ignore[type-arg]
+def make(task: str) -> gym.Env:  # type: ignore[type-arg]
     env_id, spec = TASKS[task]
-    env = gym.make(env_id, reward_spec=spec)
-    return ProductObservation(env, flatten=flatten) if oracle else env
+    return gym.make(env_id, reward_spec=spec)
 
 
 def gym_loop(task: str, steps: int) -> float:
-    env = make(task, oracle=False)
+    env = make(task)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.integers(env.action_space.n, size=steps)
@@ -53,21 +51,21 @@ def gym_loop(task: str, steps: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def agent_rate(task: str, cls: type, oracle: bool, compiled: bool, steps: int) -> tuple[float, str]:
-    env = make(task, oracle, flatten=compiled)
-    agent = cls(env, seed=0, compiled=compiled)
+def agent_rate(task: str, name: str, compiled: bool, steps: int) -> tuple[float, str]:
+    agent = make_agent(name, make(task), seed=0, compiled=compiled)
     agent.learn(1000)  # warm-up: compilation or cache load
     start = time.perf_counter()
     agent.learn(steps)
     rate = steps / (time.perf_counter() - start)
-    extra = f"{agent.plans} plans" if isinstance(agent, RMax) else ""
-    return rate, extra
+    plans = getattr(agent.algorithm, "plans", None)
+    return rate, f"{plans} plans" if plans is not None else ""
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=5_000_000, help="steps per compiled run")
     parser.add_argument("--python-steps", type=int, default=100_000, help="steps per Python run")
+    parser.add_argument("--algorithms", nargs="*", default=sorted(nmrl.agents.ALGORITHMS))
     args = parser.parse_args()
     warnings.filterwarnings("ignore")
     print(f"# nmrl agents benchmark: {platform.machine()}, Python {platform.python_version()}")
@@ -77,12 +75,13 @@ def main() -> None:
     loops = {}
     for task in TASKS:
         loops[task] = gym_loop(task, args.python_steps)
-        for cls in (QLearning, RMax):
+        for algorithm in args.algorithms:
             for oracle in (False, True):
-                fast, note = agent_rate(task, cls, oracle, True, args.steps)
-                slow, _ = agent_rate(task, cls, oracle, False, args.python_steps)
+                name = f"{algorithm}+oracle" if oracle else algorithm
+                fast, note = agent_rate(task, name, True, args.steps)
+                slow, _ = agent_rate(task, name, False, args.python_steps)
                 print(
-                    f"| {task} | {cls.__name__} | {'oracle' if oracle else 'vanilla'} "
+                    f"| {task} | {algorithm} | {'oracle' if oracle else 'vanilla'} "
                     f"| {fast / 1e6:.2f} | {slow / 1e3:.1f} | {note} "
                     f"{fast / loops[task]:.0f}x the gymnasium loop |",
                     flush=True,

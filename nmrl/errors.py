@@ -23,6 +23,7 @@ __all__ = [
     "FormatError",
     "LearningError",
     "NmrlError",
+    "OptionError",
     "SpecError",
     "SpecFileError",
     "SpecLimitError",
@@ -90,6 +91,28 @@ class ConfigError(NmrlError, ValueError):
         self.key = key
         where = ": ".join(part for part in (filename, key) if part)
         super().__init__(f"{where}: {message}" if where else message)
+
+
+class OptionError(NmrlError, ValueError):
+    """An agent's option is unknown or has a bad value.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong.
+    option : str
+        The option's name.
+
+    Examples
+    --------
+    >>> print(OptionError("must be at least 1, not 0", option="known_threshold"))
+    known_threshold: must be at least 1, not 0
+    """
+
+    def __init__(self, message: str, *, option: str) -> None:
+        self.message = message
+        self.option = option
+        super().__init__(f"{option}: {message}")
 
 
 class LearningError(NmrlError, ValueError):

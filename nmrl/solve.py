@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from nmrl._jit import jit
-from nmrl.automata import DFA
+from nmrl.automata import DFA, JointAutomaton
 from nmrl.envs.tabular import TabularModel
 from nmrl.errors import NmrlError
 
@@ -38,7 +38,6 @@ __all__ = [
     "Evaluator",
     "GreedyPolicy",
     "ProductMDP",
-    "joint_automaton",
     "normalised_value",
     "optimal_value",
     "policy_value",
@@ -75,36 +74,6 @@ class ProductMDP:
         return int(self.successors.shape[0])
 
 
-def joint_automaton(
-    dfas: Sequence[DFA], values: Sequence[float], n_symbols: int
-) -> tuple[IntArray, FloatArray, int]:
-    """Several DFAs over one alphabet run side by side, as one automaton.
-
-    The joint state numbers the DFAs' states in mixed radix, the first DFA
-    most significant. Returns the joint transition table, the reward paid on
-    entering each joint state (``values[i]`` for each DFA that accepts), and
-    the joint initial state. With no DFAs: one state that pays nothing.
-
-    Examples
-    --------
-    >>> from nmrl.automata import Alphabet
-    >>> ab = Alphabet.events("ab")
-    >>> ends_a = DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1])
-    >>> delta, paid, initial = joint_automaton([ends_a, ends_a], [1.0, 2.0], 2)
-    >>> delta.tolist(), paid.tolist(), initial
-    ([[3, 0], [3, 0], [3, 0], [3, 0]], [0.0, 2.0, 1.0, 3.0], 0)
-    """
-    delta = np.zeros((1, n_symbols), dtype=np.int64)
-    paid = np.zeros(1)
-    initial = 0
-    for dfa, value in zip(dfas, values, strict=True):
-        n = dfa.n_states
-        delta = (delta[:, None, :] * n + dfa.delta[None, :, :]).reshape(-1, n_symbols)
-        paid = (paid[:, None] + value * dfa.accepting[None, :]).reshape(-1)
-        initial = initial * n + dfa.initial
-    return delta, paid, initial
-
-
 def product(
     model: TabularModel, dfas: Sequence[DFA], values: Sequence[float] | None = None
 ) -> ProductMDP:
@@ -123,9 +92,10 @@ def product(
             raise NmrlError(
                 f"a reward DFA is over {dfa.alphabet!r}, the model's labels over {model.alphabet!r}"
             )
-    sizes = tuple(d.n_states for d in dfas)
-    next_q, paid, initial_q = joint_automaton(dfas, values, len(model.alphabet))
-    n_q = int(next_q.shape[0])
+    joint = JointAutomaton(model.alphabet, dfas, values)
+    sizes = joint.sizes
+    next_q, paid, initial_q = joint.delta, joint.paid, joint.initial
+    n_q = joint.n_states
     s = model.successors  # (S, A, B)
     q_next = next_q[:, model.labels]  # (Q, S, A, B)
     x_next = s[None] * n_q + q_next  # (Q, S, A, B)
@@ -349,7 +319,7 @@ class Evaluator:
         self.gamma = float(getattr(unwrapped, "default_discount", 1.0) if gamma is None else gamma)
         self.mdp = product(self.model, self.dfas, self.values)
         # The true reward DFAs as one automaton, for every evaluation.
-        self._true = joint_automaton(self.dfas, self.values, len(self.model.alphabet))
+        self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values)
         state_values, _ = value_iteration(self.mdp, self.gamma)
         self.optimal = float(self.mdp.initial @ state_values)
         n_actions = self.mdp.successors.shape[1]
@@ -361,11 +331,9 @@ class Evaluator:
         self._check(policy)
         model = self.model
         n_view = policy.n_q
-        n_symbols = len(model.alphabet)
-        true_delta, true_paid, true_initial = self._true
-        view_delta, _, view_initial = joint_automaton(
-            policy.automata, [0.0] * len(policy.automata), n_symbols
-        )
+        true_delta, true_paid, true_initial = self._true.delta, self._true.paid, self._true.initial
+        view = JointAutomaton(model.alphabet, policy.automata)
+        view_delta, view_initial = view.delta, view.initial
         actions = policy.actions.astype(np.int64)
         if model.horizon is not None:
             m = model
@@ -410,10 +378,9 @@ class Evaluator:
         self._check(policy)
         model = self.model
         rng = np.random.default_rng(seed)
-        true_delta, true_paid, true_initial = self._true
-        view_delta, _, view_initial = joint_automaton(
-            policy.automata, [0.0] * len(policy.automata), len(model.alphabet)
-        )
+        true_delta, true_paid, true_initial = self._true.delta, self._true.paid, self._true.initial
+        view = JointAutomaton(model.alphabet, policy.automata)
+        view_delta, view_initial = view.delta, view.initial
         n_view = policy.n_q
         horizon = model.horizon if model.horizon is not None else max_steps
         cumulative = np.cumsum(model.probabilities, axis=2)

@@ -1,11 +1,11 @@
-"""Tabular Q-learning and R-max: optimality with the oracle, the two paths, seeds."""
+"""Tabular agents with fixed automata: optimality with the oracle, the two paths, seeds."""
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import nmrl
-from nmrl.agents import QLearning, RMax
+from nmrl.agents import make
 from nmrl.envs import ProductObservation
 from nmrl.errors import NmrlError
 from nmrl.solve import optimal_value, policy_value
@@ -14,8 +14,8 @@ BANDIT = "nmrl/NonMarkovianBandit-v0"
 ROBOT = "nmrl/RobotWorld-v0"
 AGENTS = {
     # Optimistic initial values: with 0, reward 2 gets stuck on a worse cycle.
-    "qlearning": (QLearning, {"epsilon_decay": 5e-6, "initial_value": 100.0}, 400_000),
-    "rmax": (RMax, {"epsilon_decay": 2e-5, "replan_interval": 2_000}, 60_000),
+    "qlearning": ({"epsilon_decay": 5e-6, "initial_value": 100.0}, 400_000),
+    "rmax": ({"epsilon_decay": 2e-5, "replan_interval": 2_000}, 60_000),
 }
 
 
@@ -27,9 +27,9 @@ def task(env_id, spec, oracle, flatten=True):
 @pytest.mark.parametrize("agent", sorted(AGENTS))
 @pytest.mark.parametrize("i", range(1, 5))
 def test_oracle_agents_reach_the_optimum_on_the_bandit(agent, i):
-    cls, options, steps = AGENTS[agent]
+    options, steps = AGENTS[agent]
     env = task(BANDIT, f"bandit/reward{i}", oracle=True)
-    learner = cls(env, seed=0, **options).learn(steps)
+    learner = make(agent, env, seed=0, **options).learn(steps)
     assert learner.compiled
     assert policy_value(env, learner.greedy_policy()) == pytest.approx(optimal_value(env))
 
@@ -37,36 +37,52 @@ def test_oracle_agents_reach_the_optimum_on_the_bandit(agent, i):
 @pytest.mark.parametrize("agent", sorted(AGENTS))
 @pytest.mark.parametrize("i", range(1, 5))
 def test_vanilla_agents_do_not(agent, i):
-    cls, options, steps = AGENTS[agent]
+    options, steps = AGENTS[agent]
     env = task(BANDIT, f"bandit/reward{i}", oracle=False)
-    learner = cls(env, seed=0, **options).learn(steps)
+    learner = make(agent, env, seed=0, **options).learn(steps)
     assert policy_value(env, learner.greedy_policy()) < optimal_value(env) - 0.5
 
 
-@pytest.mark.parametrize("cls", [QLearning, RMax])
+@pytest.mark.parametrize("name", ["qlearning", "rmax"])
 @pytest.mark.parametrize("env_id", [BANDIT, ROBOT])
 @pytest.mark.parametrize("oracle", [False, True])
-def test_compiled_and_python_paths_agree_step_for_step(cls, env_id, oracle):
+def test_compiled_and_python_paths_agree_step_for_step(name, env_id, oracle):
     spec = "bandit/reward4" if env_id == BANDIT else "robot_world/reward4"
     options = {"seed": 3, "epsilon_decay": 1e-3}  # past the floor: both paths keep it
-    if cls is RMax:
+    if name == "rmax":
         options["replan_interval"] = 150
-    fast = cls(task(env_id, spec, oracle), compiled=True, **options)
-    slow = cls(task(env_id, spec, oracle, flatten=False), compiled=False, **options)
+    fast = make(name, task(env_id, spec, oracle), compiled=True, **options)
+    slow = make(name, task(env_id, spec, oracle, flatten=False), compiled=False, **options)
     for chunk in (700, 1, 1299):  # chunks: state carries over between calls
         fast.learn(chunk)
         slow.learn(chunk)
         assert np.array_equal(fast.q, slow.q)
         assert (fast.steps, fast.episodes) == (slow.steps, slow.episodes)
-    if cls is RMax:
-        assert fast.plans == slow.plans >= 1
-        assert np.array_equal(fast.visits, slow.visits)
+    if name == "rmax":
+        assert fast.algorithm.plans == slow.algorithm.plans >= 1
+        assert np.array_equal(fast.algorithm.tables.visits, slow.algorithm.tables.visits)
 
 
-@pytest.mark.parametrize("cls", [QLearning, RMax])
-def test_seeds_reproduce_runs_exactly(cls):
+@pytest.mark.parametrize("name", ["qlearning", "rmax"])
+@pytest.mark.parametrize("compiled", [True, False])
+def test_the_oracle_source_sees_what_a_product_observation_shows(name, compiled):
+    """``name+oracle`` tracks the reward DFAs itself; on a ProductObservation the
+    vanilla agent reads them from the observation: the same view, the same run."""
+    spec = "robot_world/reward4"
+    options = {"seed": 5, "epsilon_decay": 1e-4, "compiled": compiled}
+    own = make(f"{name}+oracle", task(ROBOT, spec, oracle=False), **options).learn(3_000)
+    shown = make(name, task(ROBOT, spec, oracle=True), **options).learn(3_000)
+    assert np.array_equal(own.q, shown.q)
+    assert [d.n_states for d in own.greedy_policy().automata] == [
+        d.n_states for d in shown.greedy_policy().automata
+    ]
+
+
+@pytest.mark.parametrize("name", ["qlearning", "rmax"])
+def test_seeds_reproduce_runs_exactly(name):
     runs = [
-        cls(task(ROBOT, "robot_world/reward3", True), seed=s).learn(20_000).q for s in (1, 1, 2)
+        make(name, task(ROBOT, "robot_world/reward3", True), seed=s).learn(20_000).q
+        for s in (1, 1, 2)
     ]
     assert np.array_equal(runs[0], runs[1])
     assert not np.array_equal(runs[0], runs[2])
@@ -74,13 +90,13 @@ def test_seeds_reproduce_runs_exactly(cls):
 
 def test_oracle_rmax_gets_close_to_the_optimum_on_robot_world():
     env = task(ROBOT, "robot_world/reward1", True)
-    agent = RMax(env, seed=0, known_threshold=3).learn(1_000_000)
+    agent = make("rmax", env, seed=0, known_threshold=3).learn(1_000_000)
     assert policy_value(env, agent.greedy_policy()) > optimal_value(env) - 0.1
 
 
 def test_any_discrete_gymnasium_env_runs_on_the_python_path():
     env = gym.make("FrozenLake-v1", is_slippery=False)
-    agent = QLearning(env, seed=0, gamma=0.9, epsilon_decay=1e-4).learn(20_000)
+    agent = make("qlearning", env, seed=0, gamma=0.9, epsilon_decay=1e-4).learn(20_000)
     assert not agent.compiled
     obs, _ = env.reset(seed=0)
     policy = agent.greedy_policy().actions
@@ -89,20 +105,20 @@ def test_any_discrete_gymnasium_env_runs_on_the_python_path():
         if terminated or truncated:
             break
     assert reward == 1.0
-    rmax = RMax(env, seed=0, gamma=0.9, replan_interval=200).learn(5_000)
-    assert rmax.plans > 0
+    rmax = make("rmax", env, seed=0, gamma=0.9, replan_interval=200).learn(5_000)
+    assert rmax.algorithm.plans > 0
 
 
 def test_errors():
     with pytest.raises(NmrlError, match="compiled=True"):
-        QLearning(gym.make("FrozenLake-v1"), compiled=True)
+        make("qlearning", gym.make("FrozenLake-v1"), compiled=True)
     with pytest.raises(NmrlError, match="discrete observation"):
-        QLearning(gym.make("CartPole-v1"))
+        make("qlearning", gym.make("CartPole-v1"))
     with pytest.raises(NmrlError, match="total_steps"):
-        QLearning(task(BANDIT, "bandit/reward1", True)).learn(-1)
-    with pytest.raises(NmrlError, match="known_threshold"):
-        RMax(task(BANDIT, "bandit/reward1", True), known_threshold=0)
+        make("qlearning", task(BANDIT, "bandit/reward1", True)).learn(-1)
+    with pytest.raises(NmrlError, match="known_threshold: must be at least 1, not 0"):
+        make("rmax", task(BANDIT, "bandit/reward1", True), known_threshold=0)
 
 
 def test_package_exports():
-    assert nmrl.agents.QLearning is QLearning and nmrl.solve.optimal_value is optimal_value
+    assert nmrl.agents.make is make and nmrl.solve.optimal_value is optimal_value

@@ -121,8 +121,14 @@ def test_options_merge_from_common_to_agent(tiny):
         (
             ("initial_value = 5.0", "initial_valu = 5.0"),
             "options.qlearning.initial_valu",
-            "takes no such option",
+            "did you mean 'initial_value'",
         ),
+        (
+            ("initial_value = 5.0", 'initial_value = "high"'),
+            "options.qlearning.initial_value",
+            "must be a number, not 'high'",
+        ),
+        (("initial_value = 5.0", "alpha = -1.0"), "options.qlearning.alpha", "(0, 1]"),
         (("runs = 2", "runs = 2\ngamma = 1.5"), "gamma", "(0, 1]"),
         (
             ('env = "nmrl/NonMarkovianBandit-v0"', 'env = "nmrl/Nothing-v0"'),

@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
-from nmrl.agents import AGENTS, LStarAgent, QLearning, RMax, make
+from nmrl.agents import AGENTS, Agent, make
+from nmrl.agents.sources.active import LStarSource
 from nmrl.automata import DFA
-from nmrl.errors import NmrlError
+from nmrl.errors import NmrlError, OptionError
 from nmrl.solve import Evaluator, optimal_value, policy_value
 from nmrl.testing import spec_texts
 
@@ -67,15 +68,15 @@ def test_edsm_agents_fit_their_traces_for_any_drawn_reward(text):
     env = gym.make(BANDIT, reward_spec=text)
     agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-4).learn(5_000)
     for reward, automaton in zip(agent.rewards, agent.automata, strict=True):
-        if reward in agent.samples:
-            assert agent.samples[reward].inconsistency(automaton) is None
-    assert np.isfinite(agent.table.q).all()
+        if reward in agent.source.samples:
+            assert agent.source.samples[reward].inconsistency(automaton) is None
+    assert np.isfinite(agent.q).all()
 
 
 def test_both_schedules_learn_two_rewards():
     for schedule in ("prioritised", "interleaved"):
         env = gym.make(BANDIT, reward_spec="bandit/reward4")
-        agent = LStarAgent(env, rl="rmax", seed=1, schedule=schedule, epsilon_decay=1e-5)
+        agent = make("rmax+lstar", env, seed=1, schedule=schedule, epsilon_decay=1e-5)
         agent.learn(60_000)
         spec = env.get_wrapper_attr("nmr_spec")
         assert all(
@@ -86,23 +87,52 @@ def test_both_schedules_learn_two_rewards():
 
 def test_stored_traces_agree_with_the_hypotheses_once_learned():
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
-    agent = LStarAgent(env, seed=2, epsilon_decay=1e-4).learn(20_000)
+    agent = make("qlearning+lstar", env, seed=2, epsilon_decay=1e-4).learn(20_000)
     sample = agent.store.sample("three_three_two")
     assert sample.inconsistency(agent.automata[0]) is None
 
 
 def test_make_knows_every_agent():
     env = gym.make(BANDIT, reward_spec="bandit/reward1")
-    kinds = {name: type(make(name, env, seed=0)) for name in AGENTS}
-    assert kinds["qlearning"] is QLearning and kinds["rmax+oracle"] is RMax
-    assert kinds["qlearning+lstar"] is LStarAgent
+    agents = {name: make(name, env, seed=0) for name in AGENTS}
+    for name, agent in agents.items():
+        assert isinstance(agent, Agent)
+        algorithm, _, source = name.partition("+")
+        assert agent.algorithm_class.name == algorithm
+        assert agent.source.name == (source or "vanilla")
+    assert isinstance(agents["qlearning+lstar"].source, LStarSource)
     assert make("qlearning+oracle", env).greedy_policy().automata  # the true DFAs
-    with pytest.raises(NmrlError, match="no agent"):
-        make("sarsa", env)
-    with pytest.raises(NmrlError, match="schedule"):
-        LStarAgent(env, schedule="random")
+    assert not make("qlearning", env).greedy_policy().automata
+    with pytest.raises(OptionError, match=r"no agent 'qlearnin' \(did you mean 'qlearning'"):
+        make("qlearnin", env)
+    with pytest.raises(OptionError, match="schedule: must be one of 'prioritised'"):
+        make("qlearning+lstar", env, schedule="random")
     with pytest.raises(NmrlError, match="reward types"):
-        LStarAgent(gym.make(BANDIT))
+        make("qlearning+lstar", gym.make(BANDIT))
+
+
+@pytest.mark.parametrize(
+    ("name", "options", "message"),
+    [
+        (
+            "rmax+lstar",
+            {"known_treshold": 5},
+            "known_treshold: unknown option .did you mean 'known_threshold'",
+        ),
+        ("qlearning", {"alpha": "fast"}, "alpha: must be a number, not 'fast'"),
+        ("qlearning", {"alpha": -1.0}, r"alpha: must be in \(0, 1\], not -1.0"),
+        ("rmax", {"known_threshold": 2.5}, "known_threshold: must be an integer, not 2.5"),
+        ("rmax+edsm", {"probe": "random"}, "probe: must be one of 'tests', 'deviation'"),
+        ("rmax+edsm", {"max_negatives": "many"}, "max_negatives: must be an integer or None"),
+        ("qlearning+oracle", {"probe_every": 4}, "probe_every: unknown option"),
+        ("rmax", {"alpha": 0.5}, "alpha: unknown option"),
+        ("qlearning+edsm", {"epsilon_start": 1.5}, r"epsilon_start: must be in \[0, 1\]"),
+    ],
+)
+def test_options_are_checked_by_name_and_type(name, options, message):
+    env = gym.make(BANDIT, reward_spec="bandit/reward1")
+    with pytest.raises(OptionError, match=message):
+        make(name, env, **options)
 
 
 @pytest.mark.parametrize("name", ["qlearning+edsm", "rmax+edsm"])
@@ -113,8 +143,8 @@ def test_edsm_agents_learn_automata_consistent_with_their_traces(name, i):
     agent.learn(40_000)
     assert agent.hypothesis_changes >= 1
     for reward, automaton in zip(agent.rewards, agent.automata, strict=True):
-        assert agent.samples[reward].inconsistency(automaton) is None
-        assert automaton.n_states <= agent.max_states + 1  # and the sink
+        assert agent.source.samples[reward].inconsistency(automaton) is None
+        assert automaton.n_states <= agent.source.options.max_hypothesis_states + 1  # the sink
 
 
 def test_edsm_agents_keep_the_paper_limits_as_options():
@@ -127,7 +157,7 @@ def test_edsm_agents_keep_the_paper_limits_as_options():
     grown = make("qlearning+edsm", gym.make(BANDIT, reward_spec="bandit/reward3"), **options)
     grown.learn(10_000)
     assert grown.store.max_length > 2 * grown.store.shortest_positive_prefix
-    assert grown.store.max_length == grown._length_floor
+    assert grown.store.max_length == grown.source._length_floor
     loose = make("qlearning+edsm", env, seed=0, length_factor=None, max_negatives=None)
     loose.learn(10_000)
     assert loose.store.max_length is None
@@ -152,7 +182,7 @@ def test_compiled_and_python_paths_agree_for_learning_agents(name, env_id, spec)
         assert (fast.steps, fast.episodes) == (slow.steps, slow.episodes)
         assert fast.hypothesis_changes == slow.hypothesis_changes
         assert all(a == b for a, b in zip(fast.automata, slow.automata, strict=True))
-        assert (fast.table.q == slow.table.q).all()
+        assert (fast.q == slow.q).all()
 
 
 def test_relearning_only_on_a_mismatch():
@@ -170,11 +200,11 @@ def test_relearning_only_on_a_mismatch():
     for agent in (lazy, slow, eager):
         agent.learn(30_000)
     assert all(a == b for a, b in zip(lazy.automata, slow.automata, strict=True))
-    assert (lazy.table.q == slow.table.q).all()
+    assert (lazy.q == slow.q).all()
     assert 1 <= lazy.hypothesis_changes <= eager.hypothesis_changes
-    sample = lazy.samples["three_three_two"]
+    sample = lazy.source.samples["three_three_two"]
     assert sample.inconsistency(lazy.automata[0]) is None
-    with pytest.raises(NmrlError, match="relearn"):
+    with pytest.raises(OptionError, match="relearn"):
         make("rmax+edsm", gym.make(env_id, reward_spec=spec), relearn="never")
 
 
@@ -206,7 +236,7 @@ def test_learning_agents_run_on_any_labelled_env_and_widen_their_model():
     agent.learn(5_000)
     assert agent.fast is None and agent.hypothesis_changes >= 1
     assert agent.automata[0].equivalent(env.nmr_spec.rewards["r"].dfa)
-    assert agent.table.successors.shape[2] >= 8  # ten successors per pair: widened
+    assert agent.algorithm.tables.successors.shape[2] >= 8  # ten successors per pair: widened
 
 
 @pytest.mark.parametrize("rl", ["qlearning", "rmax"])
@@ -217,7 +247,8 @@ def test_carry_over_keeps_what_an_automaton_change_does_not_touch(rl):
     from nmrl.automata import DFA
 
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
-    agent = LStarAgent(env, rl=rl, seed=0, epsilon_decay=1e-4, replan_interval=500)
+    options = {"replan_interval": 500} if rl == "rmax" else {}
+    agent = make(f"{rl}+lstar", env, seed=0, epsilon_decay=1e-4, **options)
     agent.learn(20_000)
     (old,) = agent.automata
     n = old.n_states
@@ -230,9 +261,9 @@ def test_carry_over_keeps_what_an_automaton_change_does_not_touch(rl):
         accepting=old.accepting[inverse],
     )
     assert renumbered.equivalent(old) and renumbered != old
-    before = agent.table
-    agent._switch((renumbered,))
-    after = agent.table
+    before = agent.algorithm.tables
+    agent.switch((renumbered,))
+    after = agent.algorithm.tables
     if rl == "qlearning":
         assert np.array_equal(after.q[perm], before.q)  # the bandit has one state: x = q
     else:
@@ -252,7 +283,6 @@ def test_carry_over_keeps_the_states_a_local_change_does_not_reach(rl):
     """
     import numpy as np
 
-    from nmrl.agents import AutomatonAgent
     from nmrl.automata import DFA
 
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
@@ -275,12 +305,13 @@ def test_carry_over_keeps_the_states_a_local_change_does_not_reach(rl):
     )
     assert new.equivalent(old) and new.n_states == old.n_states + 1
     options = {"replan_interval": 500} if rl == "rmax" else {}
-    agent = AutomatonAgent(env, rl=rl, seed=0, epsilon_decay=1e-4, **options)
-    agent._switch((old,))
+    # An EDSM source that never learns: the automata are the test's.
+    agent = make(f"{rl}+edsm", env, seed=0, epsilon_decay=1e-4, min_positive=10**9, **options)
+    agent.switch((old,))
     agent.learn(20_000)  # online, on the product with ``old``
-    before = agent.table
-    agent._switch((new,))
-    after = agent.table
+    before = agent.algorithm.tables
+    agent.switch((new,))
+    after = agent.algorithm.tables
     assert after is not before
     # The bandit has one state, so a view state is a row.
     if rl == "qlearning":
@@ -309,11 +340,11 @@ def test_probes_find_the_evidence_the_policy_avoids():
     for agent in (probing, blind):
         agent.learn(20_000)
     truth = probing.env.get_wrapper_attr("nmr_spec").rewards["four_then_three"].dfa
-    assert probing.probes > 0 and blind.probes == 0
+    assert probing.source.probes > 0 and blind.source.probes == 0
     assert probing.automata[0].equivalent(truth)
     wrong = blind.automata[0].counterexample(truth)
     assert wrong is not None and wrong[:5] == ("a1", "a1", "a1", "a1", "a3")
-    with pytest.raises(NmrlError, match="probe_every"):
+    with pytest.raises(OptionError, match="probe_every"):
         make("qlearning+edsm", gym.make(BANDIT, reward_spec=spec), probe_every=-1)
 
 
@@ -329,7 +360,7 @@ def test_probes_deviate_from_an_episode_of_the_greedy_policy():
     run = agent._segment
 
     def segment(steps, target=None, greedy=False):
-        before = agent._last_word
+        before = agent.source._last_word
         run(steps, target, greedy)
         seen.append((greedy, target, before))
 
@@ -342,8 +373,9 @@ def test_probes_deviate_from_an_episode_of_the_greedy_policy():
         assert seen[i - 1][0] and not greedy  # a greedy episode just before
         assert followed is not None and target[:-1] == followed[: len(target) - 1]
         assert target[-1] != followed[len(target) - 1]
-    assert sum(greedy for greedy, _, _ in seen) <= agent.episodes // agent.probe_every + 1
-    with pytest.raises(NmrlError, match="probe_from"):
+    every = agent.source.options.probe_every
+    assert sum(greedy for greedy, _, _ in seen) <= agent.episodes // every + 1
+    with pytest.raises(OptionError, match="probe_from"):
         make("qlearning+edsm", env, probe_from="random")
 
 
@@ -366,23 +398,24 @@ def test_test_probes_find_an_error_two_labels_off_the_policys_path():
             wrong[probe, seed] = ((agent.automata[0] ^ truth) & seen).shortest_word()
     assert all(wrong["tests", seed] is None for seed in range(5)), wrong
     assert any(wrong["deviation", seed] is not None for seed in range(5))
-    with pytest.raises(NmrlError, match="probe must be"):
+    with pytest.raises(OptionError, match="probe: must be"):
         make("qlearning+edsm", env, probe="random")
 
 
 def test_a_probe_or_greedy_episode_first_showing_the_automata_wrong_is_learned_from_at_once():
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
     agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-5, probe="tests")
-    after = agent._after_episode
+    source = agent.source
+    after = source.after_episode
     refuting = []
 
     def record(labels, paid):
-        clean, wrong = agent._refutes, agent.mismatch
+        clean, wrong = source._refutes, agent.mismatch
         after(labels, paid)
         if clean and wrong:
-            refuting.append((agent._learned_at, agent.episodes, agent.mismatch))
+            refuting.append((source._learned_at, agent.episodes, agent.mismatch))
 
-    agent._after_episode = record
+    source.after_episode = record
     agent.learn(3_000)
     assert refuting  # some probe showed a clean automaton wrong
     for learned_at, episodes, mismatch in refuting:
@@ -397,17 +430,17 @@ def test_q_learning_does_not_learn_from_the_greedy_episodes_before_probes(compil
             "qlearning+edsm", env, seed=0, epsilon_decay=1e-5, compiled=compiled,
             learn_from_greedy=learns if learns else None,
         ).learn(500)  # fmt: skip
-        q, chunks, traces = agent.table.q.copy(), len(agent._chunks), agent.store.n_traces
+        q, chunks, traces = agent.q.copy(), len(agent._chunks), agent.store.n_traces
         if compiled:
             agent._segment(1_000, None, True)
         else:
             agent._episode(None, True)
         assert agent.store.n_traces == traces + 1  # stored for the automaton learner
         assert (len(agent._chunks) > chunks) == learns
-        assert (not np.array_equal(agent.table.q, q)) == learns
-    with pytest.raises(NmrlError, match="Q-learning only"):
+        assert (not np.array_equal(agent.q, q)) == learns
+    with pytest.raises(OptionError, match="learn_from_greedy: False is not for rmax"):
         make("rmax+edsm", env, learn_from_greedy=False)
-    assert make("rmax+edsm", env).learn_from_greedy
+    assert make("rmax+edsm", env).source.learn_from_greedy
 
 
 def test_unseen_deviation_skips_what_is_stored_and_what_is_cut():
@@ -433,11 +466,11 @@ def test_a_wrong_forced_negative_restarts_the_learner():
     negative; when a trace later shows one was paid, its learner starts again
     instead of failing."""
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
-    agent = LStarAgent(env, seed=0, attempts=1, epsilon_decay=1e-4, unknown="negative")
-    agent._tried = Hopeless()
+    agent = make("qlearning+lstar", env, seed=0, attempts=1, epsilon_decay=1e-4, unknown="negative")
+    agent.source._tried = Hopeless()
     agent.learn(5_000)
-    assert agent.restarts >= 1
-    assert agent.learners["three_three_two"].next_query() is not None  # still learning
+    assert agent.source.restarts >= 1
+    assert agent.source.learners["three_three_two"].next_query() is not None  # still learning
 
 
 def test_words_not_acted_out_are_answered_by_one_passive_model():
@@ -445,12 +478,13 @@ def test_words_not_acted_out_are_answered_by_one_passive_model():
     model of the stored traces labels it: every answer the learner holds is
     the store's where the store knows, the current model's elsewhere."""
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
-    agent = LStarAgent(env, seed=0, attempts=1, epsilon_decay=1e-4)
-    agent._tried = Hopeless()
+    agent = make("qlearning+lstar", env, seed=0, attempts=1, epsilon_decay=1e-4)
+    source = agent.source
+    source._tried = Hopeless()
     agent.learn(20_000)
     reward = "three_three_two"
-    learner, model = agent.learners[reward], agent._guessed_by[reward]
-    assert agent.guessed > 0 and model is not None
+    learner, model = source.learners[reward], source._guessed_by[reward]
+    assert source.guessed > 0 and model is not None
     assert agent.store.inconsistency(model, reward) is None
     answers = learner._cache
     known = {w: agent.store.label_indices(w, reward) for w in answers}
@@ -468,6 +502,6 @@ def test_lstar_with_passive_answers_reaches_the_optimum_on_robot_world():
     options = {"epsilon_start": 0.3, "epsilon_end": 0.05, "epsilon_decay": 1e-7}
     agent = make("rmax+lstar", env, seed=0, gamma=0.999999, known_threshold=5, **options)
     agent.learn(1_000_000)
-    assert agent.guessed > 100
+    assert agent.source.guessed > 100
     assert agent.automata[0].n_states <= 6
     assert Evaluator(env, gamma=0.999999).normalised(agent.greedy_policy()) >= 0.95

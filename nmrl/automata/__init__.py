@@ -23,6 +23,7 @@ from nmrl.automata.io import (
     dfa_to_json,
     dfa_to_networkx,
 )
+from nmrl.automata.joint import JointAutomaton
 from nmrl.automata.limits import DEFAULT_MAX_STATES, max_states, state_limit
 from nmrl.automata.operations import (
     complement,
@@ -48,6 +49,7 @@ __all__ = [
     "DFA",
     "MAX_PROPOSITIONS",
     "Alphabet",
+    "JointAutomaton",
     "Seed",
     "Symbol",
     "Word",

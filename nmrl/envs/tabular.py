@@ -3,19 +3,45 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from nmrl.automata import Alphabet, Seed
+from nmrl.automata import Alphabet
 from nmrl.errors import NmrlError
 
-__all__ = ["TabularModel"]
+__all__ = ["TabularModel", "sample_outcome"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
+
+
+def sample_outcome(cumulative: FloatArray, single: int, rng: np.random.Generator) -> int:
+    """The outcome a tabular environment's step takes: the one rule of sampling.
+
+    ``single`` is the only possible outcome, or -1 when there are several:
+    then one uniform u is drawn and the first outcome whose cumulative
+    probability exceeds u is taken (one ``random()`` per step with several
+    outcomes, none otherwise). The compiled agents run this same function,
+    compiled, so their steps are the environment's.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> sample_outcome(np.array([0.6, 0.8, 1.0]), -1, rng), sample_outcome(np.ones(1), 0, rng)
+    (1, 0)
+    """
+    if single >= 0:
+        return single
+    u = rng.random()
+    last = cumulative.shape[0] - 1
+    j = 0
+    while j < last and u >= cumulative[j]:
+        j += 1
+    return j
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,21 +108,24 @@ class TabularModel:
         """The number of actions."""
         return int(self.successors.shape[1])
 
-    def sample_step(
-        self, state: int, action: int, rng: np.random.Generator
-    ) -> tuple[int, float, int, bool]:
-        """One sampled step: ``(next state, reward, label, effect)``."""
-        j = int(rng.choice(self.successors.shape[2], p=self.probabilities[state, action]))
-        return (
-            int(self.successors[state, action, j]),
-            float(self.rewards[state, action, j]),
-            int(self.labels[state, action, j]),
-            bool(self.effects[state, action, j]),
-        )
+    @cached_property
+    def cumulative(self) -> FloatArray:
+        """The cumulative outcome probabilities of each (state, action)."""
+        cumulative = np.cumsum(self.probabilities, axis=2)
+        cumulative.setflags(write=False)
+        return cumulative
 
-    def sample_initial(self, seed: Seed = None) -> int:
-        """A state drawn from the initial distribution."""
-        return int(np.random.default_rng(seed).choice(self.n_states, p=self.initial))
+    @cached_property
+    def single(self) -> IntArray:
+        """The only possible outcome of each (state, action), or -1 if there are several."""
+        possible = self.probabilities > 0
+        single = np.where(possible.sum(axis=2) == 1, possible.argmax(axis=2), -1).astype(np.int64)
+        single.setflags(write=False)
+        return single
+
+    def sample(self, state: int, action: int, rng: np.random.Generator) -> int:
+        """The outcome index of one step, drawn by :func:`sample_outcome`."""
+        return sample_outcome(self.cumulative[state, action], int(self.single[state, action]), rng)
 
     def __repr__(self) -> str:
         return (

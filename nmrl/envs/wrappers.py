@@ -8,11 +8,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from nmrl.automata import DFA
+from nmrl.automata import DFA, JointAutomaton
 from nmrl.errors import NmrlError
 from nmrl.spec import Spec, load_spec, parse_spec
 
-__all__ = ["NMRReward", "ProductObservation", "find_wrapper", "spec_from"]
+__all__ = ["NMRReward", "ProductObservation", "find_wrapper", "joint_of", "spec_from"]
 
 
 W = TypeVar("W", bound=gym.Wrapper[Any, Any, Any, Any])
@@ -57,41 +57,42 @@ def spec_from(reward_spec: str | Spec) -> Spec:
     return load_spec(reward_spec)
 
 
-class _Automata:
-    """The reward DFAs run side by side on the labels."""
+def joint_of(spec: Spec) -> JointAutomaton:
+    """A spec's reward DFAs as one joint automaton (names and values in the spec's order)."""
+    rewards = list(spec.rewards.values())
+    return JointAutomaton(
+        spec.alphabet,
+        [r.dfa for r in rewards],
+        [r.value for r in rewards],
+        [r.name for r in rewards],
+    )
 
-    def __init__(self, spec: Spec) -> None:
-        self.spec = spec
-        rewards = list(spec.rewards.values())
-        self.names = tuple(r.name for r in rewards)
-        self.values = np.array([r.value for r in rewards], dtype=np.float64)
-        self.dfas: tuple[DFA, ...] = tuple(r.dfa for r in rewards)
-        self._delta = [d.delta.tolist() for d in self.dfas]
-        self._accepting = [d.accepting.tolist() for d in self.dfas]
-        self._index = spec.alphabet.index
-        self.states = [d.initial for d in self.dfas]
+
+class _Tracker:
+    """The joint state of a spec's reward DFAs as they read the labels."""
+
+    def __init__(self, joint: JointAutomaton) -> None:
+        self.joint = joint
+        self._delta = joint.delta.tolist()
+        self._index = joint.alphabet.index
+        self.state = joint.initial
 
     def start(self, info: dict[str, Any]) -> None:
-        """Back to the initial states; read the reset's label if the environment emits one."""
-        self.states = [d.initial for d in self.dfas]
+        """Back to the initial state; read the reset's label if the environment emits one."""
+        self.state = self.joint.initial
         if "label" in info:
             self.read(info["label"])
 
-    def read(self, label: Any) -> tuple[str, ...]:
-        """Advance on one label; the reward types whose DFA now accepts."""
+    def read(self, label: Any) -> int:
+        """Advance on one label; the new joint state."""
         try:
             symbol = self._index(label)
         except NmrlError as exc:
             raise NmrlError(
                 f"the environment emitted a label the spec does not know: {exc}"
             ) from None
-        fired = []
-        for i, delta in enumerate(self._delta):
-            q = delta[self.states[i]][symbol]
-            self.states[i] = q
-            if self._accepting[i][q]:
-                fired.append(self.names[i])
-        return tuple(fired)
+        self.state = self._delta[self.state][symbol]
+        return self.state
 
 
 def _label_of(info: dict[str, Any], where: str) -> Any:
@@ -134,29 +135,31 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         gym.Wrapper.__init__(self, env)
         self.reward_spec = reward_spec
         self.nmr_spec = spec_from(reward_spec)
-        self._automata = _Automata(self.nmr_spec)
+        self.joint = joint_of(self.nmr_spec)
+        self._tracker = _Tracker(self.joint)
+        self._fired = [self.joint.fired_names(q) for q in range(self.joint.n_states)]
 
     @property
     def automata(self) -> tuple[DFA, ...]:
         """The reward DFAs, in the spec's order."""
-        return self._automata.dfas
+        return self.joint.dfas
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
-        self._automata.start(info)
-        info["automaton_states"] = tuple(self._automata.states)
+        self._tracker.start(info)
+        info["automaton_states"] = self.joint.states(self._tracker.state)
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        fired = self._automata.read(_label_of(info, "step"))
-        paid = float(sum(self._automata.values[self._automata.names.index(n)] for n in fired))
+        q = self._tracker.read(_label_of(info, "step"))
+        paid = float(self.joint.paid[q])
         info["env_reward"] = float(reward)
         info["nmr_reward"] = paid
-        info["nmr"] = fired
-        info["automaton_states"] = tuple(self._automata.states)
+        info["nmr"] = self._fired[q]
+        info["automaton_states"] = self.joint.states(q)
         return obs, float(reward) + paid, terminated, truncated, info
 
 
@@ -205,9 +208,10 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                     "ProductObservation needs a reward_spec, or an NMRReward wrapper below it"
                 ) from None
         self.reward_spec = reward_spec
-        self._automata = _Automata(spec_from(reward_spec))
+        self.joint = joint_of(spec_from(reward_spec))
+        self._tracker = _Tracker(self.joint)
         self.flatten = flatten
-        sizes = [d.n_states for d in self._automata.dfas]
+        sizes = list(self.joint.sizes)
         inner = env.observation_space
         if flatten:
             if isinstance(inner, spaces.Discrete):
@@ -218,33 +222,34 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                 raise NmrlError(
                     f"flatten=True needs a Discrete or MultiDiscrete observation space, not {inner}"
                 )
-            self._radix += sizes
-            self.observation_space = spaces.Discrete(int(np.prod(self._radix)))
+            self.observation_space = spaces.Discrete(
+                int(np.prod(self._radix)) * self.joint.n_states
+            )
         else:
             self.observation_space = spaces.Tuple([inner, *(spaces.Discrete(n) for n in sizes)])
 
     @property
     def automata(self) -> tuple[DFA, ...]:
         """The DFAs whose states are appended."""
-        return self._automata.dfas
+        return self.joint.dfas
 
     def _product(self, obs: Any) -> Any:
+        q = self._tracker.state
         if not self.flatten:
-            return (obs, *self._automata.states)
-        digits = [int(v) for v in np.asarray(obs).ravel()] + list(self._automata.states)
+            return (obs, *self.joint.states(q))
         index = 0
-        for digit, radix in zip(digits, self._radix, strict=True):
-            index = index * radix + digit
-        return index
+        for digit, radix in zip(np.asarray(obs).ravel().tolist(), self._radix, strict=True):
+            index = index * radix + int(digit)
+        return index * self.joint.n_states + q
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
-        self._automata.start(info)
+        self._tracker.start(info)
         return self._product(obs), info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        self._automata.read(_label_of(info, "step"))
+        self._tracker.read(_label_of(info, "step"))
         return self._product(obs), reward, terminated, truncated, info

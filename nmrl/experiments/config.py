@@ -22,8 +22,8 @@ The keys::
     reward1 = "bandit/reward1"             # config, or a shipped spec name)
 
     [options]                              # agent options: for every agent, then
-    epsilon_decay = 1e-6                   # by RL algorithm, by automaton kind
-    [options.qlearning]                    # (vanilla, oracle, lstar, edsm) and by
+    epsilon_decay = 1e-6                   # by RL algorithm, by automaton source
+    [options.qlearning]                    # (vanilla, oracle, lstar, kv, edsm) and by
     initial_value = 20.0                   # agent, each overriding the one before
     [options."rmax+edsm"]
     probe_every = 4
@@ -54,15 +54,15 @@ from typing import Any
 import numpy as np
 
 from nmrl._resources import data_dir
-from nmrl.agents.nmr import AGENTS
-from nmrl.errors import ConfigError, NmrlError
+from nmrl.agents.algorithms import ALGORITHMS
+from nmrl.agents.registry import AGENTS, kind_of
+from nmrl.agents.sources import SOURCES
+from nmrl.errors import ConfigError, NmrlError, OptionError
 from nmrl.spec import Spec, load_spec
 
 __all__ = ["ExperimentConfig", "Task", "find_config", "load_config", "parse_config"]
 
-_RL = ("qlearning", "rmax")
 _TASK_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
-_KINDS = ("vanilla", "oracle", "lstar", "edsm")
 _KEYS = (
     "name",
     "description",
@@ -137,9 +137,8 @@ class ExperimentConfig:
 
     def options_for(self, agent: str) -> dict[str, Any]:
         """The options ``agent`` gets: common, then its RL algorithm's, kind's and own."""
-        rl, _, kind = agent.partition("+")
         merged = {k: v for k, v in self.options.items() if not isinstance(v, dict)}
-        for table in (rl, kind or "vanilla", agent):
+        for table in _tables(agent):
             merged.update(self.options.get(table, {}))
         return merged
 
@@ -163,6 +162,12 @@ class ExperimentConfig:
             "source": self.source,
             "seeds": [list(s) for s in self.seeds],
         }
+
+
+def _tables(agent: str) -> tuple[str, str, str]:
+    """The option tables that apply to ``agent``, each overriding the one before."""
+    kind = kind_of(agent)
+    return kind.algorithm.name, kind.source.name, agent
 
 
 def find_config(name: str) -> Path:
@@ -275,14 +280,15 @@ def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[T
 
 
 def _options(check: _Checker, options: dict[str, Any]) -> None:
-    tables = (*_RL, *_KINDS, *AGENTS)
+    tables = (*ALGORITHMS, *SOURCES, *AGENTS)
     for key, value in options.items():
         if isinstance(value, dict):
             if key not in tables:
                 raise check.fail(
                     f"options.{key}",
                     "a table of options must be named after an RL algorithm "
-                    f"({', '.join(_RL)}), an automaton kind ({', '.join(_KINDS)}) or an agent",
+                    f"({', '.join(ALGORITHMS)}), an automaton source ({', '.join(SOURCES)}) "
+                    "or an agent",
                 )
             for inner, v in value.items():
                 if isinstance(v, dict):
@@ -345,12 +351,10 @@ def parse_config(text: str, *, filename: str = "<string>", quick: bool = False) 
     if not isinstance(agents, list) or not agents:
         raise check.fail("agents", "must be a non-empty list of agent names")
     for i, agent in enumerate(agents):
-        if agent not in AGENTS:
-            close = difflib.get_close_matches(str(agent), AGENTS, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise check.fail(
-                f"agents[{i}]", f"no agent {agent!r}{hint}; the agents are {', '.join(AGENTS)}"
-            )
+        try:
+            kind_of(agent)
+        except OptionError as err:
+            raise check.fail(f"agents[{i}]", err.message) from None
     if len(set(agents)) != len(agents):
         raise check.fail("agents", "names an agent twice")
     resolved: dict[str, Any] = {}
@@ -401,25 +405,26 @@ def _try_agents(check: _Checker, config: ExperimentConfig) -> None:
         env = gym.make(config.env, reward_spec=task.text, **config.env_options)
     except (TypeError, NmrlError) as err:
         raise check.fail("env_options", f"the environment does not take them: {err}") from None
-    gamma = {} if config.gamma is None else {"gamma": config.gamma}
     for agent in config.agents:
         options = config.options_for(agent)
         try:
-            make(agent, env, seed=0, **gamma, **options)
-        except TypeError as err:
-            bad = next((k for k in options if f"'{k}'" in str(err)), None)
+            make(agent, env, seed=0, **_with_gamma(options, config.gamma))
+        except OptionError as err:
             raise check.fail(
-                _option_key(config, agent, bad) if bad else "options",
-                f"agent {agent!r} takes no such option",
+                _option_key(config, agent, err.option), f"agent {agent!r}: {err.message}"
             ) from None
         except NmrlError as err:
             raise check.fail("options", f"agent {agent!r}: {err}") from None
 
 
+def _with_gamma(options: Mapping[str, Any], gamma: float | None) -> dict[str, Any]:
+    """An agent's options with the config's discount, if it sets one."""
+    return {**options, "gamma": gamma} if gamma is not None else dict(options)
+
+
 def _option_key(config: ExperimentConfig, agent: str, option: str) -> str:
     """The dotted key that gave ``agent`` the option ``option`` (the last table wins)."""
-    rl, _, kind = agent.partition("+")
-    for table in (agent, kind or "vanilla", rl):
+    for table in reversed(_tables(agent)):
         if option in config.options.get(table, {}):
             return f"options.{table}.{option}" if "+" not in table else (
                 f'options."{table}".{option}')  # fmt: skip

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from nmrl._files import write_atomically
+from nmrl.agents.registry import kind_of
 from nmrl.errors import FormatError, NmrlError
 from nmrl.experiments.results import read_results
 from nmrl.experiments.stats import iqm_interval, steps_quantiles, steps_to
@@ -111,7 +112,8 @@ def steps_table(rows: list[dict[str, Any]], level: float = LEVEL) -> list[dict[s
              "high": high, "final_iqm": iqm, "final_low": flow, "final_high": fhigh}
         )  # fmt: skip
     for entry in table:
-        oracle = medians.get((entry["task"], entry["agent"].partition("+")[0] + "+oracle"))
+        oracle_name = kind_of(entry["agent"]).algorithm.name + "+oracle"
+        oracle = medians.get((entry["task"], oracle_name))
         ok = oracle is not None and math.isfinite(oracle) and math.isfinite(entry["median"])
         entry["ratio"] = entry["median"] / oracle if ok and oracle else None
     return table
@@ -139,9 +141,12 @@ def _table_markdown(table: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-_KINDS = {"": "vanilla", "oracle": "oracle", "lstar": "L*", "edsm": "EDSM"}
-_COLOURS = {"vanilla": "tab:grey", "oracle": "black", "L*": "tab:red", "EDSM": "tab:blue"}
-_STYLES = {"vanilla": ":", "oracle": "--", "L*": "-", "EDSM": "-"}
+_KINDS = {"vanilla": "vanilla", "oracle": "oracle", "lstar": "L*", "kv": "KV", "edsm": "EDSM"}
+_COLOURS = {
+    "vanilla": "tab:grey", "oracle": "black", "L*": "tab:red", "KV": "tab:orange",
+    "EDSM": "tab:blue",
+}  # fmt: skip
+_STYLES = {"vanilla": ":", "oracle": "--", "L*": "-", "KV": "-", "EDSM": "-"}
 Band = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # steps, centre, low, high
 
 
@@ -159,7 +164,7 @@ def _grid(
     paper's Figure 2 splits Q-learning and R-max)."""
     from matplotlib.ticker import EngFormatter
 
-    algorithms = list(dict.fromkeys(a.partition("+")[0] for a in agents))
+    algorithms = list(dict.fromkeys(kind_of(a).algorithm.name for a in agents))
     fig, axes = plt.subplots(
         len(algorithms), len(panels), figsize=(3.6 * len(panels), 2.9 * len(algorithms) + 0.9),
         squeeze=False, sharex=True, sharey="row",
@@ -168,14 +173,14 @@ def _grid(
         for j, panel in enumerate(panels):
             ax = axes[i][j]
             for agent in agents:
-                rl, _, kind = agent.partition("+")
-                if rl != algorithm:
+                kind = kind_of(agent)
+                if kind.algorithm.name != algorithm:
                     continue
                 found: Band | None = band(panel, agent)
                 if found is None:
                     continue
                 x, centre, low, high = found
-                name = _KINDS.get(kind, kind)
+                name = _KINDS.get(kind.source.name, kind.source.name)
                 colour = _COLOURS.get(name)
                 ax.plot(x, centre, _STYLES.get(name, "-"), color=colour, label=name, lw=1.5)
                 ax.fill_between(x, low, high, color=colour, alpha=0.15, lw=0)

@@ -38,7 +38,7 @@ from typing import Any, Literal, Protocol
 
 from nmrl._files import write_atomically
 from nmrl.errors import ConfigError, NmrlError
-from nmrl.experiments.config import PROTOCOL_KEYS, ExperimentConfig
+from nmrl.experiments.config import PROTOCOL_KEYS, ExperimentConfig, _with_gamma
 from nmrl.experiments.results import write_results
 
 __all__ = ["Progress", "RunPlan", "SweepSummary", "plans", "run_one", "run_sweep"]
@@ -105,14 +105,6 @@ def plans(config: ExperimentConfig) -> list[RunPlan]:
     ]
 
 
-def _queries(agent: Any) -> tuple[int, int]:
-    learners = getattr(agent, "learners", None)
-    if not learners:
-        return 0, 0
-    stats = [learner.stats for learner in learners.values()]
-    return sum(s.membership_queries for s in stats), sum(s.equivalence_queries for s in stats)
-
-
 def run_one(plan: RunPlan) -> dict[str, Any]:
     """Learn for ``plan.steps`` steps, evaluating the greedy policy every ``eval_every``.
 
@@ -140,8 +132,7 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
         # gymnasium's checker warns about the wrapped env on every make.
         warnings.simplefilter("ignore", UserWarning)
         env = gym.make(plan.env, reward_spec=plan.spec_text, **plan.env_options)
-    gamma = {} if plan.gamma is None else {"gamma": plan.gamma}
-    agent = make(plan.agent, env, seed=plan.agent_seed, **gamma, **plan.options)
+    agent = make(plan.agent, env, seed=plan.agent_seed, **_with_gamma(plan.options, plan.gamma))
     evaluator = Evaluator(env, gamma=plan.gamma)  # after make(): its reset fixes the layout
     rng = np.random.default_rng(plan.eval_seed)
     scaled = evaluator.optimal > evaluator.random  # else random play is optimal: no scale
@@ -152,7 +143,7 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
         agent.learn(max(checkpoint - agent.steps, 0))
         policy = agent.greedy_policy()
         value = evaluator.value(policy)
-        membership, equivalence = _queries(agent)
+        membership, equivalence = agent.source.queries()
         rows.append(
             {
                 "task": plan.task,
@@ -173,7 +164,7 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
                 "wall_time": time.perf_counter() - start,
             }
         )
-    learned = plan.agent.partition("+")[2] in ("lstar", "edsm")
+    learned = agent.source.learns
     automata = dict(zip(agent.rewards, agent.automata, strict=True)) if learned else {}
     return {
         "plan": asdict(plan),

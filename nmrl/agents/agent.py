@@ -1,0 +1,648 @@
+"""An agent: an RL algorithm on the product of an environment with an automaton source's automata.
+
+:class:`Agent` owns the control loop. It runs the algorithm (a
+:class:`~nmrl.agents.algorithms.RLAlgorithm`) on the view ``(environment
+state, joint state of the automata)``; the automata come from an
+:class:`~nmrl.agents.sources.AutomatonSource` (none, the true reward DFAs,
+or automata learned as it goes). A source that learns sees every episode,
+may ask for an episode that acts out a word or follows the greedy policy,
+and hands the agent new automata, after which the tables are rebuilt and
+every stored episode replayed through them (Gaon & Brafman, section 4).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from nmrl.agents import _kernels as K
+from nmrl.agents.algorithms import Context, RLAlgorithm
+from nmrl.agents.options import ExplorationOptions, Options
+from nmrl.automata import DFA, Alphabet, JointAutomaton
+from nmrl.envs.tabular import TabularModel
+from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper
+from nmrl.errors import NmrlError
+from nmrl.learn import TraceStore
+from nmrl.solve import GreedyPolicy
+
+if TYPE_CHECKING:
+    from nmrl.agents.sources import AutomatonSource
+
+__all__ = ["Agent"]
+
+log = logging.getLogger(__name__)
+
+IntArray = npt.NDArray[np.int64]
+#: The most steps one compiled segment runs (its log is 64 bytes a step).
+_SEGMENT_STEPS = 250_000
+
+
+class _Indexer:
+    """Observation → index for Discrete, MultiDiscrete and tuples of them (mixed radix)."""
+
+    def __init__(self, space: spaces.Space[Any]) -> None:
+        self.radix = self._radix(space)
+        self.n = int(np.prod(self.radix, dtype=np.int64)) if self.radix else 1
+
+    @classmethod
+    def _radix(cls, space: spaces.Space[Any]) -> list[int]:
+        if isinstance(space, spaces.Discrete):
+            if int(space.start) != 0:
+                raise NmrlError("tabular agents need Discrete spaces that start at 0")
+            return [int(space.n)]
+        if isinstance(space, spaces.MultiDiscrete):
+            return [int(n) for n in np.asarray(space.nvec).ravel()]
+        if isinstance(space, spaces.Tuple):
+            return [r for sub in space.spaces for r in cls._radix(sub)]
+        raise NmrlError(
+            f"tabular agents need a discrete observation space (Discrete, MultiDiscrete "
+            f"or a Tuple of them), not {space}"
+        )
+
+    def __call__(self, observation: Any) -> int:
+        index = 0
+        for digit, radix in zip(_digits(observation), self.radix, strict=True):
+            index = index * radix + digit
+        return index
+
+
+def _digits(observation: Any) -> list[int]:
+    if isinstance(observation, tuple):
+        return [d for part in observation for d in _digits(part)]
+    return [int(v) for v in np.asarray(observation).ravel()]
+
+
+@dataclass
+class _Fast:
+    """What the compiled path needs: the model and the reward DFAs as one joint automaton."""
+
+    tabular: TabularModel
+    model: K.Model
+    reward: JointAutomaton
+    reward_arrays: K.Automaton
+    # The automata a ProductObservation on top shows (None: no such wrapper).
+    shown: JointAutomaton | None
+    fired: list[frozenset[str]]
+
+
+def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
+    """The fast path's view of ``env``, or None if it is not a built-in task."""
+    chain: list[Any] = []
+    current: Any = env
+    while isinstance(current, gym.Wrapper):
+        if not isinstance(current, (gym.wrappers.OrderEnforcing, gym.wrappers.PassiveEnvChecker)):
+            chain.append(current)
+        current = current.env
+    world = current
+    if not hasattr(world, "tabular_model") or getattr(world, "new_layout_each_episode", False):
+        return None
+    product = None
+    if chain and isinstance(chain[0], ProductObservation):
+        product = chain.pop(0)
+    nmr = chain.pop(0) if chain and isinstance(chain[0], NMRReward) else None
+    if chain:
+        return None
+    if product is not None and (nmr is None or product.reward_spec != nmr.reward_spec):
+        return None
+    try:
+        model = world.tabular_model()
+    except NmrlError:
+        return None
+    initial = np.flatnonzero(model.initial)
+    if initial.size != 1:
+        return None
+    if nmr is not None:
+        reward = nmr.joint
+    else:
+        reward = JointAutomaton(model.alphabet, ())
+    return _Fast(
+        tabular=model,
+        model=K.Model(
+            model.successors,
+            model.cumulative,
+            model.single,
+            model.rewards,
+            model.labels,
+            model.terminal,
+            int(initial[0]),
+            model.horizon or 0,
+        ),
+        reward=reward,
+        reward_arrays=K.automaton(reward),
+        shown=reward if product is not None else None,
+        fired=[frozenset(reward.fired_names(q)) for q in range(reward.n_states)],
+    )
+
+
+@dataclass
+class _Chunk:
+    """Stored steps for replay: rows as :func:`nmrl.agents._kernels.run` logs them."""
+
+    log: IntArray
+    rewards: npt.NDArray[np.float64]
+    episodes: int
+
+
+def _spec_of(env: gym.Env[Any, Any]) -> Any:
+    nmr = find_wrapper(env, NMRReward)
+    return nmr.nmr_spec if nmr is not None else None
+
+
+def optimistic_value(env: gym.Env[Any, Any], gamma: float) -> float:
+    """The most an episode can pay: the largest reward per step times the horizon.
+
+    The reward per step is the sum of the spec's reward values (at least 1);
+    without a step limit the horizon is 1/(1 - gamma).
+    """
+    spec = _spec_of(env)
+    per_step = 1.0
+    if spec is not None:
+        per_step = max(1.0, sum(r.value for r in spec.rewards.values()))
+    horizon = getattr(env.unwrapped, "horizon", None)
+    return per_step * (horizon if horizon else 1.0 / max(1e-9, 1.0 - gamma))
+
+
+class Agent:
+    """An RL algorithm on the product of an environment with an automaton source's automata.
+
+    On a built-in environment (with an :class:`~nmrl.envs.NMRReward` wrapper
+    and optionally a :class:`~nmrl.envs.ProductObservation` above it)
+    learning runs compiled on the environment's tabular model, with the
+    environment's own random generator, so it takes exactly the steps the
+    environment would; elsewhere it runs through ``env.step``. Creating an
+    agent resets the environment with the agent's seed; the environment then
+    belongs to the agent (after compiled learning its own state is not the
+    agent's).
+
+    Make agents by name with :func:`nmrl.agents.make`; this constructor is
+    for composing parts by hand.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A discrete environment; sources that learn need ``info["label"]``
+        and ``info["nmr"]`` (an :class:`~nmrl.envs.NMRReward` wrapper).
+    algorithm : type
+        The RL algorithm (see :data:`nmrl.agents.algorithms.ALGORITHMS`).
+    source : AutomatonSource
+        Where the automata come from (see :mod:`nmrl.agents.sources`).
+    seed : int
+        Seeds the agent's generator and the environment's first reset.
+    exploration : ExplorationOptions, optional
+        The discount and the ε-greedy schedule.
+    algorithm_options : Options, optional
+        The algorithm's options (by default its defaults).
+    rewards : sequence of str, optional
+        The reward types a learning source learns (by default the spec's).
+    alphabet : Alphabet, optional
+        The labels (by default the spec's).
+    store : TraceStore, optional
+        Start from (and add to) this trace store.
+
+    Attributes
+    ----------
+    steps, episodes : int
+        Environment steps and episodes so far.
+    mismatch : bool
+        Whether some step since the automata last changed (or since the
+        source last cleared it) fired otherwise than they predict.
+    mismatch_step : int or None
+        The earliest step of an episode (1-based) at which that happened.
+    hypothesis_changes : int
+        How often the automata changed.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        algorithm: type[RLAlgorithm],
+        source: AutomatonSource,
+        *,
+        seed: int = 0,
+        exploration: ExplorationOptions | None = None,
+        algorithm_options: Options | None = None,
+        rewards: Sequence[str] | None = None,
+        alphabet: Alphabet | None = None,
+        store: TraceStore | None = None,
+    ) -> None:
+        if not isinstance(env.action_space, spaces.Discrete):
+            raise NmrlError(f"tabular agents need a Discrete action space, not {env.action_space}")
+        exploration = exploration or ExplorationOptions()
+        self.env = env
+        self.seed = seed
+        self.algorithm_class = algorithm
+        self.algorithm_options = algorithm_options or algorithm.Options()
+        self.source = source
+        self.exploration = exploration
+        discount = getattr(env.unwrapped, "default_discount", 0.99)
+        self.gamma = float(discount if exploration.gamma is None else exploration.gamma)
+        self.epsilon = (
+            exploration.epsilon_start,
+            exploration.epsilon_end,
+            exploration.epsilon_decay,
+        )
+        self.indexer = _Indexer(env.observation_space)
+        self.n_actions = int(env.action_space.n)
+        self.rng = np.random.default_rng(seed)
+        self.steps = 0
+        self.episodes = 0
+        self.hypothesis_changes = 0
+        self.mismatch = False
+        self.mismatch_step: int | None = None
+        spec = _spec_of(env)
+        learns = source.learns
+        if rewards is None and learns:
+            if spec is None:
+                raise NmrlError(
+                    "give the reward types (rewards=...) or an env with an NMRReward wrapper"
+                )
+            rewards = tuple(spec.rewards)
+        self.rewards: tuple[str, ...] = tuple(rewards or ())
+        if alphabet is None:
+            alphabet = (
+                spec.alphabet if spec is not None else getattr(env.unwrapped, "alphabet", None)
+            )
+        if learns and not isinstance(alphabet, Alphabet):
+            raise NmrlError("give the label alphabet (alphabet=...) for this environment")
+        self.alphabet: Alphabet | None = alphabet
+        self.store: TraceStore | None = None
+        if learns:
+            assert self.alphabet is not None
+            self.store = store if store is not None else TraceStore(self.alphabet, self.rewards)
+        self.action_for: Callable[[str], int | None] = getattr(
+            env.unwrapped, "action_for_label", lambda label: None
+        )
+        names = self.alphabet.names if self.alphabet is not None else ()
+        # The action that emits each label (-1: none), for acting out words.
+        self.label_actions = np.array(
+            [-1 if (a := self.action_for(name)) is None else a for name in names], dtype=np.int64
+        )
+        # The environment's state before each step of the last episode.
+        self.last_states = np.zeros(0, dtype=np.int64)
+        self._chunks: deque[_Chunk] = deque()
+        self._stored_episodes = 0
+        self._observation: Any = env.reset(seed=seed)[0]
+        self.fast = _fast_structure(env) if exploration.compiled is not False else None
+        if self.fast is not None and not self._fast_fits(self.fast):
+            self.fast = None
+        if exploration.compiled and self.fast is None:
+            raise NmrlError("compiled=True needs a built-in environment with its reward spec")
+        self._episode_state = np.zeros(5, dtype=np.int64)
+        self._width = 4
+        if self.fast is not None:
+            f = self.fast
+            self._episode_state[:3] = (f.model.initial, 0, f.reward.initial)
+            self._width = max(self._width, int(f.model.successors.shape[2]))
+        self._horizon = int(getattr(env.unwrapped, "horizon", None) or 0)
+        self._v_max = optimistic_value(env, self.gamma)
+        self._automata: tuple[DFA, ...] = source.attach(self)
+        self._build()
+        if self.fast is not None:
+            self._episode_state[3] = self.view.initial
+
+    def _fast_fits(self, fast: _Fast) -> bool:
+        """Whether the compiled path can run this agent on ``fast``."""
+        if self.source.learns:
+            return fast.shown is None and fast.reward.names == self.rewards
+        return fast.shown is None or not self.source.has_automata
+
+    # -- the product with the automata ----------------------------------------
+
+    @property
+    def compiled(self) -> bool:
+        """Whether learning runs on the compiled fast path."""
+        return self.fast is not None
+
+    @property
+    def automata(self) -> tuple[DFA, ...]:
+        """The automata of the view, one per reward type (in ``rewards`` order)."""
+        return self._automata
+
+    @property
+    def q(self) -> npt.NDArray[np.float64]:
+        """The action values the greedy policy reads, shape (views, actions)."""
+        return self.algorithm.q
+
+    def epsilon_now(self) -> float:
+        """The current exploration rate."""
+        return float(K.epsilon_at(self.steps, *self.epsilon))
+
+    def _context(self) -> Context:
+        return Context(
+            n_views=self.indexer.n * self.view.n_states,
+            n_actions=self.n_actions,
+            gamma=self.gamma,
+            horizon=self._horizon,
+            v_max=self._v_max,
+            width=self._width,
+        )
+
+    def _shown(self) -> JointAutomaton | None:
+        """The automata that a ProductObservation on top shows in the observation."""
+        if self.fast is not None:
+            return self.fast.shown
+        product = find_wrapper(self.env, ProductObservation)
+        return product.joint if product is not None else None
+
+    def _build(self) -> None:
+        """Fresh tables on the product with the current automata, then replay."""
+        names = self.rewards if len(self.rewards) == len(self._automata) else None
+        self.view = JointAutomaton(self._view_alphabet(), self._automata, names=names)
+        # The compiled path shows a ProductObservation's automata as the view.
+        shown = self.fast.shown if self.fast is not None else None
+        self._kernel_view = K.automaton(shown if shown is not None else self.view)
+        epsilon = self.epsilon_now()
+        while True:
+            self.algorithm: RLAlgorithm = self.algorithm_class(
+                self.algorithm_options, self._context()
+            )
+            if all(self._replay(chunk, epsilon) for chunk in self._chunks):
+                break
+            self._width *= 2
+        self.algorithm.after_replay()
+        self.source.rebuilt()
+
+    def _view_alphabet(self) -> Alphabet:
+        if self.fast is not None:
+            return self.fast.tabular.alphabet
+        if self.alphabet is not None:
+            return self.alphabet
+        return Alphabet.events(["-"])  # no labels are read: one state, one column
+
+    def _replay(self, chunk: _Chunk, epsilon: float) -> bool:
+        a = self.algorithm
+        log_ = K.Log(chunk.log, chunk.rewards)
+        return bool(
+            K.replay(a.update, a.tables, log_, self.view.delta, self.view.initial, epsilon) == 0
+        )
+
+    def switch(self, automata: tuple[DFA, ...]) -> None:
+        """Move to the product with new automata (if any changed)."""
+        if any(a is not b for a, b in zip(automata, self._automata, strict=True)):
+            self._automata = automata
+            self.clear_mismatch()
+            self.hypothesis_changes += 1
+            log.info("new automata: %s states", [d.n_states for d in automata])
+            self._build()
+
+    def clear_mismatch(self) -> None:
+        """Forget the mismatches seen so far."""
+        self.mismatch = False
+        self.mismatch_step = None
+
+    def _mismatched(self, step: int) -> None:
+        """A step ``step`` steps into an episode fired otherwise than predicted."""
+        self.mismatch = True
+        if self.mismatch_step is None or step < self.mismatch_step:
+            self.mismatch_step = step
+
+    def _mask(self, paid: frozenset[str]) -> int:
+        return sum(1 << i for i, r in enumerate(self.rewards) if r in paid)
+
+    def _keep(self, chunk: _Chunk) -> None:
+        """Store steps for replay, dropping the oldest beyond the source's ``replay_episodes``."""
+        self._chunks.append(chunk)
+        self._stored_episodes += chunk.episodes
+        limit = self.source.replay_episodes
+        while self._stored_episodes - self._chunks[0].episodes >= limit:
+            self._stored_episodes -= self._chunks.popleft().episodes
+
+    # -- learning ---------------------------------------------------------------
+
+    def learn(self, total_steps: int) -> Agent:
+        """Run ``total_steps`` more environment steps of learning.
+
+        With a source that learns, whole episodes: at least ``total_steps``.
+        """
+        if total_steps < 0:
+            raise NmrlError(f"total_steps must be >= 0, not {total_steps}")
+        if not self.source.learns:
+            if self.fast is not None:
+                self._run_fast(total_steps)
+            else:
+                self._run_python(total_steps)
+            return self
+        end = self.steps + total_steps
+        while self.steps < end:
+            target = self.source.target()
+            greedy = target is None and self.source.greedy_next()
+            if self.fast is not None:
+                self._segment(end - self.steps, target, greedy)
+            else:
+                self._episode(target, greedy)
+        return self
+
+    def _exploration(self, greedy: bool = False) -> K.Exploration:
+        """The exploration schedule: the agent's, or for a greedy episode a
+        constant ``epsilon_end``."""
+        start, end, decay = self.epsilon
+        return K.Exploration(end, end, 0.0) if greedy else K.Exploration(start, end, decay)
+
+    def _call_kernel(self, control: K.Control, follow: K.Follow, log_: K.Log, greedy: bool) -> int:
+        assert self.fast is not None
+        f = self.fast
+        a = self.algorithm
+        done = int(
+            K.run(
+                a.update,
+                a.tables,
+                control,
+                self._episode_state,
+                f.model,
+                f.reward_arrays,
+                self._kernel_view,
+                follow,
+                log_,
+                self._exploration(greedy),
+                self.env.unwrapped.np_random,
+                self.rng,
+            )
+        )
+        if done < 0:
+            raise NmrlError("R-max met more successors than the model has outcomes")
+        return done
+
+    def _run_fast(self, total_steps: int) -> None:
+        control = K.Control(total_steps, self.steps, False, 0, False, True)
+        self.steps += self._call_kernel(control, K.NO_FOLLOW, K.NO_LOG, False)
+        self.episodes = int(self._episode_state[4])
+
+    def _update(self, x: int, a: int, reward: float, x2: int, end: tuple[bool, bool]) -> None:
+        """One online update on the Python path (with room made if needed)."""
+        epsilon = self.epsilon_now()
+        while True:
+            algorithm = self.algorithm
+            if algorithm.update(algorithm.tables, x, a, reward, x2, *end, epsilon, True) >= 0:
+                return
+            algorithm.grow()
+
+    def _view_step(self, v: int, info: dict[str, Any]) -> int:
+        if self.view.n_states == 1:
+            return 0
+        assert self.alphabet is not None
+        return int(self.view.delta[v, self.alphabet.index(info["label"])])
+
+    def _run_python(self, total_steps: int) -> None:
+        start, end, decay = self.epsilon
+        n_view = self.view.n_states
+        v = int(self._episode_state[3])
+        for _ in range(total_steps):
+            x = self.indexer(self._observation) * n_view + v
+            epsilon = K.epsilon_at(self.steps, start, end, decay)
+            a = K.choose(self.algorithm.q, x, epsilon, self.rng)
+            observation, reward, terminated, truncated, info = self.env.step(a)
+            v2 = self._view_step(v, info)
+            x2 = self.indexer(observation) * n_view + v2
+            self.steps += 1
+            if terminated or truncated:
+                self.episodes += 1
+                self._observation, _ = self.env.reset()
+                v = self.view.initial
+            else:
+                self._observation, v = observation, v2
+            self._update(x, a, float(reward), x2, (bool(terminated), bool(truncated)))
+        self._episode_state[3] = v
+
+    def _segment(self, steps: int, target: tuple[int, ...] | None, greedy: bool) -> None:
+        """Episodes on the compiled path, up to the next point the automata may
+        change; with a ``target``, one episode that tries to act it out; with
+        ``greedy``, one episode of the greedy policy (at the final exploration
+        rate)."""
+        assert self.fast is not None
+        f = self.fast
+        horizon = f.model.horizon
+        special = target is not None or greedy
+        learns = self.source.learn_from_greedy or not greedy
+        episodes, watch = (1, False) if special else self.source.until()
+        follow = K.NO_FOLLOW
+        if target is not None:
+            followed = np.array(target, dtype=np.int64)
+            follow = K.Follow(self.label_actions[followed], followed)
+        steps = min(steps, _SEGMENT_STEPS)  # bounds the log's memory
+        if episodes > 0:
+            steps = min(steps, episodes * horizon)
+        size = steps + horizon
+        rows = np.zeros((size, 7), dtype=np.int64)
+        rewards = np.zeros(size)
+        state = self._episode_state
+        state[3] = self.view.initial
+        before = int(state[4])
+        control = K.Control(
+            steps, self.steps, True, before + episodes if episodes else 0, watch, learns
+        )
+        done = self._call_kernel(control, follow, K.Log(rows, rewards), greedy)
+        self.steps += done
+        finished = int(state[4]) - before
+        self.episodes += finished
+        rows, rewards = rows[:done], rewards[:done]
+        ends = np.flatnonzero(rows[:, 4] > 0) + 1
+        if not ends.size:  # only without a step limit: an episode still running
+            raise NmrlError("the compiled path needs an environment with a step limit")
+        wrong = np.flatnonzero(f.reward.fired[rows[:, 5]] != self.view.fired[rows[:, 6]])
+        if wrong.size:
+            starts = np.concatenate(([0], ends[:-1]))
+            episode_of = np.searchsorted(ends, wrong, side="right")
+            self._mismatched(int((wrong - starts[episode_of]).min()) + 1)
+        assert self.store is not None
+        paid: list[frozenset[str]] = []
+        for labels, reward_states in zip(
+            np.split(rows[: ends[-1], 2], ends[:-1]),
+            np.split(rows[: ends[-1], 5], ends[:-1]),
+            strict=True,
+        ):
+            paid = [f.fired[r] for r in reward_states.tolist()]
+            self.store.add_indices(labels.tolist(), paid)
+        if learns:
+            self._keep(_Chunk(rows[: ends[-1]].copy(), rewards[: ends[-1]].copy(), finished))
+        word = tuple(labels.tolist())
+        last = int(ends[-2]) if ends.size > 1 else 0
+        self.last_states = rows[last : ends[-1], 0].copy()
+        if target is not None and word[: len(target)] != target:
+            self.source.failed(target)
+        if finished:
+            self.source.after_episode(word, paid)
+
+    def _episode(self, target: tuple[int, ...] | None, greedy: bool = False) -> None:
+        """One episode on the Python path (through ``env.step``), acting out
+        ``target``, or following the greedy policy."""
+        assert self.alphabet is not None and self.store is not None
+        if self.fast is not None:  # keep the compiled path's state in step
+            self._episode_state[4] += 1
+        following = target is not None
+        n_q = self.view.n_states
+        s = self.indexer(self._observation)
+        v = self.view.initial
+        x = s * n_q + v
+        labels: list[int] = []
+        paid: list[frozenset[str]] = []
+        rows: list[list[int]] = []
+        rewards: list[float] = []
+        start, stop, decay = self._exploration(greedy)
+        learns = self.source.learn_from_greedy or not greedy
+        while True:
+            action = None
+            if following and target is not None and len(labels) < len(target):
+                action = self.action_for(self.alphabet.names[target[len(labels)]])
+                if action is None:
+                    following = False
+            if action is None:
+                epsilon = K.epsilon_at(self.steps, start, stop, decay)
+                action = K.choose(self.algorithm.q, x, epsilon, self.rng)
+            observation, reward, terminated, truncated, info = self.env.step(action)
+            self.steps += 1
+            label = self.alphabet.index(info["label"])
+            labels.append(label)
+            paid.append(frozenset(info.get("nmr", ())))
+            if following and target is not None and labels[-1] != target[len(labels) - 1]:
+                following = False
+            if following and target is not None and len(labels) == len(target):
+                following = False
+            v = int(self.view.delta[v, label])
+            if self._mask(paid[-1]) != self.view.fired[v]:
+                self._mismatched(len(labels))
+            s2 = self.indexer(observation)
+            x2 = s2 * n_q + v
+            if learns:
+                self._update(x, action, float(reward), x2, (bool(terminated), bool(truncated)))
+            end = 2 if terminated else 1 if truncated else 0
+            rows.append([s, action, label, s2, end, 0, v])
+            rewards.append(float(reward))
+            s, x = s2, x2
+            if terminated or truncated:
+                break
+        self.episodes += 1
+        self.last_states = np.array([row[0] for row in rows], dtype=np.int64)
+        if learns:
+            self._keep(_Chunk(np.array(rows, dtype=np.int64), np.array(rewards), 1))
+        self._observation = self.env.reset()[0]
+        self.store.add_indices(labels, paid)
+        if target is not None and tuple(labels[: len(target)]) != target:
+            self.source.failed(target)
+        self.source.after_episode(tuple(labels), paid)
+
+    def greedy_policy(self) -> GreedyPolicy:
+        """The greedy policy of the current tables, for :func:`nmrl.solve.policy_value`.
+
+        Its automata are the view's; for an agent with no automata on a
+        :class:`~nmrl.envs.ProductObservation`, the ones the observation shows.
+        """
+        actions = np.argmax(self.algorithm.q, axis=1).astype(np.int64)
+        automata = self._automata
+        shown = self._shown()
+        if not automata and shown is not None:
+            automata = shown.dfas
+        return GreedyPolicy(actions, tuple(automata))
+
+    def __repr__(self) -> str:
+        return (
+            f"<Agent {self.algorithm_class.name}+{self.source.name}: {self.steps} steps, "
+            f"{self.episodes} episodes, {'compiled' if self.compiled else 'Python path'}>"
+        )

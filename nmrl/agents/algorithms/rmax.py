@@ -1,0 +1,254 @@
+"""R-max (Brafman & Tennenholtz, 2002), planning by value iteration on the known model."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from nmrl._jit import jit
+from nmrl.agents.algorithms import Context
+from nmrl.agents.options import Options
+
+__all__ = ["RMaxAlgorithm", "RMaxOptions"]
+
+log = logging.getLogger(__name__)
+
+IntArray = npt.NDArray[np.int64]
+FloatArray = npt.NDArray[np.float64]
+
+#: Sweeps of value iteration per plan without a horizon, by default.
+MAX_SWEEPS = 1000
+#: Value iteration stops when no value moves by more than this times max(1, v_max).
+TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class RMaxOptions(Options):
+    """R-max's options.
+
+    Attributes
+    ----------
+    known_threshold : int
+        Visits after which a (view, action) pair is known (K).
+    v_max : float, optional
+        The value of unknown pairs; by default the most an episode can pay.
+    replan_interval : int
+        Steps between plans, at the least.
+    max_sweeps : int, optional
+        Sweeps of value iteration per plan without a horizon (1000).
+    """
+
+    known_threshold: int = 10
+    v_max: float | None = None
+    replan_interval: int = 10_000
+    max_sweeps: int | None = None
+
+    def validate(self) -> None:
+        self.require(self.known_threshold >= 1, "known_threshold", "must be at least 1")
+        self.require(self.replan_interval >= 1, "replan_interval", "must be at least 1")
+        sweeps = self.max_sweeps
+        self.require(sweeps is None or sweeps >= 1, "max_sweeps", "must be at least 1")
+
+
+class RMaxTables(NamedTuple):
+    q: FloatArray
+    successors: IntArray  # (views, actions, width): distinct successors seen, -1 padding
+    counts: IntArray  # how often each
+    visits: IntArray  # (views, actions)
+    reward_sums: FloatArray
+    ends: npt.NDArray[np.bool_]  # views reached by a terminating step
+    visited: IntArray  # the views acted in, in order; schedule[3] of them
+    # [pairs newly known since the last plan, steps since it, plans made, views visited]
+    schedule: IntArray
+    known: int
+    v_max: float
+    gamma: float
+    horizon: int
+    max_sweeps: int
+    tolerance: float
+    replan_interval: int
+
+
+@jit
+def record(t: RMaxTables, x: int, a: int, reward: float, x2: int, terminated: bool) -> int:
+    """Count one transition of the pair (x, a) into x2.
+
+    Returns -1 if the pair has no room for another distinct successor
+    (nothing is changed), otherwise the pair's new visit count.
+    """
+    m = t.successors.shape[2]
+    for j in range(m):
+        if t.successors[x, a, j] == x2:
+            t.counts[x, a, j] += 1
+            break
+        if t.successors[x, a, j] < 0:
+            t.successors[x, a, j] = x2
+            t.counts[x, a, j] = 1
+            break
+    else:
+        return -1
+    if t.visits[x].sum() == 0:
+        t.visited[t.schedule[3]] = x
+        t.schedule[3] += 1
+    t.visits[x, a] += 1
+    t.reward_sums[x, a] += reward
+    if terminated:
+        t.ends[x2] = True
+    return int(t.visits[x, a])
+
+
+@jit
+def plan(t: RMaxTables) -> int:
+    """Plan on the known model; ``q`` is overwritten with the action values.
+
+    With a horizon H (episodic tasks), H sweeps of finite-horizon dynamic
+    programming from zero: the values of the best H-step policy. Without
+    one, value iteration warm-started from ``q`` until the largest change is
+    at most the tolerance (or ``max_sweeps``). Only the views the agent has
+    acted in are swept; the others keep their optimistic values. Unknown
+    pairs are worth ``v_max``; views reached by a terminating step are worth
+    0. Returns the sweeps done.
+    """
+    q, successors, counts, visits = t.q, t.successors, t.counts, t.visits
+    n_actions, m = successors.shape[1], successors.shape[2]
+    horizon, n_visited = t.horizon, t.schedule[3]
+    values = np.empty(successors.shape[0])
+    for x in range(successors.shape[0]):
+        values[x] = 0.0 if t.ends[x] else (q[x].max() if horizon <= 0 else t.v_max)
+    if horizon > 0:
+        for i in range(n_visited):
+            values[t.visited[i]] = 0.0
+    sweeps = horizon if horizon > 0 else t.max_sweeps
+    new_values = values.copy()
+    for sweep in range(sweeps):
+        change = 0.0
+        for i in range(n_visited):
+            x = t.visited[i]
+            best = -np.inf
+            for a in range(n_actions):
+                v = visits[x, a]
+                if v < t.known:
+                    new = t.v_max
+                else:
+                    total = 0.0
+                    for j in range(m):
+                        s = successors[x, a, j]
+                        if s < 0:
+                            break
+                        total += counts[x, a, j] * values[s]
+                    new = (t.reward_sums[x, a] + t.gamma * total) / v
+                diff = abs(new - q[x, a])
+                if diff > change:
+                    change = diff
+                q[x, a] = new
+                if new > best:
+                    best = new
+            new_values[x] = 0.0 if t.ends[x] else best
+        values[:] = new_values
+        if horizon <= 0 and change <= t.tolerance:
+            return sweep + 1
+    return sweeps
+
+
+@jit
+def rmax_update(
+    t: RMaxTables,
+    x: int,
+    a: int,
+    reward: float,
+    x2: int,
+    terminated: bool,
+    truncated: bool,
+    epsilon: float,
+    online: bool,
+) -> int:
+    """Count the step; online, replan (batched: once ``replan_interval`` steps
+    have passed since the last plan and some pair has become known since)."""
+    count = record(t, x, a, reward, x2, terminated)
+    if count < 0:
+        return -1
+    if online:
+        if count == t.known:
+            t.schedule[0] += 1
+        t.schedule[1] += 1
+        if t.schedule[0] > 0 and t.schedule[1] >= t.replan_interval:
+            plan(t)
+            t.schedule[0] = 0
+            t.schedule[1] = 0
+            t.schedule[2] += 1
+    return 0
+
+
+class RMaxAlgorithm:
+    """R-max: unknown pairs are worth ``v_max``; plans on the empirical model of the known ones.
+
+    A pair (view, action) is *known* once it was tried ``known_threshold``
+    times, so the greedy policy seeks the unknown ones out. In an environment
+    with a step limit a plan is the finite-horizon dynamic program over that
+    many steps; otherwise value iteration, warm-started, to convergence.
+    Replanning is batched. As in the paper's experiments, actions are
+    ε-greedy with respect to the planned values.
+
+    References
+    ----------
+    R. I. Brafman and M. Tennenholtz, "R-max — a general polynomial time
+    algorithm for near-optimal reinforcement learning", JMLR 3, 2002.
+    """
+
+    name = "rmax"
+    Options: type[Options] = RMaxOptions
+    update = staticmethod(rmax_update)
+    learn_from_greedy = True
+    may_skip_greedy = False
+
+    def __init__(self, options: RMaxOptions, context: Context) -> None:
+        n, k, width = context.n_views, context.n_actions, context.width
+        v_max = float(context.v_max if options.v_max is None else options.v_max)
+        self._tables = RMaxTables(
+            q=np.full((n, k), v_max),
+            successors=np.full((n, k, width), -1, dtype=np.int64),
+            counts=np.zeros((n, k, width), dtype=np.int64),
+            visits=np.zeros((n, k), dtype=np.int64),
+            reward_sums=np.zeros((n, k)),
+            ends=np.zeros(n, dtype=bool),
+            visited=np.zeros(n, dtype=np.int64),
+            schedule=np.zeros(4, dtype=np.int64),
+            known=options.known_threshold,
+            v_max=v_max,
+            gamma=context.gamma,
+            horizon=context.horizon,
+            max_sweeps=options.max_sweeps or MAX_SWEEPS,
+            tolerance=TOLERANCE * max(1.0, v_max),
+            replan_interval=options.replan_interval,
+        )
+
+    @property
+    def tables(self) -> RMaxTables:
+        return self._tables
+
+    @property
+    def q(self) -> FloatArray:
+        return self._tables.q
+
+    @property
+    def plans(self) -> int:
+        """How many times the agent planned while it learned."""
+        return int(self._tables.schedule[2])
+
+    def grow(self) -> None:
+        """Room for twice as many distinct successors per pair."""
+        t = self._tables
+        log.debug("R-max model widened to %d successors per pair", 2 * t.successors.shape[2])
+        self._tables = t._replace(
+            successors=np.concatenate([t.successors, np.full_like(t.successors, -1)], axis=2),
+            counts=np.concatenate([t.counts, np.zeros_like(t.counts)], axis=2),
+        )
+
+    def after_replay(self) -> None:
+        """Plan on what the replay counted."""
+        plan(self._tables)
+        self._tables.schedule[:2] = 0

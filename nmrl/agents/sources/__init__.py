@@ -1,0 +1,121 @@
+"""Automaton sources: where an agent's automata come from, each one module.
+
+A source hands the agent the automata of its view (one per reward type) and,
+if it learns, sees every episode and may change them. :class:`AutomatonSource`
+is the protocol; :data:`SOURCES` names the sources agent names may use:
+
+- ``vanilla`` (:class:`~nmrl.agents.sources.fixed.NoAutomata`): the environment's
+  state alone, the *vanilla* agent;
+- ``oracle`` (:class:`~nmrl.agents.sources.fixed.GivenAutomata`): the true
+  reward DFAs, or any automata given;
+- ``lstar`` and ``kv`` (:class:`~nmrl.agents.sources.active.ActiveSource`):
+  learned by L* or Kearns–Vazirani, whose queries the agent answers
+  (Algorithm 2 of Gaon & Brafman, 2020);
+- ``edsm`` (:class:`~nmrl.agents.sources.edsm.EDSMSource`): learned by EDSM
+  from the stored traces (Algorithm 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
+
+from nmrl.agents.options import Options
+from nmrl.automata import DFA
+
+if TYPE_CHECKING:
+    from nmrl.agents.agent import Agent
+
+__all__ = ["SOURCES", "AutomatonSource", "LearningOptions"]
+
+
+@dataclass(frozen=True)
+class LearningOptions(Options):
+    """What every source that learns has.
+
+    Attributes
+    ----------
+    replay_episodes : int
+        How many recent episodes are kept to replay when the automata change.
+    """
+
+    replay_episodes: int = 100_000
+
+    def validate(self) -> None:
+        self.require(self.replay_episodes >= 1, "replay_episodes", "must be at least 1")
+
+
+class AutomatonSource(Protocol):
+    """Where an agent's automata come from, as the agent's loop calls it.
+
+    Attributes
+    ----------
+    name : str
+        Its name in agent names (``"edsm"`` in ``"rmax+edsm"``).
+    Options : type
+        Its options (a dataclass derived from :class:`~nmrl.agents.options.Options`).
+    learns : bool
+        Whether the automata may change; a source that does not learn gets
+        no trace store and none of the episode hooks.
+    has_automata : bool
+        Whether the view has automata at all (False: the vanilla agent).
+    learn_from_greedy : bool
+        Whether the RL algorithm learns from the greedy episodes this source
+        asks for.
+    replay_episodes : int
+        How many recent episodes the agent keeps for replay.
+    """
+
+    name: str
+    Options: type[Options]
+    learns: bool
+    has_automata: bool
+    learn_from_greedy: bool
+    replay_episodes: int
+
+    def attach(self, agent: Agent) -> tuple[DFA, ...]:
+        """Bind to ``agent``; the initial automata."""
+        ...
+
+    def target(self) -> tuple[int, ...] | None:
+        """A word (symbol indices) for the next episode to act out, or None."""
+        ...
+
+    def greedy_next(self) -> bool:
+        """Whether the next episode follows the greedy policy (at the final ε)."""
+        ...
+
+    def until(self) -> tuple[int, bool]:
+        """How long the compiled path may run before the automata may change:
+        at most this many episodes (0: no limit), and whether to stop after
+        the first episode with a mismatch."""
+        ...
+
+    def after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
+        """See an episode (its labels and the reward types fired at each step)."""
+        ...
+
+    def failed(self, target: tuple[int, ...]) -> None:
+        """An episode tried to act out ``target`` and deviated."""
+        ...
+
+    def rebuilt(self) -> None:
+        """The agent rebuilt its tables on new automata."""
+        ...
+
+    def queries(self) -> tuple[int, int]:
+        """Membership and equivalence queries asked so far (0, 0 for a passive source)."""
+        ...
+
+
+def _registry() -> dict[str, Any]:
+    from nmrl.agents.sources.active import KVSource, LStarSource
+    from nmrl.agents.sources.edsm import EDSMSource
+    from nmrl.agents.sources.fixed import GivenAutomata, NoAutomata
+
+    sources = (NoAutomata, GivenAutomata, LStarSource, KVSource, EDSMSource)
+    return {cls.name: cls for cls in sources}
+
+
+#: The sources by name.
+SOURCES: dict[str, type[AutomatonSource]] = _registry()

@@ -1,0 +1,122 @@
+"""Several DFAs over one alphabet run in lock-step, as one automaton.
+
+A spec's rewards are one DFA each; an agent, the reward wrapper and the
+solver read them together. :class:`JointAutomaton` is that product: one
+transition table over the joint states, and for each joint state the reward
+types whose DFA accepts there and the value they pay.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from nmrl.automata.alphabet import Alphabet
+from nmrl.automata.dfa import DFA
+from nmrl.errors import AutomatonError
+
+__all__ = ["JointAutomaton"]
+
+IntArray = npt.NDArray[np.int64]
+FloatArray = npt.NDArray[np.float64]
+
+
+class JointAutomaton:
+    """DFAs run side by side on one word; joint states in mixed radix.
+
+    The joint state of DFA states ``(q1, …, qn)`` is their mixed-radix number,
+    the first DFA most significant. Entering joint state ``q`` fires the
+    reward types whose DFA accepts there: ``fired[q]`` has bit ``i`` set for
+    the ``i``-th DFA, and ``paid[q]`` is the sum of their values. With no
+    DFAs the automaton has one state, which fires nothing.
+
+    Parameters
+    ----------
+    alphabet : Alphabet
+        The symbols; every DFA must be over it.
+    dfas : sequence of DFA
+    values : sequence of float, optional
+        The value each DFA's reward pays (by default 0 each).
+    names : sequence of str, optional
+        The reward types' names (by default ``r0``, ``r1``, …).
+
+    Raises
+    ------
+    AutomatonError
+        If a DFA is over another alphabet, or the lengths disagree.
+
+    Examples
+    --------
+    >>> ab = Alphabet.events("ab")
+    >>> ends_a = DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1])
+    >>> joint = JointAutomaton(ab, [ends_a, ends_a], [1.0, 2.0])
+    >>> joint.delta.tolist(), joint.paid.tolist(), joint.fired.tolist()
+    ([[3, 0], [3, 0], [3, 0], [3, 0]], [0.0, 2.0, 1.0, 3.0], [0, 2, 1, 3])
+    >>> joint.states(3), joint.fired_names(3)
+    ((1, 1), ('r0', 'r1'))
+    """
+
+    __slots__ = ("alphabet", "delta", "dfas", "fired", "initial", "names", "paid", "values")
+
+    def __init__(
+        self,
+        alphabet: Alphabet,
+        dfas: Sequence[DFA],
+        values: Sequence[float] | None = None,
+        names: Sequence[str] | None = None,
+    ) -> None:
+        self.alphabet = alphabet
+        self.dfas: tuple[DFA, ...] = tuple(dfas)
+        self.values = tuple(float(v) for v in values) if values is not None else (0.0,) * len(dfas)
+        self.names = tuple(names) if names is not None else tuple(f"r{i}" for i in range(len(dfas)))
+        if not len(self.values) == len(self.names) == len(self.dfas):
+            raise AutomatonError(
+                f"{len(self.dfas)} DFAs, {len(self.values)} values and {len(self.names)} names"
+            )
+        k = len(alphabet)
+        delta = np.zeros((1, k), dtype=np.int64)
+        paid = np.zeros(1)
+        fired = np.zeros(1, dtype=np.int64)
+        initial = 0
+        for i, (dfa, value) in enumerate(zip(self.dfas, self.values, strict=True)):
+            if dfa.alphabet != alphabet:
+                raise AutomatonError(f"a DFA is over {dfa.alphabet!r}, not {alphabet!r}")
+            n = dfa.n_states
+            delta = (delta[:, None, :] * n + dfa.delta[None, :, :]).reshape(-1, k)
+            paid = (paid[:, None] + value * dfa.accepting[None, :]).reshape(-1)
+            fired = (fired[:, None] + (dfa.accepting[None, :].astype(np.int64) << i)).reshape(-1)
+            initial = initial * n + dfa.initial
+        for array in (delta, paid, fired):
+            array.setflags(write=False)
+        self.delta: IntArray = delta
+        self.paid: FloatArray = paid
+        self.fired: IntArray = fired
+        self.initial = int(initial)
+
+    @property
+    def n_states(self) -> int:
+        """The number of joint states."""
+        return int(self.delta.shape[0])
+
+    @property
+    def sizes(self) -> tuple[int, ...]:
+        """Each DFA's number of states: the radix of the joint numbering."""
+        return tuple(d.n_states for d in self.dfas)
+
+    def states(self, joint: int) -> tuple[int, ...]:
+        """The DFAs' states in joint state ``joint``."""
+        digits = []
+        for n in reversed(self.sizes):
+            joint, q = divmod(joint, n)
+            digits.append(q)
+        return tuple(reversed(digits))
+
+    def fired_names(self, joint: int) -> tuple[str, ...]:
+        """The names of the reward types that entering ``joint`` fires."""
+        bits = int(self.fired[joint])
+        return tuple(name for i, name in enumerate(self.names) if bits >> i & 1)
+
+    def __repr__(self) -> str:
+        return f"<JointAutomaton: {len(self.dfas)} DFAs, {self.n_states} joint states>"

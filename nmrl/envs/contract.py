@@ -1,0 +1,119 @@
+"""What nmrl reads from an environment, declared: the environment contract.
+
+An environment gives nmrl at most these, each optional:
+
+- **labels** (:class:`LabelledEnv`): each step puts a symbol of its
+  ``alphabet`` in ``info["label"]``. The reward wrapper, the trace store and
+  the learners read it. Any gymnasium environment gets labels from a
+  function of the transition with :class:`~nmrl.envs.Labelled`.
+- **a tabular model** (:class:`TabularEnv`): its exact dynamics as a
+  :class:`~nmrl.envs.TabularModel` whose state ``encode(obs)`` is the
+  observation's. The solver needs it; the agents' compiled fast path needs
+  it, and that the environment's ``step`` samples from it (as
+  :class:`~nmrl.envs.ModelEnv` does).
+- **acting out labels** (:class:`ActingEnv`): the action to try for a label,
+  so that learners can act out words.
+- **a discount** (:class:`DiscountedEnv`): the discount of its experiments;
+  otherwise :data:`DEFAULT_DISCOUNT`.
+
+The step limit is gymnasium's own: ``max_episode_steps`` at registration or
+in ``gym.make``, which adds a ``TimeLimit`` wrapper (:func:`horizon_of`).
+
+Examples
+--------
+>>> import gymnasium as gym
+>>> import nmrl
+>>> env = gym.make("nmrl/RobotWorld-v0", reward_spec="robot_world/reward1")
+>>> isinstance(env.unwrapped, LabelledEnv), isinstance(env.unwrapped, TabularEnv)
+(True, True)
+>>> horizon_of(env), discount_of(env)
+(60, 0.999999)
+>>> discount_of(gym.make("FrozenLake-v1")) == DEFAULT_DISCOUNT
+True
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+import gymnasium as gym
+
+if TYPE_CHECKING:
+    from nmrl.automata import Alphabet
+    from nmrl.envs.tabular import TabularModel
+
+__all__ = [
+    "DEFAULT_DISCOUNT",
+    "ActingEnv",
+    "DiscountedEnv",
+    "LabelledEnv",
+    "TabularEnv",
+    "discount_of",
+    "horizon_of",
+]
+
+#: The discount of an environment that declares none.
+DEFAULT_DISCOUNT = 0.99
+
+
+@runtime_checkable
+class LabelledEnv(Protocol):
+    """Each step's ``info["label"]`` is a symbol of ``alphabet``."""
+
+    @property
+    def alphabet(self) -> Alphabet:
+        """The symbols the environment emits."""
+        ...
+
+
+@runtime_checkable
+class TabularEnv(Protocol):
+    """The exact dynamics are a tabular model, numbered as the observations."""
+
+    def tabular_model(self) -> TabularModel:
+        """The model of the current task (raises NmrlError if there is none yet)."""
+        ...
+
+    def encode(self, observation: Any) -> int:
+        """The model's state of an observation."""
+        ...
+
+
+@runtime_checkable
+class ActingEnv(Protocol):
+    """The action to try for each label, to act words out."""
+
+    def action_for_label(self, label: str) -> int | None:
+        """The action that emits ``label`` when it has an effect, or None."""
+        ...
+
+
+@runtime_checkable
+class DiscountedEnv(Protocol):
+    """The discount of the environment's experiments."""
+
+    @property
+    def default_discount(self) -> float:
+        """The discount."""
+        ...
+
+
+def discount_of(env: gym.Env[Any, Any], gamma: float | None = None) -> float:
+    """``gamma`` if given, else the environment's discount, else :data:`DEFAULT_DISCOUNT`."""
+    if gamma is not None:
+        return float(gamma)
+    unwrapped = env.unwrapped
+    if isinstance(unwrapped, DiscountedEnv):
+        return float(unwrapped.default_discount)
+    return DEFAULT_DISCOUNT
+
+
+def horizon_of(env: gym.Env[Any, Any]) -> int | None:
+    """The step limit of ``env``'s episodes (the least of its ``TimeLimit`` wrappers'), or None."""
+    limits = []
+    current: Any = env
+    while isinstance(current, gym.Wrapper):
+        if isinstance(current, gym.wrappers.TimeLimit):
+            limits.append(int(current._max_episode_steps))
+        current = current.env
+    return min(limits, default=None)
