@@ -17,6 +17,7 @@ BANDIT = "nmrl/NonMarkovianBandit-v0"
 OPTIONS = {
     "rmax+lstar": ({"epsilon_decay": 5e-6, "replan_interval": 2_000}, 100_000),
     "qlearning+lstar": ({"epsilon_decay": 5e-6, "initial_value": 100.0}, 300_000),
+    "rmax+kv": ({"epsilon_decay": 5e-6, "replan_interval": 2_000}, 100_000),
 }
 
 
@@ -163,7 +164,7 @@ def test_edsm_agents_keep_the_paper_limits_as_options():
     assert loose.store.max_length is None
 
 
-@pytest.mark.parametrize("name", ["qlearning+edsm", "rmax+edsm", "qlearning+lstar", "rmax+lstar"])
+@pytest.mark.parametrize("name", [a for a in AGENTS if "+" in a and not a.endswith("+oracle")])
 @pytest.mark.parametrize(
     ("env_id", "spec"), [(BANDIT, "bandit/reward4"), ("nmrl/RobotWorld-v0", "robot_world/reward4")]
 )

@@ -576,7 +576,7 @@ class Agent:
         assert self.alphabet is not None and self.store is not None
         if self.fast is not None:  # keep the compiled path's state in step
             self._episode_state[4] += 1
-        following = target is not None
+        following = bool(target)  # as on the compiled path: an empty word is no target
         n_q = self.view.n_states
         s = self.indexer(self._observation)
         v = self.view.initial
