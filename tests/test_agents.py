@@ -16,6 +16,7 @@ AGENTS = {
     # Optimistic initial values: with 0, reward 2 gets stuck on a worse cycle.
     "qlearning": ({"epsilon_decay": 5e-6, "initial_value": 100.0}, 400_000),
     "rmax": ({"epsilon_decay": 2e-5, "replan_interval": 2_000}, 60_000),
+    "sarsa": ({"epsilon_decay": 5e-6, "initial_value": 100.0}, 400_000),
 }
 
 
@@ -43,7 +44,7 @@ def test_vanilla_agents_do_not(agent, i):
     assert policy_value(env, learner.greedy_policy()) < optimal_value(env) - 0.5
 
 
-@pytest.mark.parametrize("name", ["qlearning", "rmax"])
+@pytest.mark.parametrize("name", sorted(AGENTS))
 @pytest.mark.parametrize("env_id", [BANDIT, ROBOT])
 @pytest.mark.parametrize("oracle", [False, True])
 def test_compiled_and_python_paths_agree_step_for_step(name, env_id, oracle):
@@ -63,7 +64,7 @@ def test_compiled_and_python_paths_agree_step_for_step(name, env_id, oracle):
         assert np.array_equal(fast.algorithm.tables.visits, slow.algorithm.tables.visits)
 
 
-@pytest.mark.parametrize("name", ["qlearning", "rmax"])
+@pytest.mark.parametrize("name", sorted(AGENTS))
 @pytest.mark.parametrize("compiled", [True, False])
 def test_the_oracle_source_sees_what_a_product_observation_shows(name, compiled):
     """``name+oracle`` tracks the reward DFAs itself; on a ProductObservation the
@@ -78,7 +79,7 @@ def test_the_oracle_source_sees_what_a_product_observation_shows(name, compiled)
     ]
 
 
-@pytest.mark.parametrize("name", ["qlearning", "rmax"])
+@pytest.mark.parametrize("name", sorted(AGENTS))
 def test_seeds_reproduce_runs_exactly(name):
     runs = [
         make(name, task(ROBOT, "robot_world/reward3", True), seed=s).learn(20_000).q
@@ -122,3 +123,19 @@ def test_errors():
 
 def test_package_exports():
     assert nmrl.agents.make is make and nmrl.solve.optimal_value is optimal_value
+
+
+def test_expected_sarsa_targets_the_epsilon_greedy_expectation():
+    """One update by hand: the target is r + γ ((1 − ε) max Q(x2) + ε mean Q(x2))."""
+    from nmrl.agents.algorithms.qlearning import QTables
+    from nmrl.agents.algorithms.sarsa import expected_sarsa_update
+
+    q = np.array([[0.0, 0.0, 0.0], [1.0, 4.0, 1.0]])
+    tables = QTables(q, 0.5, 0.9, True)
+    expected_sarsa_update(tables, 0, 2, 1.0, 1, False, False, 0.3, True)
+    target = 1.0 + 0.9 * (0.7 * 4.0 + 0.3 * 2.0)
+    assert q[0, 2] == pytest.approx(0.5 * target)
+    expected_sarsa_update(tables, 0, 1, 2.0, 1, True, False, 0.3, True)  # terminal: r alone
+    assert q[0, 1] == pytest.approx(1.0)
+    expected_sarsa_update(tables, 0, 0, 2.0, 1, False, True, 0.3, True)  # truncated: bootstrap
+    assert q[0, 0] == pytest.approx(0.5 * (2.0 + 0.9 * (0.7 * 4.0 + 0.3 * 2.0)))

@@ -17,6 +17,7 @@ BANDIT = "nmrl/NonMarkovianBandit-v0"
 OPTIONS = {
     "rmax+lstar": ({"epsilon_decay": 5e-6, "replan_interval": 2_000}, 100_000),
     "qlearning+lstar": ({"epsilon_decay": 5e-6, "initial_value": 100.0}, 300_000),
+    "sarsa+lstar": ({"epsilon_decay": 5e-6, "initial_value": 100.0}, 300_000),
     "rmax+kv": ({"epsilon_decay": 5e-6, "replan_interval": 2_000}, 100_000),
 }
 
@@ -136,7 +137,7 @@ def test_options_are_checked_by_name_and_type(name, options, message):
         make(name, env, **options)
 
 
-@pytest.mark.parametrize("name", ["qlearning+edsm", "rmax+edsm"])
+@pytest.mark.parametrize("name", ["qlearning+edsm", "rmax+edsm", "sarsa+edsm"])
 @pytest.mark.parametrize("i", range(1, 5))
 def test_edsm_agents_learn_automata_consistent_with_their_traces(name, i):
     env = gym.make(BANDIT, reward_spec=f"bandit/reward{i}")

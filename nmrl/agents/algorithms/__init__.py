@@ -102,8 +102,13 @@ class RLAlgorithm(Protocol):
 def _registry() -> dict[str, type[RLAlgorithm]]:
     from nmrl.agents.algorithms.qlearning import QLearningAlgorithm
     from nmrl.agents.algorithms.rmax import RMaxAlgorithm
+    from nmrl.agents.algorithms.sarsa import ExpectedSarsaAlgorithm
 
-    algorithms: tuple[type[RLAlgorithm], ...] = (QLearningAlgorithm, RMaxAlgorithm)
+    algorithms: tuple[type[RLAlgorithm], ...] = (
+        QLearningAlgorithm,
+        RMaxAlgorithm,
+        ExpectedSarsaAlgorithm,
+    )
     return {cls.name: cls for cls in algorithms}
 
 

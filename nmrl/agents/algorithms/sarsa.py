@@ -1,0 +1,83 @@
+"""Expected SARSA (van Seijen et al., 2009): on-policy, with the ε-greedy policy's expectation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from nmrl._jit import jit
+from nmrl.agents._kernels import greedy
+from nmrl.agents.algorithms import Context
+from nmrl.agents.algorithms.qlearning import QLearningOptions, QTables
+from nmrl.agents.options import Options
+
+__all__ = ["ExpectedSarsaAlgorithm", "ExpectedSarsaOptions"]
+
+
+@dataclass(frozen=True)
+class ExpectedSarsaOptions(QLearningOptions):
+    """Expected SARSA's options: those of Q-learning (``alpha``,
+    ``initial_value``, ``bootstrap_truncated``)."""
+
+
+@jit
+def expected_sarsa_update(
+    tables: QTables,
+    x: int,
+    a: int,
+    reward: float,
+    x2: int,
+    terminated: bool,
+    truncated: bool,
+    epsilon: float,
+    online: bool,
+) -> int:
+    """``Q(x, a) += α (r + γ E_π Q(x2, ·) − Q(x, a))``, π ε-greedy at the next step's ε."""
+    q = tables.q
+    target = reward
+    if not (terminated or (truncated and not tables.bootstrap_truncated)):
+        row = q[x2]
+        expected = (1.0 - epsilon) * row[greedy(row)] + epsilon * row.mean()
+        target += tables.gamma * expected
+    q[x, a] += tables.alpha * (target - q[x, a])
+    return 0
+
+
+class ExpectedSarsaAlgorithm:
+    """Expected SARSA: the target is the value of the ε-greedy policy the agent follows.
+
+    It learns the values of the exploring policy rather than of the greedy
+    one, so it is safer than Q-learning where exploration is costly, and its
+    targets have less variance than SARSA's (no sampled next action).
+
+    References
+    ----------
+    H. van Seijen, H. van Hasselt, S. Whiteson and M. Wiering, "A theoretical
+    and empirical analysis of Expected Sarsa", IEEE ADPRL, 2009.
+    """
+
+    name = "sarsa"
+    Options: type[Options] = ExpectedSarsaOptions
+    update = staticmethod(expected_sarsa_update)
+    learn_from_greedy = False
+    may_skip_greedy = True
+
+    def __init__(self, options: ExpectedSarsaOptions, context: Context) -> None:
+        q = np.full((context.n_views, context.n_actions), options.initial_value)
+        self._tables = QTables(q, options.alpha, context.gamma, options.bootstrap_truncated)
+
+    @property
+    def tables(self) -> QTables:
+        return self._tables
+
+    @property
+    def q(self) -> npt.NDArray[np.float64]:
+        return self._tables.q
+
+    def grow(self) -> None:
+        raise AssertionError("Expected SARSA's tables never need more room")
+
+    def after_replay(self) -> None:
+        pass
