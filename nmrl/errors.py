@@ -23,6 +23,7 @@ __all__ = [
     "FormatError",
     "LearningError",
     "NmrlError",
+    "NmrlWarning",
     "OptionError",
     "SpecError",
     "SpecFileError",
@@ -35,6 +36,10 @@ __all__ = [
 
 class NmrlError(Exception):
     """Base class of every error nmrl raises on bad input."""
+
+
+class NmrlWarning(UserWarning):
+    """Something works, but not as well as it could (a fallback to a slower path, say)."""
 
 
 class AlphabetError(NmrlError, ValueError):

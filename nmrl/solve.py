@@ -7,8 +7,9 @@ any policy, including one that acts on the states of automata it learned
 (the product then also carries those automata). Both are exact: no sampling,
 the noise-free yardstick the experiments use.
 
-Episodes end in a terminal state or after ``model.horizon`` steps; values are
-the expected discounted return over the episode. With no horizon, values are
+Episodes end in a terminal state or after the step limit (the environment's
+``TimeLimit``, see :func:`nmrl.envs.horizon_of`); values are the expected
+discounted return over the episode. With no horizon, values are
 those of the infinite discounted problem (``gamma < 1``).
 
 Examples
@@ -31,7 +32,9 @@ import numpy.typing as npt
 
 from nmrl._jit import jit
 from nmrl.automata import DFA, JointAutomaton
+from nmrl.envs.contract import TabularEnv, discount_of, horizon_of
 from nmrl.envs.tabular import TabularModel
+from nmrl.envs.wrappers import NMRReward, find_wrapper
 from nmrl.errors import NmrlError
 
 __all__ = [
@@ -75,9 +78,15 @@ class ProductMDP:
 
 
 def product(
-    model: TabularModel, dfas: Sequence[DFA], values: Sequence[float] | None = None
+    model: TabularModel,
+    dfas: Sequence[DFA],
+    values: Sequence[float] | None = None,
+    *,
+    horizon: int | None = None,
 ) -> ProductMDP:
     """The product of ``model`` with ``dfas`` (each paid ``values[i]`` on acceptance).
+
+    ``horizon`` is the step limit of its episodes (None: none).
 
     Raises
     ------
@@ -110,7 +119,7 @@ def product(
         rewards=rewards.reshape(successors.shape),
         terminal=np.repeat(model.terminal, n_q),
         initial=initial,
-        horizon=model.horizon,
+        horizon=horizon,
         n_q=n_q,
         sizes=sizes,
     )
@@ -303,21 +312,19 @@ class Evaluator:
     """
 
     def __init__(self, env: Any, *, gamma: float | None = None) -> None:
-        try:
-            spec = env.get_wrapper_attr("nmr_spec")
-        except AttributeError:
-            raise NmrlError(
-                "the environment has no NMRReward wrapper (give it reward_spec=)"
-            ) from None
+        nmr = find_wrapper(env, NMRReward)
+        if nmr is None:
+            raise NmrlError("the environment has no NMRReward wrapper (give it reward_spec=)")
         unwrapped = env.unwrapped
-        if not hasattr(unwrapped, "tabular_model"):
+        if not isinstance(unwrapped, TabularEnv):
             raise NmrlError(f"{type(unwrapped).__name__} has no tabular model")
-        rewards = list(spec.rewards.values())
+        rewards = list(nmr.nmr_spec.rewards.values())
         self.model: TabularModel = unwrapped.tabular_model()
+        self.horizon = horizon_of(env)
         self.dfas = [r.dfa for r in rewards]
         self.values = [r.value for r in rewards]
-        self.gamma = float(getattr(unwrapped, "default_discount", 1.0) if gamma is None else gamma)
-        self.mdp = product(self.model, self.dfas, self.values)
+        self.gamma = discount_of(env, gamma)
+        self.mdp = product(self.model, self.dfas, self.values, horizon=self.horizon)
         # The true reward DFAs as one automaton, for every evaluation.
         self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values)
         state_values, _ = value_iteration(self.mdp, self.gamma)
@@ -335,16 +342,17 @@ class Evaluator:
         view = JointAutomaton(model.alphabet, policy.automata)
         view_delta, view_initial = view.delta, view.initial
         actions = policy.actions.astype(np.int64)
-        if model.horizon is not None:
+        if self.horizon is not None:
             m = model
             args: tuple[Any, ...] = (
                 m.successors, m.probabilities, m.rewards, m.labels, m.terminal, m.initial,
-                m.horizon, true_delta, true_paid, true_initial, view_delta, view_initial,
+                self.horizon, true_delta, true_paid, true_initial, view_delta, view_initial,
                 actions, self.gamma,
             )  # fmt: skip
             return float(_forward(*args))
         agent = list(policy.automata)
-        mdp = product(model, [*self.dfas, *agent], [*self.values, *([0.0] * len(agent))])
+        values = [*self.values, *([0.0] * len(agent))]
+        mdp = product(model, [*self.dfas, *agent], values, horizon=self.horizon)
         x = np.arange(mdp.n_states)
         s, q = np.divmod(x, mdp.n_q)
         weights = np.zeros(mdp.successors.shape[:2])
@@ -382,7 +390,7 @@ class Evaluator:
         view = JointAutomaton(model.alphabet, policy.automata)
         view_delta, view_initial = view.delta, view.initial
         n_view = policy.n_q
-        horizon = model.horizon if model.horizon is not None else max_steps
+        horizon = self.horizon if self.horizon is not None else max_steps
         cumulative = np.cumsum(model.probabilities, axis=2)
         out = np.zeros(episodes)
         for e in range(episodes):

@@ -139,3 +139,26 @@ def test_expected_sarsa_targets_the_epsilon_greedy_expectation():
     assert q[0, 1] == pytest.approx(1.0)
     expected_sarsa_update(tables, 0, 0, 2.0, 1, False, True, 0.3, True)  # truncated: bootstrap
     assert q[0, 0] == pytest.approx(0.5 * (2.0 + 0.9 * (0.7 * 4.0 + 0.3 * 2.0)))
+
+
+def test_the_compiled_path_sees_through_transparent_wrappers_and_says_why_it_falls_back():
+    from nmrl.errors import NmrlWarning
+
+    def wrapped():
+        env = gym.make(ROBOT, reward_spec="robot_world/reward4", max_episode_steps=20)
+        return gym.wrappers.RecordEpisodeStatistics(env)
+
+    options = {"seed": 2, "epsilon_decay": 1e-4}
+    fast = make("qlearning+oracle", wrapped(), **options).learn(3_000)
+    slow = make("qlearning+oracle", wrapped(), compiled=False, **options).learn(3_000)
+    assert fast.compiled and fast.fast.model.horizon == 20
+    assert (fast.episodes, slow.episodes) == (150, 150)  # the step limit is the TimeLimit's
+    assert np.array_equal(fast.q, slow.q)
+
+    class Scaled(gym.RewardWrapper):
+        def reward(self, reward):
+            return 2 * reward
+
+    with pytest.warns(NmrlWarning, match="cannot see through the wrapper Scaled"):
+        agent = make("qlearning", Scaled(wrapped()), seed=0)
+    assert not agent.compiled

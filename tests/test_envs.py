@@ -17,6 +17,7 @@ from nmrl.envs import (
     NonMarkovianBandit,
     ProductObservation,
     RobotWorld,
+    horizon_of,
 )
 from nmrl.errors import NmrlError
 from nmrl.spec import load_spec
@@ -101,18 +102,22 @@ def test_product_observation_tracks_the_dfas():
         ProductObservation(RobotWorld())
 
 
+def put(env, state):
+    """Put Robot World in ``state`` (x, y, stains, fruits)."""
+    env._state = env.encode(env._observation(state))
+
+
 def test_robot_world_labels_and_costs():
     env = RobotWorld(layout_seed=0)
     env.reset(seed=1)
     stain = env.stains[0]
-    env._state = (*stain, (True, True), (0, 0))
     outcomes = set()
     for _ in range(200):
-        env._state = (*stain, (True, True), (0, 0))
+        put(env, (*stain, (True, True), (0, 0)))
         _, reward, _, _, info = env.step(ACTIONS.index("clean"))
         outcomes.add((reward, info["label"], info["effect"]))
     assert outcomes == {(0.0, "clean", True), (0.0, "noop", False)}
-    env._state = (0, 0, (True, True), (0, 0))
+    put(env, (0, 0, (True, True), (0, 0)))
     _, reward, _, _, info = env.step(ACTIONS.index("up"))  # into the wall
     assert (reward, info["label"], info["effect"]) == (-1.0, "noop", False)
     _, reward, _, _, info = env.step(ACTIONS.index("put"))  # nothing held
@@ -120,14 +125,16 @@ def test_robot_world_labels_and_costs():
 
 
 def test_robot_world_terminates_when_done_and_truncates_at_60():
-    env = RobotWorld(layout_seed=0)
+    env = gym.make("nmrl/RobotWorld-v0", layout_seed=0)
+    world = env.unwrapped
     env.reset(seed=0)
-    env._state = (*env.basket, (False, False), (2, 1))
+    put(world, (*world.basket, (False, False), (2, 1)))
     _, _, terminated, truncated, _ = env.step(ACTIONS.index("put"))
     while not terminated:
-        env._state = (*env.basket, (False, False), (2, 1))
+        put(world, (*world.basket, (False, False), (2, 1)))
         _, _, terminated, truncated, _ = env.step(ACTIONS.index("put"))
     assert terminated and not truncated
+    assert horizon_of(env) == 60 and horizon_of(world) is None
     env.reset(seed=0)
     steps = 0
     truncated = False
@@ -172,7 +179,7 @@ def sampled_frequencies(env, state, action, n, rng_seed):
     env.reset(seed=rng_seed)
     counts = {}
     for _ in range(n):
-        env._state = env._decode(state)
+        env._state = state
         obs, reward, _, _, info = env.step(action)
         key = (env.encode(obs), reward, info["label"], info["effect"])
         counts[key] = counts.get(key, 0) + 1
@@ -213,14 +220,15 @@ def test_robot_world_model_matches_sampled_dynamics(action):
 
 
 def test_bandit_model_and_validation():
-    model = NonMarkovianBandit(n_arms=3, horizon=7).tabular_model()
-    assert (model.n_states, model.n_actions, model.horizon) == (1, 3, 7)
+    model = NonMarkovianBandit(n_arms=3).tabular_model()
+    assert (model.n_states, model.n_actions) == (1, 3)
+    assert horizon_of(gym.make("nmrl/NonMarkovianBandit-v0", max_episode_steps=7)) == 7
     assert model.labels[0, :, 0].tolist() == [0, 1, 2]
     with pytest.raises(NmrlError, match="n_arms"):
         NonMarkovianBandit(n_arms=0)
     env = NonMarkovianBandit()
     env.reset()
-    with pytest.raises(NmrlError, match="arm"):
+    with pytest.raises(NmrlError, match=r"action must be in 0\.\.3, not 7"):
         env.step(7)
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from nmrl.cli import main
-from nmrl.envs import ACTIONS, NMRReward, RobotWorld
+from nmrl.envs import ACTIONS
 from nmrl.errors import ConfigError
 from nmrl.experiments import (
     COLUMNS,
@@ -468,7 +468,7 @@ def test_a_sweep_may_grow_but_not_change_what_it_ran(tiny, tmp_path):
 
 def test_sampled_returns_average_to_the_exact_value():
     # A random policy with a view of its own (reward 1's DFA) on Robot World reward 4.
-    env = NMRReward(RobotWorld(layout_seed=2), "robot_world/reward4")
+    env = gym.make("nmrl/RobotWorld-v0", layout_seed=2, reward_spec="robot_world/reward4")
     env.reset(seed=0)
     view = load_spec("robot_world/reward1").rewards["pick_after_cleaning"].dfa
     evaluator = Evaluator(env, gamma=0.98)

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from nmrl.agents import AGENTS, Agent, make
 from nmrl.agents.sources.active import LStarSource
 from nmrl.automata import DFA
+from nmrl.envs import horizon_of
 from nmrl.errors import NmrlError, OptionError
 from nmrl.solve import Evaluator, optimal_value, policy_value
 from nmrl.testing import spec_texts
@@ -56,7 +57,7 @@ def test_lstar_agents_learn_any_drawn_reward_in_the_rl_loop(text):
     agent = make("rmax+lstar", env, seed=0, epsilon_decay=2e-5, replan_interval=2_000)
     agent.learn(60_000)
     spec = env.get_wrapper_attr("nmr_spec")
-    seen = up_to(BANDIT_ALPHABET, env.unwrapped.horizon)
+    seen = up_to(BANDIT_ALPHABET, horizon_of(env))
     for learned, reward in zip(agent.automata, spec.rewards.values(), strict=True):
         if not agent.store.sample(reward.name).positive.any():
             continue
@@ -389,7 +390,7 @@ def test_test_probes_find_an_error_two_labels_off_the_policys_path():
     targets does."""
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
     truth = env.get_wrapper_attr("nmr_spec").rewards["three_three_two"].dfa
-    seen = up_to(BANDIT_ALPHABET, env.unwrapped.horizon)
+    seen = up_to(BANDIT_ALPHABET, horizon_of(env))
     wrong = {}
     for probe in ("tests", "deviation"):
         for seed in range(5):

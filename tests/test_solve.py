@@ -58,7 +58,7 @@ def test_bandit_optimal_values(i):
 @settings(max_examples=40)
 @given(text=spec_texts(load_spec("bandit/reward1").alphabet, max_rewards=2, max_leaves=5))
 def test_value_iteration_agrees_with_an_independent_program(text):
-    env = NMRReward(NonMarkovianBandit(horizon=8), text)
+    env = NMRReward(gym.wrappers.TimeLimit(NonMarkovianBandit(), 8), text)
     assert optimal_value(env) == pytest.approx(bandit_optimum(env.nmr_spec, horizon=8), abs=1e-9)
 
 
@@ -66,7 +66,8 @@ def test_greedy_oracle_policy_is_optimal_on_the_bandit():
     env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward4")
     spec = env.get_wrapper_attr("nmr_spec")
     dfas = [r.dfa for r in spec.rewards.values()]
-    mdp = product(env.unwrapped.tabular_model(), dfas, [r.value for r in spec.rewards.values()])
+    values = [r.value for r in spec.rewards.values()]
+    mdp = product(env.unwrapped.tabular_model(), dfas, values, horizon=20)
     _, q = value_iteration(mdp, GAMMA)
     greedy = GreedyPolicy(q.argmax(axis=1), automata=tuple(dfas))
     assert policy_value(env, greedy) == pytest.approx(optimal_value(env), abs=1e-9)
@@ -75,7 +76,7 @@ def test_greedy_oracle_policy_is_optimal_on_the_bandit():
 
 
 def test_policy_value_matches_monte_carlo_on_robot_world():
-    env = NMRReward(RobotWorld(layout_seed=4), "robot_world/reward4")
+    env = gym.make("nmrl/RobotWorld-v0", layout_seed=4, reward_spec="robot_world/reward4")
     env.reset(seed=0)
     rng = np.random.default_rng(7)
     # A fixed policy on the robot's state alone: clean, pick and put where they
@@ -112,7 +113,7 @@ def test_forward_evaluation_equals_backward_on_the_whole_product():
     # A policy with a view of its own (reward 1's DFA, for reward 4's task),
     # random over every (state, view state): the forward pass over reached
     # states must give what backward evaluation over the full product gives.
-    env = NMRReward(RobotWorld(layout_seed=1), "robot_world/reward4")
+    env = gym.make("nmrl/RobotWorld-v0", layout_seed=1, reward_spec="robot_world/reward4")
     env.reset(seed=0)
     view = load_spec("robot_world/reward1").rewards["pick_after_cleaning"].dfa
     evaluator = Evaluator(env)
@@ -120,7 +121,7 @@ def test_forward_evaluation_equals_backward_on_the_whole_product():
     actions = rng.integers(7, size=900 * view.n_states)
     policy = GreedyPolicy(actions, (view,))
     dfas = [*evaluator.dfas, view]
-    mdp = product(evaluator.model, dfas, [*evaluator.values, 0.0])
+    mdp = product(evaluator.model, dfas, [*evaluator.values, 0.0], horizon=evaluator.horizon)
     x = np.arange(mdp.n_states)
     s, q = np.divmod(x, mdp.n_q)
     weights = np.zeros(mdp.successors.shape[:2])
@@ -151,12 +152,14 @@ def test_random_value_and_the_normalised_scale():
 
 def test_all_eight_optimal_values_are_finite_and_ordered():
     for i in range(1, 5):
-        env = NMRReward(RobotWorld(layout_seed=0), f"robot_world/reward{i}")
+        env = gym.make("nmrl/RobotWorld-v0", layout_seed=0, reward_spec=f"robot_world/reward{i}")
         env.reset(seed=0)
         value = optimal_value(env)
         assert np.isfinite(value)
         if i == 4:
-            one = optimal_value(NMRReward(RobotWorld(layout_seed=0), "robot_world/reward1"))
+            one = optimal_value(
+                gym.make("nmrl/RobotWorld-v0", layout_seed=0, reward_spec="robot_world/reward1")
+            )
             assert value >= one - 1e-9  # reward 4 pays reward 1 and more
 
 

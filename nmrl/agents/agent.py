@@ -13,6 +13,7 @@ every stored episode replayed through them (Gaon & Brafman, section 4).
 from __future__ import annotations
 
 import logging
+import warnings
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -27,9 +28,10 @@ from nmrl.agents import _kernels as K
 from nmrl.agents.algorithms import Context, RLAlgorithm
 from nmrl.agents.options import ExplorationOptions, Options
 from nmrl.automata import DFA, Alphabet, JointAutomaton
+from nmrl.envs.contract import ActingEnv, LabelledEnv, TabularEnv, discount_of, horizon_of
 from nmrl.envs.tabular import TabularModel
 from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper
-from nmrl.errors import NmrlError
+from nmrl.errors import NmrlError, NmrlWarning
 from nmrl.learn import TraceStore
 from nmrl.solve import GreedyPolicy
 
@@ -93,36 +95,53 @@ class _Fast:
     fired: list[frozenset[str]]
 
 
+#: Wrappers the compiled path sees through: they change no step (a step limit
+#: the compiled path applies itself, order and API checks, episode statistics).
+TRANSPARENT: tuple[type[gym.Wrapper[Any, Any, Any, Any]], ...] = (
+    gym.wrappers.TimeLimit,
+    gym.wrappers.OrderEnforcing,
+    gym.wrappers.PassiveEnvChecker,
+    gym.wrappers.RecordEpisodeStatistics,
+)
+
+
+def _fall_back(why: str) -> None:
+    warnings.warn(f"the agent runs on the Python path: {why}", NmrlWarning, stacklevel=4)
+
+
 def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
-    """The fast path's view of ``env``, or None if it is not a built-in task."""
+    """The fast path's view of ``env``, or None (with a warning saying why, if it
+    is a tabular environment the compiled path could otherwise run)."""
     chain: list[Any] = []
     current: Any = env
     while isinstance(current, gym.Wrapper):
-        if not isinstance(current, (gym.wrappers.OrderEnforcing, gym.wrappers.PassiveEnvChecker)):
+        if not isinstance(current, TRANSPARENT):
             chain.append(current)
         current = current.env
     world = current
-    if not hasattr(world, "tabular_model") or getattr(world, "new_layout_each_episode", False):
+    if not isinstance(world, TabularEnv):
+        return None
+    if not world.fixed_model:
+        _fall_back(f"the model of {type(world).__name__} changes from episode to episode")
         return None
     product = None
     if chain and isinstance(chain[0], ProductObservation):
         product = chain.pop(0)
     nmr = chain.pop(0) if chain and isinstance(chain[0], NMRReward) else None
     if chain:
+        _fall_back(f"the compiled path cannot see through the wrapper {type(chain[0]).__name__}")
         return None
     if product is not None and (nmr is None or product.reward_spec != nmr.reward_spec):
+        _fall_back("the ProductObservation tracks another spec than the NMRReward wrapper")
         return None
     try:
         model = world.tabular_model()
     except NmrlError:
         return None
-    initial = np.flatnonzero(model.initial)
-    if initial.size != 1:
+    if model.initial_state < 0:
+        _fall_back("the tabular model has several initial states")
         return None
-    if nmr is not None:
-        reward = nmr.joint
-    else:
-        reward = JointAutomaton(model.alphabet, ())
+    reward = nmr.joint if nmr is not None else JointAutomaton(model.alphabet, ())
     return _Fast(
         tabular=model,
         model=K.Model(
@@ -132,8 +151,8 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
             model.rewards,
             model.labels,
             model.terminal,
-            int(initial[0]),
-            model.horizon or 0,
+            model.initial_state,
+            horizon_of(env) or 0,
         ),
         reward=reward,
         reward_arrays=K.automaton(reward),
@@ -151,6 +170,10 @@ class _Chunk:
     episodes: int
 
 
+def _no_action(label: str) -> int | None:
+    return None
+
+
 def _spec_of(env: gym.Env[Any, Any]) -> Any:
     nmr = find_wrapper(env, NMRReward)
     return nmr.nmr_spec if nmr is not None else None
@@ -166,7 +189,7 @@ def optimistic_value(env: gym.Env[Any, Any], gamma: float) -> float:
     per_step = 1.0
     if spec is not None:
         per_step = max(1.0, sum(r.value for r in spec.rewards.values()))
-    horizon = getattr(env.unwrapped, "horizon", None)
+    horizon = horizon_of(env)
     return per_step * (horizon if horizon else 1.0 / max(1e-9, 1.0 - gamma))
 
 
@@ -242,8 +265,7 @@ class Agent:
         self.algorithm_options = algorithm_options or algorithm.Options()
         self.source = source
         self.exploration = exploration
-        discount = getattr(env.unwrapped, "default_discount", 0.99)
-        self.gamma = float(discount if exploration.gamma is None else exploration.gamma)
+        self.gamma = discount_of(env, exploration.gamma)
         self.epsilon = (
             exploration.epsilon_start,
             exploration.epsilon_end,
@@ -266,10 +288,10 @@ class Agent:
                 )
             rewards = tuple(spec.rewards)
         self.rewards: tuple[str, ...] = tuple(rewards or ())
-        if alphabet is None:
-            alphabet = (
-                spec.alphabet if spec is not None else getattr(env.unwrapped, "alphabet", None)
-            )
+        if alphabet is None and spec is not None:
+            alphabet = spec.alphabet
+        elif alphabet is None and isinstance(env.unwrapped, LabelledEnv):
+            alphabet = env.unwrapped.alphabet
         if learns and not isinstance(alphabet, Alphabet):
             raise NmrlError("give the label alphabet (alphabet=...) for this environment")
         self.alphabet: Alphabet | None = alphabet
@@ -277,8 +299,9 @@ class Agent:
         if learns:
             assert self.alphabet is not None
             self.store = store if store is not None else TraceStore(self.alphabet, self.rewards)
-        self.action_for: Callable[[str], int | None] = getattr(
-            env.unwrapped, "action_for_label", lambda label: None
+        unwrapped = env.unwrapped
+        self.action_for: Callable[[str], int | None] = (
+            unwrapped.action_for_label if isinstance(unwrapped, ActingEnv) else _no_action
         )
         names = self.alphabet.names if self.alphabet is not None else ()
         # The action that emits each label (-1: none), for acting out words.
@@ -301,7 +324,7 @@ class Agent:
             f = self.fast
             self._episode_state[:3] = (f.model.initial, 0, f.reward.initial)
             self._width = max(self._width, int(f.model.successors.shape[2]))
-        self._horizon = int(getattr(env.unwrapped, "horizon", None) or 0)
+        self._horizon = horizon_of(env) or 0
         self._v_max = optimistic_value(env, self.gamma)
         self._automata: tuple[DFA, ...] = source.attach(self)
         self._build()

@@ -88,6 +88,7 @@ class JointAutomaton:
             paid = (paid[:, None] + value * dfa.accepting[None, :]).reshape(-1)
             fired = (fired[:, None] + (dfa.accepting[None, :].astype(np.int64) << i)).reshape(-1)
             initial = initial * n + dfa.initial
+        delta = np.ascontiguousarray(delta)  # one memory layout: one compiled kernel
         for array in (delta, paid, fired):
             array.setflags(write=False)
         self.delta: IntArray = delta

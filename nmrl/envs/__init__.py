@@ -6,7 +6,10 @@ Importing :mod:`nmrl` registers the environments with gymnasium:
 - ``nmrl/RobotWorld-v0`` (:class:`RobotWorld`)
 
 Both take ``reward_spec=`` (a spec's text, a path or a shipped name such as
-``"robot_world/reward1"``), which wraps them in :class:`NMRReward`.
+``"robot_world/reward1"``), which wraps them in :class:`NMRReward`, and
+have the paper's step limits as ``max_episode_steps`` (20 and 60).
+:mod:`nmrl.envs.contract` says what nmrl reads from an environment; any
+gymnasium environment gets labels from :class:`Labelled`.
 
 Examples
 --------
@@ -26,21 +29,46 @@ from typing import Any
 import gymnasium as gym
 
 from nmrl.envs.bandit import NonMarkovianBandit
+from nmrl.envs.contract import (
+    DEFAULT_DISCOUNT,
+    ActingEnv,
+    DiscountedEnv,
+    LabelledEnv,
+    TabularEnv,
+    discount_of,
+    horizon_of,
+)
+from nmrl.envs.labelling import Labelled, Labelling
 from nmrl.envs.robot_world import ACTIONS, RobotWorld
-from nmrl.envs.tabular import TabularModel
-from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper, spec_from
+from nmrl.envs.tabular import ModelEnv, TabularModel, sample_outcome
+from nmrl.envs.toy_text import ToyTextWorld, from_toy_text
+from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper, joint_of, spec_from
 
 __all__ = [
     "ACTIONS",
+    "DEFAULT_DISCOUNT",
     "ENV_IDS",
+    "ActingEnv",
+    "DiscountedEnv",
+    "Labelled",
+    "LabelledEnv",
+    "Labelling",
+    "ModelEnv",
     "NMRReward",
     "NonMarkovianBandit",
     "ProductObservation",
     "RobotWorld",
+    "TabularEnv",
     "TabularModel",
+    "ToyTextWorld",
+    "discount_of",
     "find_wrapper",
+    "from_toy_text",
+    "horizon_of",
+    "joint_of",
     "make_bandit",
     "make_robot_world",
+    "sample_outcome",
     "spec_from",
 ]
 
@@ -60,6 +88,6 @@ def make_robot_world(reward_spec: str | None = None, **kwargs: Any) -> gym.Env[A
 #: The registered environment ids.
 ENV_IDS = ("nmrl/NonMarkovianBandit-v0", "nmrl/RobotWorld-v0")
 
-for _id, _entry in zip(ENV_IDS, ("make_bandit", "make_robot_world"), strict=True):
+for _id, _entry, _steps in zip(ENV_IDS, ("make_bandit", "make_robot_world"), (20, 60), strict=True):
     if _id not in gym.registry:
-        gym.register(id=_id, entry_point=f"nmrl.envs:{_entry}")
+        gym.register(id=_id, entry_point=f"nmrl.envs:{_entry}", max_episode_steps=_steps)

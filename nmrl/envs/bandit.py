@@ -4,32 +4,30 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from nmrl.automata import Alphabet
-from nmrl.envs.tabular import TabularModel, make_model
+from nmrl.envs.tabular import ModelEnv, TabularModel, make_model
 from nmrl.errors import NmrlError
 
 __all__ = ["NonMarkovianBandit"]
 
 
-class NonMarkovianBandit(gym.Env[int, Any]):
-    """N arms, one state, fixed-length episodes; the reward comes from the spec.
+class NonMarkovianBandit(ModelEnv):
+    """N arms, one state; the reward comes from the spec.
 
     Each step pulls one arm and emits its name as the label (``a1`` … ``aN``
     in ``info["label"]``). The environment itself pays nothing: the reward
     schemes of the paper are reward specs (``specs/bandit/reward1-4.nmr``),
     paid by :class:`~nmrl.envs.NMRReward` — ``gym.make`` with
-    ``reward_spec=`` adds it. Every pull has an effect.
+    ``reward_spec=`` adds it. Every pull has an effect. Episodes last 20
+    pulls (the paper's), by the registration's ``max_episode_steps``.
 
     Parameters
     ----------
     n_arms : int
         The number of arms (4 in the paper).
-    horizon : int
-        The episode length (20 in the paper); the episode is truncated then.
 
     Examples
     --------
@@ -44,31 +42,40 @@ class NonMarkovianBandit(gym.Env[int, Any]):
     #: The discount factor of the paper's bandit experiments.
     default_discount = 0.99
 
-    def __init__(self, n_arms: int = 4, horizon: int = 20) -> None:
-        if n_arms < 1:
-            raise NmrlError(f"n_arms must be at least 1, not {n_arms}")
-        if horizon < 1:
-            raise NmrlError(f"horizon must be at least 1, not {horizon}")
+    def __init__(self, n_arms: int = 4) -> None:
+        super().__init__()
+        if isinstance(n_arms, bool) or not isinstance(n_arms, int) or n_arms < 1:
+            raise NmrlError(f"n_arms must be an integer of at least 1, not {n_arms!r}")
         self.n_arms = n_arms
-        self.horizon = horizon
         self.alphabet = Alphabet.events([f"a{i + 1}" for i in range(n_arms)])
         self.observation_space: spaces.Space[Any] = spaces.Discrete(1)
         self.action_space: spaces.Space[Any] = spaces.Discrete(n_arms)
-        self._t = 0
+        k = n_arms
+        self._bandit = make_model(
+            alphabet=self.alphabet,
+            successors=np.zeros((1, k, 1)),
+            probabilities=np.ones((1, k, 1)),
+            rewards=np.zeros((1, k, 1)),
+            labels=np.arange(k).reshape(1, k, 1),
+            effects=np.ones((1, k, 1)),
+            initial=np.ones(1),
+            terminal=np.zeros(1),
+        )
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[int, dict[str, Any]]:
-        super().reset(seed=seed)
-        self._t = 0
-        return 0, {}
+    def episode_model(self) -> TabularModel:
+        """The exact model: one state, each arm emits its own label."""
+        return self._bandit
 
-    def step(self, action: Any) -> tuple[int, float, bool, bool, dict[str, Any]]:
-        if not self.action_space.contains(action):
-            raise NmrlError(f"action must be an arm in 0..{self.n_arms - 1}, not {action!r}")
-        self._t += 1
-        info = {"label": self.alphabet.names[int(action)], "effect": True}
-        return 0, 0.0, False, self._t >= self.horizon, info
+    def tabular_model(self) -> TabularModel:
+        """The exact model (the same for every episode, also before the first reset)."""
+        return self._bandit
+
+    def observation_of(self, state: int) -> int:
+        return 0
+
+    def encode(self, observation: Any) -> int:
+        """The index of an observation in the tabular model (always 0)."""
+        return 0
 
     def action_for_label(self, label: str) -> int | None:
         """The action that emits ``label`` (the arm of that name), or None.
@@ -80,22 +87,3 @@ class NonMarkovianBandit(gym.Env[int, Any]):
         """
         names = self.alphabet.names
         return names.index(label) if label in names else None
-
-    def encode(self, observation: Any) -> int:
-        """The index of an observation in the tabular model (always 0)."""
-        return int(observation)
-
-    def tabular_model(self) -> TabularModel:
-        """The exact model: one state, each arm emits its own label."""
-        k = self.n_arms
-        return make_model(
-            alphabet=self.alphabet,
-            successors=np.zeros((1, k, 1)),
-            probabilities=np.ones((1, k, 1)),
-            rewards=np.zeros((1, k, 1)),
-            labels=np.arange(k).reshape(1, k, 1),
-            effects=np.ones((1, k, 1)),
-            initial=np.ones(1),
-            terminal=np.zeros(1),
-            horizon=self.horizon,
-        )

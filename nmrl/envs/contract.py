@@ -78,6 +78,11 @@ class TabularEnv(Protocol):
         """The model's state of an observation."""
         ...
 
+    @property
+    def fixed_model(self) -> bool:
+        """Whether the model stays the same from episode to episode."""
+        ...
+
 
 @runtime_checkable
 class ActingEnv(Protocol):

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from nmrl.automata import Alphabet
-from nmrl.envs.tabular import TabularModel, make_model
+from nmrl.envs.tabular import ModelEnv, TabularModel, make_model
 from nmrl.errors import NmrlError
 
 __all__ = ["ACTIONS", "RobotWorld"]
@@ -30,7 +29,7 @@ SIZE = 5
 State = tuple[int, int, tuple[bool, bool], tuple[int, int]]
 
 
-class RobotWorld(gym.Env[np.ndarray, Any]):
+class RobotWorld(ModelEnv):
     """A 5×5 grid: clean two stains, put two fruits in the basket.
 
     The observation is ``[x, y, stain1, stain2, fruit1, fruit2]``: the
@@ -62,7 +61,8 @@ class RobotWorld(gym.Env[np.ndarray, Any]):
       clean / pick / put with no possible effect; a legal action that fails
       costs nothing. Rewards for the tasks come from the specs.
     * The episode terminates when both stains are clean and both fruits are in
-      the basket, and is truncated after 60 steps.
+      the basket, and is truncated after 60 steps (the registration's
+      ``max_episode_steps``).
     * ``labelling="paper"`` adds the paper's own labels, the state and the
       action (``s{state}_{action}``, state as in :meth:`encode`), as
       ``info["paper_label"]`` over :attr:`paper_alphabet`, for learners that
@@ -73,9 +73,8 @@ class RobotWorld(gym.Env[np.ndarray, Any]):
     layout_seed : int, optional
         Where the stains and fruits are.
     new_layout_each_episode : bool
-        Draw the layout again at every reset.
-    horizon : int
-        The step limit (60).
+        Draw the layout again at every reset (the model is then made anew
+        at every reset, and the agents' compiled path does not apply).
     labelling : {"effects", "paper"}
         Whether to add the paper's state-action labels.
     render_mode : {"ansi"}, optional
@@ -101,7 +100,6 @@ class RobotWorld(gym.Env[np.ndarray, Any]):
         self,
         layout_seed: int | None = None,
         new_layout_each_episode: bool = False,
-        horizon: int = 60,
         labelling: Literal["effects", "paper"] = "effects",
         render_mode: str | None = None,
     ) -> None:
@@ -109,21 +107,19 @@ class RobotWorld(gym.Env[np.ndarray, Any]):
             raise NmrlError(f"labelling must be 'effects' or 'paper', not {labelling!r}")
         if render_mode not in (None, "ansi"):
             raise NmrlError(f"render_mode must be None or 'ansi', not {render_mode!r}")
-        if horizon < 1:
-            raise NmrlError(f"horizon must be at least 1, not {horizon}")
-        self.horizon = horizon
+        super().__init__()
         self.labelling = labelling
         self.render_mode = render_mode
         self.new_layout_each_episode = new_layout_each_episode
+        self.fixed_model = not new_layout_each_episode
         self.alphabet = Alphabet.events([*ACTIONS, "noop"])
         self.observation_space = spaces.MultiDiscrete([SIZE, SIZE, 2, 2, 3, 3])
         self.action_space: spaces.Space[Any] = spaces.Discrete(len(ACTIONS))
         self.stains: tuple[tuple[int, int], ...] = ()
         self.fruits: tuple[tuple[int, int], ...] = ()
+        self._layout_model: TabularModel | None = None
         if layout_seed is not None:
             self._place(np.random.default_rng(layout_seed))
-        self._state: State = (*self.start, (True, True), (FLOOR, FLOOR))
-        self._t = 0
 
     # -- layout and state ----------------------------------------------------
 
@@ -222,45 +218,40 @@ class RobotWorld(gym.Env[np.ndarray, Any]):
     def _done(self, state: State) -> bool:
         return not any(state[2]) and all(f == BASKET for f in state[3])
 
-    # -- gymnasium -----------------------------------------------------------
+    # -- the model's hooks ----------------------------------------------------
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
+    def episode_model(self) -> TabularModel:
+        """The model of the layout, drawn at the first reset (or every reset)."""
         if not self.stains or self.new_layout_each_episode:
             self._place(self.np_random)
-        self._state = (*self.start, (True, True), (FLOOR, FLOOR))
-        self._t = 0
-        return self._observation(self._state), {}
+            self._layout_model = None
+        return self.tabular_model()
 
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def tabular_model(self) -> TabularModel:
+        """The exact model over the 900 states of the current layout.
+
+        Raises
+        ------
+        NmrlError
+            Before the layout is drawn (at the first reset, without ``layout_seed``).
+        """
         if not self.stains:
-            raise NmrlError("call reset() before step()")
-        if not self.action_space.contains(action):
-            raise NmrlError(f"action must be in 0..{len(ACTIONS) - 1}, not {action!r}")
-        name = ACTIONS[int(action)]
-        state = self._state
-        u = self.np_random.random()
-        if name in _MOVES:
-            left, right = _SIDES[name]
-            direction: str | None = name if u < 0.6 else left if u < 0.8 else right
-        else:
-            direction = name if u < 0.6 else None
-        reward = self._cost(state, name)
-        self._state, effect = self._apply(state, name, direction)
-        self._t += 1
-        info: dict[str, Any] = {"label": name if effect else "noop", "effect": effect}
+            raise NmrlError("the layout is drawn at the first reset(); call reset() first")
+        if self._layout_model is None:
+            self._layout_model = self._build_model()
+        return self._layout_model
+
+    def observation_of(self, state: int) -> np.ndarray:
+        return self._observation(self._decode(state))
+
+    def step_info(self, state: int, action: int, info: dict[str, Any]) -> None:
         if self.labelling == "paper":
-            info["paper_label"] = f"s{self.encode(self._observation(state))}_{name}"
-        terminated = self._done(self._state)
-        truncated = not terminated and self._t >= self.horizon
-        return self._observation(self._state), reward, terminated, truncated, info
+            info["paper_label"] = f"s{state}_{ACTIONS[action]}"
 
     def render(self) -> str | None:  # type: ignore[override]
-        if self.render_mode != "ansi":
+        if self.render_mode != "ansi" or self._state < 0:
             return None
-        x, y, stains, fruits = self._state
+        x, y, stains, fruits = self._decode(self._state)
         rows = []
         for row in range(SIZE):
             cells = []
@@ -279,12 +270,10 @@ class RobotWorld(gym.Env[np.ndarray, Any]):
                 cells.append(cell)
             rows.append(" ".join(cells))
         held = sum(f == HELD for f in fruits)
-        return "\n".join(rows) + f"\nholding {held}, step {self._t}\n"
+        return "\n".join(rows) + f"\nholding {held}\n"
 
-    def tabular_model(self) -> TabularModel:
+    def _build_model(self) -> TabularModel:
         """The exact model over the 900 states of the current layout."""
-        if not self.stains:
-            raise NmrlError("the layout is drawn at the first reset(); call reset() first")
         n, a_count = self.n_states, len(ACTIONS)
         successors = np.zeros((n, a_count, 3), dtype=np.int64)
         probabilities = np.zeros((n, a_count, 3))
@@ -319,5 +308,4 @@ class RobotWorld(gym.Env[np.ndarray, Any]):
             effects=effects,
             initial=initial,
             terminal=terminal,
-            horizon=self.horizon,
         )

@@ -6,13 +6,14 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
 from nmrl.automata import Alphabet
 from nmrl.errors import NmrlError
 
-__all__ = ["TabularModel", "sample_outcome"]
+__all__ = ["ModelEnv", "TabularModel", "sample_outcome"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -53,8 +54,9 @@ class TabularModel:
     its own (Markovian) reward ``rewards[s, a, j]`` and emits the label
     ``labels[s, a, j]`` (an index into ``alphabet``); ``effects[s, a, j]``
     says whether the step had an effect. Outcomes of probability 0 pad the
-    last axis. Terminal states end the episode; ``horizon`` (if not None)
-    truncates it after that many steps.
+    last axis. Terminal states end the episode. The step limit is not the
+    model's: it is the environment's ``TimeLimit`` (see
+    :func:`~nmrl.envs.horizon_of`).
 
     Attributes
     ----------
@@ -69,7 +71,6 @@ class TabularModel:
     initial : float array, shape (S,)
         The distribution of the initial state.
     terminal : bool array, shape (S,)
-    horizon : int or None
     """
 
     alphabet: Alphabet
@@ -80,7 +81,6 @@ class TabularModel:
     effects: BoolArray
     initial: FloatArray
     terminal: BoolArray
-    horizon: int | None
 
     def __post_init__(self) -> None:
         shape = self.successors.shape
@@ -95,7 +95,14 @@ class TabularModel:
             raise NmrlError("the outcome probabilities of each (state, action) must sum to 1")
         if not np.isclose(self.initial.sum(), 1.0):
             raise NmrlError("the initial distribution must sum to 1")
-        for array in (self.successors, self.probabilities, self.rewards, self.labels):
+        n, k = shape[0], len(self.alphabet)
+        if self.successors.size and not 0 <= self.successors.min() <= self.successors.max() < n:
+            raise NmrlError(f"successors must be states in 0..{n - 1}")
+        if self.labels.size and not 0 <= self.labels.min() <= self.labels.max() < k:
+            raise NmrlError(f"labels must be symbols of the alphabet, in 0..{k - 1}")
+        for name in ("successors", "probabilities", "rewards", "labels", "effects"):
+            getattr(self, name).setflags(write=False)
+        for array in (self.initial, self.terminal):
             array.setflags(write=False)
 
     @property
@@ -127,11 +134,19 @@ class TabularModel:
         """The outcome index of one step, drawn by :func:`sample_outcome`."""
         return sample_outcome(self.cumulative[state, action], int(self.single[state, action]), rng)
 
+    @cached_property
+    def initial_state(self) -> int:
+        """The initial state, if there is one only; else -1."""
+        states = np.flatnonzero(self.initial)
+        return int(states[0]) if states.size == 1 else -1
+
+    def sample_initial(self, rng: np.random.Generator) -> int:
+        """An initial state, drawn by :func:`sample_outcome` (no draw if there is one only)."""
+        cumulative = np.cumsum(self.initial)
+        return sample_outcome(cumulative, self.initial_state, rng)
+
     def __repr__(self) -> str:
-        return (
-            f"<TabularModel: {self.n_states} states, {self.n_actions} actions, "
-            f"horizon {self.horizon}>"
-        )
+        return f"<TabularModel: {self.n_states} states, {self.n_actions} actions>"
 
 
 def make_model(**arrays: Any) -> TabularModel:
@@ -145,5 +160,86 @@ def make_model(**arrays: Any) -> TabularModel:
         effects=np.ascontiguousarray(arrays["effects"], dtype=bool),
         initial=np.ascontiguousarray(arrays["initial"], dtype=np.float64),
         terminal=np.ascontiguousarray(arrays["terminal"], dtype=bool),
-        horizon=arrays["horizon"],
     )
+
+
+class ModelEnv(gym.Env[Any, Any]):
+    """An environment whose ``step`` samples its tabular model: its one source of dynamics.
+
+    A subclass builds the model (:meth:`episode_model`, called at each reset)
+    and maps model states to observations (:meth:`observation_of` and
+    :meth:`encode`); ``reset`` and ``step`` are this class's. A step draws its
+    outcome by :func:`sample_outcome` with the environment's generator, the
+    rule the agents' compiled path runs, so the two take the same steps. It
+    emits ``info["label"]`` (the outcome's symbol) and ``info["effect"]``.
+    Episodes end at terminal states; the step limit is gymnasium's
+    ``TimeLimit`` (``max_episode_steps``).
+
+    Attributes
+    ----------
+    alphabet : Alphabet
+        The labels (set by the subclass).
+    fixed_model : bool
+        Whether the model stays the same from episode to episode (then the
+        compiled path may run on it).
+    """
+
+    alphabet: Alphabet
+    fixed_model = True
+
+    def __init__(self) -> None:
+        self._model: TabularModel | None = None
+        self._state = -1
+
+    def episode_model(self) -> TabularModel:
+        """The model of the episode that starts now (called by ``reset``)."""
+        raise NotImplementedError
+
+    def observation_of(self, state: int) -> Any:
+        """The observation of a model state."""
+        raise NotImplementedError
+
+    def encode(self, observation: Any) -> int:
+        """The model state of an observation."""
+        raise NotImplementedError
+
+    def step_info(self, state: int, action: int, info: dict[str, Any]) -> None:
+        """Add to a step's ``info`` (from ``state`` by ``action``); nothing by default."""
+
+    def tabular_model(self) -> TabularModel:
+        """The model of the current episode.
+
+        Raises
+        ------
+        NmrlError
+            Before the first reset.
+        """
+        if self._model is None:
+            raise NmrlError("the model is made at the first reset(); call reset() first")
+        return self._model
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._model = self.episode_model()
+        self._state = self._model.sample_initial(self.np_random)
+        return self.observation_of(self._state), {}
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        model = self._model
+        if model is None:
+            raise NmrlError("call reset() before step()")
+        if not self.action_space.contains(action):
+            raise NmrlError(f"action must be in 0..{model.n_actions - 1}, not {action!r}")
+        s, a = self._state, int(action)
+        j = model.sample(s, a, self.np_random)
+        s2 = int(model.successors[s, a, j])
+        info: dict[str, Any] = {
+            "label": model.alphabet.names[model.labels[s, a, j]],
+            "effect": bool(model.effects[s, a, j]),
+        }
+        self.step_info(s, a, info)
+        self._state = s2
+        reward = float(model.rewards[s, a, j])
+        return self.observation_of(s2), reward, bool(model.terminal[s2]), False, info
