@@ -89,7 +89,7 @@ def _spec_files(arguments: Sequence[str]) -> list[str]:
 
 def _write_table(out: TextIO, dfa: DFA) -> None:
     ab = dfa.alphabet
-    labels = [ab.label(i) for i in range(len(ab))]
+    labels = [ab.display(i) for i in range(len(ab))]
     width = max([len(str(dfa.n_states - 1)), *map(len, labels)]) + 1
     out.write("      state" + "".join(label.rjust(width) for label in labels) + "\n")
     for q, row in enumerate(dfa.delta.tolist()):
@@ -170,11 +170,11 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
         ]  # fmt: skip
         out.write(json.dumps(rows, indent=2) + "\n")
         return 0
-    width = max([len("symbol"), *(len(spec.alphabet.label(i)) for i in indices)])
+    width = max([len("symbol"), *(len(spec.alphabet.display(i)) for i in indices)])
     out.write(f"step  {'symbol'.ljust(width)}  paid\n")
     for t, i in enumerate(indices, start=1):
         rewards = ", ".join(by_step.get(t, [])) or "-"
-        out.write(f"{t:>4}  {spec.alphabet.label(i).ljust(width)}  {rewards}\n")
+        out.write(f"{t:>4}  {spec.alphabet.display(i).ljust(width)}  {rewards}\n")
     total = sum(value for _, _, value in paid)
     out.write(f"total {total:g} over {len(indices)} step(s)\n")
     return 0

@@ -198,5 +198,5 @@ def test_output_agrees_with_every_stored_prefix(learner, target, traces):
     dfa = learner(store.sample("r"))
     for trace in traces:
         for i in range(1, len(trace) + 1):
-            label = store.label(trace[:i], "r")
+            label = store.membership(trace[:i], "r")
             assert label is None or dfa.accepts(trace[:i]) == label

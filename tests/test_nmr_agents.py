@@ -490,7 +490,7 @@ def test_words_not_acted_out_are_answered_by_one_passive_model():
     assert source.guessed > 0 and model is not None
     assert agent.store.inconsistency(model, reward) is None
     answers = learner._cache
-    known = {w: agent.store.label_indices(w, reward) for w in answers}
+    known = {w: agent.store.membership_indices(w, reward) for w in answers}
     assert any(label is None for label in known.values())  # some answers were guesses
     for word, label in answers.items():
         expected = known[word] if known[word] is not None else model.accepts_indices(word)

@@ -27,7 +27,7 @@ def test_store_knows_exactly_the_stored_prefixes(target, traces, probe):
         store.add(trace, paid_labels(target, trace))
     stored = {t[:i] for t in traces for i in range(1, len(t) + 1)}
     expected = target.accepts(probe) if probe in stored else None
-    assert store.label(probe, "r") == expected
+    assert store.membership(probe, "r") == expected
     visits = sum(1 for t in traces if len(t) >= len(probe) and t[: len(probe)] == probe)
     if probe:
         pos, neg = store.counts(probe, "r")
@@ -53,7 +53,7 @@ def test_contradictory_labels_are_an_error():
     store.add("ab", [None, "r"])
     store.add("ab", [None, None])
     with pytest.raises(LearningError, match="both ways"):
-        store.label("ab", "r")
+        store.membership("ab", "r")
     with pytest.raises(LearningError, match="both ways"):
         list(store.sample("r").labelled())
     assert store.sample("r").conflicts() == ("a", "b")
@@ -68,8 +68,8 @@ def test_fifo_cap_on_negative_traces():
     assert store.n_traces == 3
     assert store.counts("b", "r") == (0, 2)
     store.add("ab", [None, None])  # pushes out "bb"
-    assert store.label(("b", "b"), "r") is None
-    assert store.label(("a", "a"), "r") is True
+    assert store.membership(("b", "b"), "r") is None
+    assert store.membership(("a", "a"), "r") is True
     assert store.sample("r").find(("b", "b")) == -1
 
 
@@ -77,14 +77,14 @@ def test_max_length_and_dropping_steps_without_effect():
     store = TraceStore(AB, max_length=2, drop_no_effect=True)
     store.add("abab", [None, None, "r", None], effective=[True, False, True, True])
     # "b" at step 2 is dropped; the rest is cut to two steps: a a
-    assert store.label("aa", "r") is True
-    assert store.label("ab", "r") is None
+    assert store.membership("aa", "r") is True
+    assert store.membership("ab", "r") is None
     store.drop_no_effect = False
     store.add("abab", [None, None, "r", None], effective=[True, False, True, True])
-    assert store.label("ab", "r") is False
+    assert store.membership("ab", "r") is False
     with pytest.raises(LearningError, match="3 effect flags"):
         store.add("ab", [None, None], effective=[True, True, True])
-    with pytest.raises(LearningError, match="2 steps but 1 labels"):
+    with pytest.raises(LearningError, match="2 steps but 1 entries of what was paid"):
         store.add("ab", [None])
 
 
@@ -107,8 +107,8 @@ def test_sample_numbering_does_not_depend_on_insertion_order():
 def test_restricting_negatives_prunes_unlabelled_branches():
     sample = Sample.from_words(AB, [(("a",), True), (("b", "b", "b"), False), (("b",), False)])
     short = sample.restricted(max_negative_length=1)
-    assert short.label(("b", "b", "b")) is None and short.find(("b", "b")) == -1
-    assert short.label(("b",)) is False and len(short) == 2
+    assert short.membership(("b", "b", "b")) is None and short.find(("b", "b")) == -1
+    assert short.membership(("b",)) is False and len(short) == 2
 
 
 def test_inconsistency_names_the_first_wrong_word():
@@ -135,5 +135,5 @@ def test_store_inconsistency_is_a_shortest_wrong_word(target, hypothesis, traces
     else:
         word = AB.decode(wrong)
         assert len(word) == len(expected)
-        assert hypothesis.accepts(word) != store.label(word, "r")
+        assert hypothesis.accepts(word) != store.membership(word, "r")
     assert store.inconsistency(target, "r") is None

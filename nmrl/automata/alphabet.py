@@ -55,7 +55,7 @@ class Alphabet:
     >>> len(ab), ab[1], ab.index("a3")
     (3, 'a2', 2)
     >>> pq = Alphabet.propositions(["p", "q"])
-    >>> [pq.label(i) for i in range(len(pq))]
+    >>> [pq.display(i) for i in range(len(pq))]
     ['{}', '{p}', '{q}', '{p,q}']
     >>> pq.index({"q", "p"})
     3
@@ -248,7 +248,7 @@ class Alphabet:
         codes = np.arange(len(self))
         return (codes >> bit & 1).astype(bool)
 
-    def label(self, i: int) -> str:
+    def display(self, i: int) -> str:
         """A short human-readable name of the ``i``-th symbol (``a1``, ``{p,q}``)."""
         symbol = self._symbols[i]
         if isinstance(symbol, str):

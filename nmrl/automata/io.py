@@ -300,7 +300,7 @@ def dfa_from_dot(text: str, *, alphabet: Alphabet) -> DFA:
     missing = np.argwhere(delta < 0)
     if missing.size:
         q, i = missing[0].tolist()
-        raise FormatError(f"state {q} has no transition on {alphabet.label(i)!r}")
+        raise FormatError(f"state {q} has no transition on {alphabet.display(i)!r}")
     accepting = [q for q in range(n) if (shapes.get(str(q)) or default_shape) == "doublecircle"]
     return DFA(alphabet=alphabet, delta=delta, initial=int(initial[0]), accepting=accepting)
 
@@ -327,5 +327,5 @@ def dfa_to_networkx(dfa: DFA) -> Any:
         graph.add_node(q, initial=q == dfa.initial, accepting=bool(dfa.accepting[q]))
     for q, row in enumerate(dfa.delta.tolist()):
         for i, target in enumerate(row):
-            graph.add_edge(q, target, key=i, symbol=dfa.alphabet[i], label=dfa.alphabet.label(i))
+            graph.add_edge(q, target, key=i, symbol=dfa.alphabet[i], label=dfa.alphabet.display(i))
     return graph

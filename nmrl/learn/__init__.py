@@ -29,7 +29,7 @@ from nmrl.learn.kv import KV
 from nmrl.learn.lstar import LStar
 from nmrl.learn.sample import Sample
 from nmrl.learn.teachers import DFATeacher, learn
-from nmrl.learn.trace_store import Labels, TraceStore
+from nmrl.learn.trace_store import Paid, TraceStore
 
 __all__ = [
     "KV",
@@ -38,9 +38,9 @@ __all__ = [
     "DFATeacher",
     "EquivalenceQuery",
     "LStar",
-    "Labels",
     "LearnerStats",
     "MembershipQuery",
+    "Paid",
     "Query",
     "Sample",
     "TraceStore",

@@ -115,7 +115,7 @@ class ActiveLearner:
     alphabet : Alphabet
         The symbols of the target language.
     store : TraceStore, optional
-        Labels found here are used without asking; the learner looks a word
+        Answers found here are used without asking; the learner looks a word
         up each time before it hands it out, so traces added to the store while
         a query is outstanding answer it too.
     reward : str, optional
@@ -155,7 +155,7 @@ class ActiveLearner:
     def _run(self) -> Algorithm:
         raise NotImplementedError
 
-    def _label(self, word: IWord) -> bool:
+    def _membership(self, word: IWord) -> bool:
         """The label of a word the algorithm has had answered (its cache)."""
         return self._cache[word]
 
@@ -219,7 +219,7 @@ class ActiveLearner:
             return True
         if self._store is not None:
             assert self._reward is not None
-            label = self._store.label_indices(word, self._reward)
+            label = self._store.membership_indices(word, self._reward)
             if label is not None:
                 self._cache[word] = label
                 self.stats.words_used += 1

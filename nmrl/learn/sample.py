@@ -43,8 +43,10 @@ class Sample:
     --------
     >>> ab = Alphabet.events("ab")
     >>> sample = Sample.from_words(ab, [(("a",), True), (("a", "b"), False), (("a",), True)])
-    >>> sample.n_nodes, sample.label(("a",)), sample.label(("a", "b")), sample.label(())
-    (3, True, False, None)
+    >>> sample.n_nodes, sample.membership(("a",)), sample.membership(("a", "b"))
+    (3, True, False)
+    >>> sample.membership(()) is None
+    True
     >>> sample.positive.tolist(), sample.negative.tolist()
     ([0, 2, 0], [0, 0, 1])
     """
@@ -198,8 +200,8 @@ class Sample:
             node = int(self._parent[node])
         return self._alphabet.decode(reversed(indices))
 
-    def label(self, word: Iterable[Symbol | Iterable[str]]) -> bool | None:
-        """The label of ``word``: True, False, or None when it is not labelled.
+    def membership(self, word: Iterable[Symbol | Iterable[str]]) -> bool | None:
+        """Whether ``word`` is in the language: True, False, or None when the sample does not say.
 
         Raises
         ------

@@ -13,10 +13,11 @@ from nmrl.automata import DFA, Alphabet, Symbol
 from nmrl.errors import LearningError
 from nmrl.learn.sample import Sample
 
-__all__ = ["Labels", "TraceStore"]
+__all__ = ["Paid", "TraceStore"]
 
 #: What was paid at one step: no reward (None), one reward type, or several.
-Labels = str | Collection[str] | None
+#: What was paid at a step: nothing (None), a reward type, or several.
+Paid = str | Collection[str] | None
 
 IntArray = npt.NDArray[np.int64]
 
@@ -130,9 +131,9 @@ class TraceStore:
     >>> ab = Alphabet.events(["a1", "a2"])
     >>> store = TraceStore(ab)
     >>> store.add(("a1", "a1", "a2"), [None, "twice", None])
-    >>> store.label(("a1", "a1"), "twice"), store.label(("a1",), "twice")
+    >>> store.membership(("a1", "a1"), "twice"), store.membership(("a1",), "twice")
     (True, False)
-    >>> store.label(("a2",), "twice") is None
+    >>> store.membership(("a2",), "twice") is None
     True
     >>> store.sample("twice")
     <Sample over Alphabet.events(['a1', 'a2']): 3 labelled words, 4 nodes>
@@ -203,7 +204,7 @@ class TraceStore:
     def add(
         self,
         trace: Sequence[Symbol | Iterable[str]],
-        labels: Sequence[Labels],
+        paid: Sequence[Paid],
         *,
         effective: Sequence[bool] | None = None,
     ) -> None:
@@ -213,8 +214,8 @@ class TraceStore:
         ----------
         trace : sequence of symbols
             The labels emitted at steps 1..n.
-        labels : sequence
-            ``labels[t]`` is what was paid after ``trace[: t + 1]``: None, a
+        paid : sequence
+            ``paid[t]`` is what was paid after ``trace[: t + 1]``: None, a
             reward type, or a collection of reward types.
         effective : sequence of bool, optional
             Whether each step had an effect; with ``drop_no_effect`` the
@@ -225,28 +226,28 @@ class TraceStore:
         LearningError
             If the lengths differ.
         """
-        if len(labels) != len(trace):
-            raise LearningError(f"{len(trace)} steps but {len(labels)} labels")
+        if len(paid) != len(trace):
+            raise LearningError(f"{len(trace)} steps but {len(paid)} entries of what was paid")
         indices = self._alphabet.encode(trace).tolist()
-        paid = [_as_set(x) for x in labels]
+        sets = [_as_set(x) for x in paid]
         if effective is not None:
             if len(effective) != len(trace):
                 raise LearningError(f"{len(trace)} steps but {len(effective)} effect flags")
             if self.drop_no_effect:
                 kept = [t for t, e in enumerate(effective) if e]
                 indices = [indices[t] for t in kept]
-                paid = [paid[t] for t in kept]
+                sets = [sets[t] for t in kept]
         if self.max_length is not None:
             indices = indices[: self.max_length]
-            paid = paid[: self.max_length]
-        self._store(indices, paid)
+            sets = sets[: self.max_length]
+        self._store(indices, sets)
 
-    def add_indices(self, indices: Sequence[int], labels: Sequence[Labels]) -> None:
+    def add_indices(self, indices: Sequence[int], paid: Sequence[Paid]) -> None:
         """Like :meth:`add`, for a trace given as symbol indices (no effect flags)."""
-        if len(labels) != len(indices):
-            raise LearningError(f"{len(indices)} steps but {len(labels)} labels")
+        if len(paid) != len(indices):
+            raise LearningError(f"{len(indices)} steps but {len(paid)} entries of what was paid")
         cut = len(indices) if self.max_length is None else self.max_length
-        self._store([int(a) for a in indices[:cut]], [_as_set(x) for x in labels[:cut]])
+        self._store([int(a) for a in indices[:cut]], [_as_set(x) for x in paid[:cut]])
 
     def _store(self, indices: list[int], paid: list[frozenset[str]]) -> None:
         k = self._k
@@ -372,7 +373,7 @@ class TraceStore:
         pos = int(paid[node]) if paid is not None else 0
         return pos, int(self._visits[node]) - pos
 
-    def label(self, word: Iterable[Symbol | Iterable[str]], reward: str) -> bool | None:
+    def membership(self, word: Iterable[Symbol | Iterable[str]], reward: str) -> bool | None:
         """Whether ``reward`` is paid after ``word``: True, False, or None if unknown.
 
         Raises
@@ -380,9 +381,9 @@ class TraceStore:
         LearningError
             If the stored traces label the word both ways.
         """
-        return self.label_indices(self._alphabet.encode(word).tolist(), reward)
+        return self.membership_indices(self._alphabet.encode(word).tolist(), reward)
 
-    def label_indices(self, indices: Sequence[int], reward: str) -> bool | None:
+    def membership_indices(self, indices: Sequence[int], reward: str) -> bool | None:
         """Like :meth:`label`, for a word given as symbol indices."""
         pos, neg = self.counts_indices(indices, reward)
         if pos and neg:
@@ -474,11 +475,11 @@ class TraceStore:
         )
 
 
-def _as_set(labels: Labels) -> frozenset[str]:
-    if isinstance(labels, frozenset):
-        return labels
-    if labels is None:
+def _as_set(paid: Paid) -> frozenset[str]:
+    if isinstance(paid, frozenset):
+        return paid
+    if paid is None:
         return frozenset()
-    if isinstance(labels, str):
-        return frozenset((labels,))
-    return frozenset(labels)
+    if isinstance(paid, str):
+        return frozenset((paid,))
+    return frozenset(paid)
