@@ -29,6 +29,7 @@ from nmrl.agents.algorithms import Context, RLAlgorithm
 from nmrl.agents.options import ExplorationOptions, Options
 from nmrl.automata import DFA, Alphabet, JointAutomaton
 from nmrl.envs.contract import ActingEnv, LabelledEnv, TabularEnv, discount_of, horizon_of
+from nmrl.envs.indexing import ObservationIndex
 from nmrl.envs.tabular import TabularModel
 from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper
 from nmrl.errors import NmrlError, NmrlWarning
@@ -45,41 +46,6 @@ log = logging.getLogger(__name__)
 IntArray = npt.NDArray[np.int64]
 #: The most steps one compiled segment runs (its log is 64 bytes a step).
 _SEGMENT_STEPS = 250_000
-
-
-class _Indexer:
-    """Observation → index for Discrete, MultiDiscrete and tuples of them (mixed radix)."""
-
-    def __init__(self, space: spaces.Space[Any]) -> None:
-        self.radix = self._radix(space)
-        self.n = int(np.prod(self.radix, dtype=np.int64)) if self.radix else 1
-
-    @classmethod
-    def _radix(cls, space: spaces.Space[Any]) -> list[int]:
-        if isinstance(space, spaces.Discrete):
-            if int(space.start) != 0:
-                raise NmrlError("tabular agents need Discrete spaces that start at 0")
-            return [int(space.n)]
-        if isinstance(space, spaces.MultiDiscrete):
-            return [int(n) for n in np.asarray(space.nvec).ravel()]
-        if isinstance(space, spaces.Tuple):
-            return [r for sub in space.spaces for r in cls._radix(sub)]
-        raise NmrlError(
-            f"tabular agents need a discrete observation space (Discrete, MultiDiscrete "
-            f"or a Tuple of them), not {space}"
-        )
-
-    def __call__(self, observation: Any) -> int:
-        index = 0
-        for digit, radix in zip(_digits(observation), self.radix, strict=True):
-            index = index * radix + digit
-        return index
-
-
-def _digits(observation: Any) -> list[int]:
-    if isinstance(observation, tuple):
-        return [d for part in observation for d in _digits(part)]
-    return [int(v) for v in np.asarray(observation).ravel()]
 
 
 @dataclass
@@ -271,7 +237,7 @@ class Agent:
             exploration.epsilon_end,
             exploration.epsilon_decay,
         )
-        self.indexer = _Indexer(env.observation_space)
+        self.indexer = ObservationIndex(env.observation_space)
         self.n_actions = int(env.action_space.n)
         self.rng = np.random.default_rng(seed)
         self.steps = 0

@@ -5,10 +5,10 @@ from __future__ import annotations
 from typing import Any, SupportsFloat, TypeVar
 
 import gymnasium as gym
-import numpy as np
 from gymnasium import spaces
 
 from nmrl.automata import DFA, JointAutomaton
+from nmrl.envs.indexing import ObservationIndex
 from nmrl.errors import NmrlError
 from nmrl.spec import Spec, load_spec, parse_spec
 
@@ -214,17 +214,12 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
         sizes = list(self.joint.sizes)
         inner = env.observation_space
         if flatten:
-            if isinstance(inner, spaces.Discrete):
-                self._radix = [int(inner.n)]
-            elif isinstance(inner, spaces.MultiDiscrete):
-                self._radix = [int(n) for n in np.asarray(inner.nvec).ravel()]
-            else:
+            if not isinstance(inner, spaces.Discrete | spaces.MultiDiscrete):
                 raise NmrlError(
                     f"flatten=True needs a Discrete or MultiDiscrete observation space, not {inner}"
                 )
-            self.observation_space = spaces.Discrete(
-                int(np.prod(self._radix)) * self.joint.n_states
-            )
+            self._index = ObservationIndex(inner)
+            self.observation_space = spaces.Discrete(self._index.n * self.joint.n_states)
         else:
             self.observation_space = spaces.Tuple([inner, *(spaces.Discrete(n) for n in sizes)])
 
@@ -237,10 +232,7 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
         q = self._tracker.state
         if not self.flatten:
             return (obs, *self.joint.states(q))
-        index = 0
-        for digit, radix in zip(np.asarray(obs).ravel().tolist(), self._radix, strict=True):
-            index = index * radix + int(digit)
-        return index * self.joint.n_states + q
+        return self._index.product(obs, q, n_q=self.joint.n_states)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
