@@ -154,6 +154,31 @@ def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
+def _cmd_agents(args: argparse.Namespace, out: TextIO) -> int:
+    import dataclasses
+
+    from nmrl.agents.registry import AGENTS, kind_of
+
+    if args.name is None:
+        for name in AGENTS:
+            kind = kind_of(name)
+            out.write(f"{name:<18} {kind.algorithm.name} x {kind.source.name}\n")
+        return 0
+    kind = kind_of(args.name)
+    out.write(f"{kind.name}: the RL algorithm {kind.algorithm.name}, ")
+    out.write(f"the automaton source {kind.source.name}\n")
+    titles = ("exploration", kind.algorithm.name, kind.source.name)
+    for title, part in zip(titles, kind.parts, strict=True):
+        options = dataclasses.fields(part)
+        if not options:
+            continue
+        out.write(f"{title} options:\n")
+        for option in options:
+            kind_name = str(option.type).replace("typing.", "")
+            out.write(f"  {option.name} = {option.default!r}  ({kind_name})\n")
+    return 0
+
+
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
     spec = load_spec(args.spec, max_states=_max_states(args))
     indices = parse_trace(args.trace, spec.alphabet)
@@ -460,6 +485,15 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--format", choices=("text", "json"), default="text")
     check.add_argument("--max-states", type=int, help=_MAX_STATES_HELP)
     check.set_defaults(run=_cmd_check)
+
+    agents = commands.add_parser(
+        "agents",
+        help="list the agents, or one agent's options",
+        description="List the agents (an RL algorithm and an automaton source), or the "
+        "options of one agent with their defaults, as configs and nmrl.agents.make take them.",
+    )
+    agents.add_argument("name", nargs="?", help="an agent, such as rmax+edsm")
+    agents.set_defaults(run=_cmd_agents)
 
     learn_ = commands.add_parser(
         "learn",

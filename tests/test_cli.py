@@ -140,3 +140,16 @@ def test_parse_trace_for_propositions():
         parse_trace("p {r}", ab)
     with pytest.raises(FormatError, match="brace"):
         parse_trace("p {q", ab)
+
+
+def test_agents_lists_the_registry_and_one_agents_options(capsys):
+    from nmrl.agents import AGENTS
+
+    status, out, _ = run(capsys, "agents")
+    assert status == 0 and [line.split()[0] for line in out.splitlines()] == list(AGENTS)
+    status, out, _ = run(capsys, "agents", "rmax+edsm")
+    assert status == 0
+    assert "known_threshold = 10  (int)" in out and "probe = 'tests'" in out
+    assert "alpha" not in out  # Q-learning's, not R-max's
+    status, _, err = run(capsys, "agents", "rmax+edms")
+    assert status == 2 and "did you mean 'rmax+edsm'" in err
