@@ -280,10 +280,14 @@ class Agent:
         self._stored_episodes = 0
         self._observation: Any = env.reset(seed=seed)[0]
         self.fast = _fast_structure(env) if exploration.compiled is not False else None
-        if self.fast is not None and not self._fast_fits(self.fast):
+        if self.fast is not None and (why := self._unfit(self.fast)) is not None:
+            _fall_back(why)
             self.fast = None
         if exploration.compiled and self.fast is None:
-            raise NmrlError("compiled=True needs a built-in environment with its reward spec")
+            raise NmrlError(
+                "compiled=True needs a tabular environment (nmrl.envs.TabularEnv, such as "
+                "a ModelEnv) wrapped in its NMRReward only"
+            )
         self._episode_state = np.zeros(5, dtype=np.int64)
         self._width = 4
         if self.fast is not None:
@@ -297,11 +301,13 @@ class Agent:
         if self.fast is not None:
             self._episode_state[3] = self.view.initial
 
-    def _fast_fits(self, fast: _Fast) -> bool:
-        """Whether the compiled path can run this agent on ``fast``."""
-        if self.source.learns:
-            return fast.shown is None and fast.reward.names == self.rewards
-        return fast.shown is None or not self.source.has_automata
+    def _unfit(self, fast: _Fast) -> str | None:
+        """Why the compiled path cannot run this agent on ``fast`` (None: it can)."""
+        if fast.shown is not None and self.source.has_automata:
+            return "a ProductObservation shows automata, and the agent tracks its own"
+        if self.source.learns and fast.reward.names != self.rewards:
+            return f"the agent learns {self.rewards}, the spec pays {fast.reward.names}"
+        return None
 
     # -- the product with the automata ----------------------------------------
 
