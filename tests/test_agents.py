@@ -162,3 +162,26 @@ def test_the_compiled_path_sees_through_transparent_wrappers_and_says_why_it_fal
     with pytest.warns(NmrlWarning, match="cannot see through the wrapper Scaled"):
         agent = make("qlearning", Scaled(wrapped()), seed=0)
     assert not agent.compiled
+
+
+def test_a_process_adds_its_kernels_to_a_cache_another_process_wrote(tmp_path):
+    """Each process compiles the loop of the algorithms it uses into numba's
+    cache; a later process with another algorithm adds its own to the same
+    index (numba cannot re-save an index whose keys hold compiled functions
+    from another process, so no kernel takes one as an argument)."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import gymnasium as gym, nmrl, sys\n"
+        "env = gym.make('nmrl/NonMarkovianBandit-v0', reward_spec='bandit/reward3')\n"
+        "print(nmrl.agents.make(sys.argv[1], env, seed=0).learn(2_000).compiled)\n"
+    )
+    environment = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    for name in ("qlearning", "rmax"):
+        done = subprocess.run(
+            [sys.executable, "-c", script, name], env=environment, capture_output=True, text=True
+        )
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert done.stdout.strip() == "True"

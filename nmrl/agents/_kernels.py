@@ -9,6 +9,13 @@ stretches of steps in one call, sampling the environment from its tabular
 model with the environment's own random generator by the rule its ``step``
 uses; the Python path calls the same ``update`` once per step around a real
 ``env.step``, so the two agree step for step.
+
+:func:`run` and :func:`replay` are inlined into each algorithm's own compiled
+``run`` and ``replay``, which pass its ``update``: numba then caches one
+loop per algorithm, keyed by the algorithm's tables alone. (A cached function
+that takes a compiled function as an argument cannot add a new signature to
+a cache another process wrote: numba's index holds the argument's dispatcher,
+which does not survive the round trip.)
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from nmrl._jit import jit
+from nmrl._jit import inline_jit, jit
 from nmrl.automata import JointAutomaton
 from nmrl.envs.tabular import sample_outcome
 
@@ -127,7 +134,7 @@ def choose(q: FloatArray, x: int, epsilon: float, rng: np.random.Generator) -> i
 _sample = jit(sample_outcome)
 
 
-@jit
+@inline_jit
 def run(
     update: Any,
     tables: Any,
@@ -210,7 +217,7 @@ def run(
     return bound
 
 
-@jit
+@inline_jit
 def replay(
     update: Any, tables: Any, log: Log, view_delta: IntArray, view_initial: int, epsilon: float
 ) -> int:

@@ -375,9 +375,7 @@ class Agent:
     def _replay(self, chunk: _Chunk, epsilon: float) -> bool:
         a = self.algorithm
         log_ = K.Log(chunk.log, chunk.rewards)
-        return bool(
-            K.replay(a.update, a.tables, log_, self.view.delta, self.view.initial, epsilon) == 0
-        )
+        return bool(a.replay(a.tables, log_, self.view.delta, self.view.initial, epsilon) == 0)
 
     def switch(self, automata: tuple[DFA, ...]) -> None:
         """Move to the product with new automata (if any changed)."""
@@ -446,8 +444,7 @@ class Agent:
         f = self.fast
         a = self.algorithm
         done = int(
-            K.run(
-                a.update,
+            a.run(
                 a.tables,
                 control,
                 self._episode_state,
@@ -637,7 +634,10 @@ class Agent:
         return GreedyPolicy(actions, tuple(automata))
 
     def __repr__(self) -> str:
+        name = self.algorithm_class.name
+        if self.source.has_automata:
+            name += f"+{self.source.name}"
         return (
-            f"<Agent {self.algorithm_class.name}+{self.source.name}: {self.steps} steps, "
-            f"{self.episodes} episodes, {'compiled' if self.compiled else 'Python path'}>"
+            f"<Agent {name}: {self.steps} steps, {self.episodes} episodes, "
+            f"{'compiled' if self.compiled else 'Python path'}>"
         )

@@ -65,6 +65,10 @@ class RLAlgorithm(Protocol):
         ``online`` is False when stored steps are replayed. A negative result
         means the tables need more room: nothing was changed, and the caller
         calls :meth:`grow` and tries again.
+    run, replay : compiled functions
+        The agents' loop and replay with ``update`` in them
+        (:func:`nmrl.agents._kernels.run` and ``replay``, inlined): two
+        three-line functions in the algorithm's module.
     learn_from_greedy : bool
         Whether it should learn from the greedy episodes an automaton source
         runs before its probes (by default).
@@ -75,6 +79,8 @@ class RLAlgorithm(Protocol):
     name: str
     Options: type[Options]
     update: Callable[..., int]
+    run: Callable[..., int]
+    replay: Callable[..., int]
     learn_from_greedy: bool
     may_skip_greedy: bool
 

@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
 from nmrl._jit import jit
+from nmrl.agents import _kernels as K
 from nmrl.agents.algorithms import Context
 from nmrl.agents.options import Options
+
+IntArray = npt.NDArray[np.int64]
 
 __all__ = ["QLearningAlgorithm", "QLearningOptions"]
 
@@ -66,6 +69,35 @@ def q_update(
     return 0
 
 
+@jit
+def q_run(
+    tables: Any,
+    control: K.Control,
+    episode: IntArray,
+    model: K.Model,
+    reward: K.Automaton,
+    view: K.Automaton,
+    follow: K.Follow,
+    log: K.Log,
+    exploration: K.Exploration,
+    env_rng: np.random.Generator,
+    agent_rng: np.random.Generator,
+) -> int:
+    """The agents' loop (:func:`nmrl.agents._kernels.run`) with this update."""
+    return K.run(
+        q_update, tables, control, episode, model, reward, view, follow, log, exploration,
+        env_rng, agent_rng,
+    )  # fmt: skip
+
+
+@jit
+def q_replay(
+    tables: Any, log: K.Log, view_delta: IntArray, view_initial: int, epsilon: float
+) -> int:
+    """Replay logged steps (:func:`nmrl.agents._kernels.replay`) with this update."""
+    return K.replay(q_update, tables, log, view_delta, view_initial, epsilon)
+
+
 class QLearningAlgorithm:
     """Q-learning: ``Q(x, a) += α (r + γ max Q(x2, ·) − Q(x, a))``.
 
@@ -77,6 +109,8 @@ class QLearningAlgorithm:
     name = "qlearning"
     Options: type[Options] = QLearningOptions
     update = staticmethod(q_update)
+    run = staticmethod(q_run)
+    replay = staticmethod(q_replay)
     # With values below the true ones, the actions a greedy policy takes gain
     # value, and those of a policy chosen under wrong automata stay ahead.
     learn_from_greedy = False

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
 from nmrl._jit import jit
+from nmrl.agents import _kernels as K
 from nmrl.agents.algorithms import Context
 from nmrl.agents.options import Options
 
@@ -183,6 +184,35 @@ def rmax_update(
     return 0
 
 
+@jit
+def rmax_run(
+    tables: Any,
+    control: K.Control,
+    episode: IntArray,
+    model: K.Model,
+    reward: K.Automaton,
+    view: K.Automaton,
+    follow: K.Follow,
+    log: K.Log,
+    exploration: K.Exploration,
+    env_rng: np.random.Generator,
+    agent_rng: np.random.Generator,
+) -> int:
+    """The agents' loop (:func:`nmrl.agents._kernels.run`) with this update."""
+    return K.run(
+        rmax_update, tables, control, episode, model, reward, view, follow, log, exploration,
+        env_rng, agent_rng,
+    )  # fmt: skip
+
+
+@jit
+def rmax_replay(
+    tables: Any, log: K.Log, view_delta: IntArray, view_initial: int, epsilon: float
+) -> int:
+    """Replay logged steps (:func:`nmrl.agents._kernels.replay`) with this update."""
+    return K.replay(rmax_update, tables, log, view_delta, view_initial, epsilon)
+
+
 class RMaxAlgorithm:
     """R-max: unknown pairs are worth ``v_max``; plans on the empirical model of the known ones.
 
@@ -202,6 +232,8 @@ class RMaxAlgorithm:
     name = "rmax"
     Options: type[Options] = RMaxOptions
     update = staticmethod(rmax_update)
+    run = staticmethod(rmax_run)
+    replay = staticmethod(rmax_replay)
     learn_from_greedy = True
     may_skip_greedy = False
 

@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from nmrl._jit import jit
+from nmrl.agents import _kernels as K
 from nmrl.agents._kernels import greedy
 from nmrl.agents.algorithms import Context
 from nmrl.agents.algorithms.qlearning import QLearningOptions, QTables
 from nmrl.agents.options import Options
+
+IntArray = npt.NDArray[np.int64]
 
 __all__ = ["ExpectedSarsaAlgorithm", "ExpectedSarsaOptions"]
 
@@ -45,6 +49,35 @@ def expected_sarsa_update(
     return 0
 
 
+@jit
+def expected_sarsa_run(
+    tables: Any,
+    control: K.Control,
+    episode: IntArray,
+    model: K.Model,
+    reward: K.Automaton,
+    view: K.Automaton,
+    follow: K.Follow,
+    log: K.Log,
+    exploration: K.Exploration,
+    env_rng: np.random.Generator,
+    agent_rng: np.random.Generator,
+) -> int:
+    """The agents' loop (:func:`nmrl.agents._kernels.run`) with this update."""
+    return K.run(
+        expected_sarsa_update, tables, control, episode, model, reward, view, follow, log,
+        exploration, env_rng, agent_rng,
+    )  # fmt: skip
+
+
+@jit
+def expected_sarsa_replay(
+    tables: Any, log: K.Log, view_delta: IntArray, view_initial: int, epsilon: float
+) -> int:
+    """Replay logged steps (:func:`nmrl.agents._kernels.replay`) with this update."""
+    return K.replay(expected_sarsa_update, tables, log, view_delta, view_initial, epsilon)
+
+
 class ExpectedSarsaAlgorithm:
     """Expected SARSA: the target is the value of the ε-greedy policy the agent follows.
 
@@ -61,6 +94,8 @@ class ExpectedSarsaAlgorithm:
     name = "sarsa"
     Options: type[Options] = ExpectedSarsaOptions
     update = staticmethod(expected_sarsa_update)
+    run = staticmethod(expected_sarsa_run)
+    replay = staticmethod(expected_sarsa_replay)
     learn_from_greedy = False
     may_skip_greedy = True
 

@@ -26,7 +26,7 @@ from nmrl.automata import DFA
 if TYPE_CHECKING:
     from nmrl.agents.agent import Agent
 
-__all__ = ["SOURCES", "AutomatonSource", "LearningOptions"]
+__all__ = ["SOURCES", "AutomatonSource", "Backoff", "LearningOptions"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,37 @@ class LearningOptions(Options):
 
     def validate(self) -> None:
         self.require(self.replay_episodes >= 1, "replay_episodes", "must be at least 1")
+
+
+@dataclass
+class Backoff:
+    """The gap, in episodes, before learning an automaton again.
+
+    An automaton seen wrong soon after it was learned gains little from being
+    learned again at once (more evidence makes the next one better), so the
+    gap doubles, up to ``most``; one that lasted may shrink it again, down to
+    ``least``. The sources decide what "soon" and "lasted" are.
+
+    Examples
+    --------
+    >>> gap = Backoff(10, least=10, most=40)
+    >>> gap.lengthen(), gap.lengthen(), gap.lengthen(), gap.shorten()
+    (20, 40, 40, 20)
+    """
+
+    episodes: int
+    least: int
+    most: int
+
+    def lengthen(self) -> int:
+        """Double the gap (up to ``most``); the new gap."""
+        self.episodes = min(2 * self.episodes, self.most)
+        return self.episodes
+
+    def shorten(self) -> int:
+        """Halve the gap (down to ``least``); the new gap."""
+        self.episodes = max(self.episodes // 2, self.least)
+        return self.episodes
 
 
 class AutomatonSource(Protocol):

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar, Literal
 
 from nmrl.agents.options import Options
-from nmrl.agents.sources import LearningOptions
+from nmrl.agents.sources import Backoff, LearningOptions
 from nmrl.agents.sources.edsm import edsm_retrying
 from nmrl.automata import DFA
 from nmrl.errors import LearningError
@@ -96,7 +96,7 @@ class ActiveSource:
         # Per reward type: the passive model, the store's size and the episode
         # when it was learned, and the least gap before learning it again.
         self._passive: dict[str, tuple[DFA, int, int]] = {}
-        self._passive_gap: dict[str, int] = {}
+        self._passive_gap: dict[str, Backoff] = {}
         self._guessed_by: dict[str, DFA | None] = {}
         self._tried: dict[tuple[int, ...], int] = {}
         self._store_checked: dict[str, DFA] = {}
@@ -200,7 +200,10 @@ class ActiveSource:
         if store.n_positive_traces == 0:
             return None
         held = self._passive.get(reward)
-        gap = self._passive_gap.get(reward, 10)
+        backoff = self._passive_gap.setdefault(
+            reward, Backoff(10, least=10, most=self.options.max_relearn_every)
+        )
+        gap = backoff.episodes
         if held is not None:
             model, nodes, episode = held
             if nodes == store.n_nodes or episodes - episode < gap:
@@ -210,7 +213,7 @@ class ActiveSource:
                 return model
             # Seen wrong within twice its gap: wait longer before the next one.
             if episodes - episode <= 2 * gap:
-                self._passive_gap[reward] = min(2 * gap, self.options.max_relearn_every)
+                backoff.lengthen()
         learned = edsm_retrying(
             store.sample(reward), reward, self.options.max_hypothesis_states, self.options.retries
         )

@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from nmrl.agents.options import Options
-from nmrl.agents.sources import LearningOptions
+from nmrl.agents.sources import Backoff, LearningOptions
 from nmrl.automata import DFA
 from nmrl.errors import LearningError, OptionError
 from nmrl.learn import Sample, edsm
@@ -170,7 +170,7 @@ class EDSMSource:
         self.options = o = options or EDSMOptions()
         self.replay_episodes = o.replay_episodes
         self.max_relearn_every = o.max_relearn_every or o.relearn_every
-        self._gap = o.relearn_every
+        self._gap = Backoff(o.relearn_every, least=o.relearn_every, most=self.max_relearn_every)
         self._eager_left = o.eager_probes
         self._tests: TransitionTests | None = None
         self._greedy_probes = o.probe_from == "greedy" and o.probe_every >= 2
@@ -309,7 +309,7 @@ class EDSMSource:
                 to_probe = max(1, to_probe - 1)
         if self.options.relearn == "on_mismatch" and self.learned and not agent.mismatch:
             return to_probe, True
-        to_learn = max(1, self._gap - (agent.episodes - self._learned_at))
+        to_learn = max(1, self._gap.episodes - (agent.episodes - self._learned_at))
         return (min(to_learn, to_probe) if to_probe else to_learn), False
 
     def after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
@@ -320,7 +320,7 @@ class EDSMSource:
         age = agent.episodes - self._learned_at
         # A probe or greedy episode first to show the automata wrong: act at once.
         refuted = self._refutes and agent.mismatch
-        if age < self._gap and not refuted:
+        if age < self._gap.episodes and not refuted:
             return
         if self.store.n_positive_traces < o.min_positive:
             return
@@ -329,10 +329,10 @@ class EDSMSource:
                 return
             # Seen wrong within its gap: wait longer next time; lasting: less
             # long. (A refutation is acted on at once and leaves the gap be.)
-            if not refuted and age <= self._gap:
-                self._gap = min(2 * self._gap, self.max_relearn_every)
-            elif not refuted and age > 2 * self._gap:
-                self._gap = max(self._gap // 2, o.relearn_every)
+            if not refuted and age <= self._gap.episodes:
+                self._gap.lengthen()
+            elif not refuted and age > 2 * self._gap.episodes:
+                self._gap.shorten()
         self._learned_at = agent.episodes
         first = self.store.shortest_positive_prefix
         if o.extend_length and agent.mismatch_step is not None:
