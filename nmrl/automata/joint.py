@@ -58,7 +58,18 @@ class JointAutomaton:
     ((1, 1), ('r0', 'r1'))
     """
 
-    __slots__ = ("alphabet", "delta", "dfas", "fired", "initial", "names", "paid", "values")
+    __slots__ = (
+        "_sizes",
+        "_states",
+        "alphabet",
+        "delta",
+        "dfas",
+        "fired",
+        "initial",
+        "names",
+        "paid",
+        "values",
+    )
 
     def __init__(
         self,
@@ -95,6 +106,8 @@ class JointAutomaton:
         self.paid: FloatArray = paid
         self.fired: IntArray = fired
         self.initial = int(initial)
+        self._sizes = tuple(d.n_states for d in self.dfas)
+        self._states: list[tuple[int, ...]] | None = None
 
     @property
     def n_states(self) -> int:
@@ -104,12 +117,19 @@ class JointAutomaton:
     @property
     def sizes(self) -> tuple[int, ...]:
         """Each DFA's number of states: the radix of the joint numbering."""
-        return tuple(d.n_states for d in self.dfas)
+        return self._sizes
 
     def states(self, joint: int) -> tuple[int, ...]:
         """The DFAs' states in joint state ``joint``."""
+        if self.n_states > 1 << 16:
+            return self._decode(joint)
+        if self._states is None:  # all of them at once: a wrapper asks at every step
+            self._states = [self._decode(q) for q in range(self.n_states)]
+        return self._states[joint]
+
+    def _decode(self, joint: int) -> tuple[int, ...]:
         digits = []
-        for n in reversed(self.sizes):
+        for n in reversed(self._sizes):
             joint, q = divmod(joint, n)
             digits.append(q)
         return tuple(reversed(digits))

@@ -242,7 +242,7 @@ class RobotWorld(ModelEnv):
         return self._layout_model
 
     def observation_of(self, state: int) -> np.ndarray:
-        return self._observation(self._decode(state))
+        return np.array(_OBSERVATIONS[state], dtype=np.int64)
 
     def step_info(self, state: int, action: int, info: dict[str, Any]) -> None:
         if self.labelling == "paper":
@@ -309,3 +309,12 @@ class RobotWorld(ModelEnv):
             initial=initial,
             terminal=terminal,
         )
+
+
+def _observations() -> list[tuple[int, ...]]:
+    """Every state's observation ``(x, y, stain1, stain2, fruit1, fruit2)``, by index."""
+    shape = (SIZE, SIZE, 2, 2, 3, 3)
+    return [tuple(int(v) for v in np.unravel_index(s, shape)) for s in range(int(np.prod(shape)))]
+
+
+_OBSERVATIONS = _observations()

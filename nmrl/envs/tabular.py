@@ -38,7 +38,7 @@ def sample_outcome(cumulative: FloatArray, single: int, rng: np.random.Generator
     if single >= 0:
         return single
     u = rng.random()
-    last = cumulative.shape[0] - 1
+    last = len(cumulative) - 1
     j = 0
     while j < last and u >= cumulative[j]:
         j += 1
@@ -133,6 +133,23 @@ class TabularModel:
     def sample(self, state: int, action: int, rng: np.random.Generator) -> int:
         """The outcome index of one step, drawn by :func:`sample_outcome`."""
         return sample_outcome(self.cumulative[state, action], int(self.single[state, action]), rng)
+
+    @cached_property
+    def rows(self) -> tuple[list[Any], ...]:
+        """The arrays a step reads, as nested lists (fast to index one by one from
+        Python): cumulative, single, successors, rewards, label names, effects,
+        terminal."""
+        names = self.alphabet.names
+        labels = [[[names[i] for i in row] for row in state] for state in self.labels.tolist()]
+        return (
+            self.cumulative.tolist(),
+            self.single.tolist(),
+            self.successors.tolist(),
+            self.rewards.tolist(),
+            labels,
+            self.effects.tolist(),
+            self.terminal.tolist(),
+        )
 
     @cached_property
     def initial_state(self) -> int:
@@ -233,13 +250,10 @@ class ModelEnv(gym.Env[Any, Any]):
         if not self.action_space.contains(action):
             raise NmrlError(f"action must be in 0..{model.n_actions - 1}, not {action!r}")
         s, a = self._state, int(action)
-        j = model.sample(s, a, self.np_random)
-        s2 = int(model.successors[s, a, j])
-        info: dict[str, Any] = {
-            "label": model.alphabet.names[model.labels[s, a, j]],
-            "effect": bool(model.effects[s, a, j]),
-        }
+        cumulative, single, successors, rewards, labels, effects, terminal = model.rows
+        j = sample_outcome(cumulative[s][a], single[s][a], self.np_random)
+        s2 = successors[s][a][j]
+        info: dict[str, Any] = {"label": labels[s][a][j], "effect": effects[s][a][j]}
         self.step_info(s, a, info)
         self._state = s2
-        reward = float(model.rewards[s, a, j])
-        return self.observation_of(s2), reward, bool(model.terminal[s2]), False, info
+        return self.observation_of(s2), rewards[s][a][j], terminal[s2], False, info

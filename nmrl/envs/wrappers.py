@@ -138,6 +138,7 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         self.joint = joint_of(self.nmr_spec)
         self._tracker = _Tracker(self.joint)
         self._fired = [self.joint.fired_names(q) for q in range(self.joint.n_states)]
+        self._paid = self.joint.paid.tolist()
 
     @property
     def automata(self) -> tuple[DFA, ...]:
@@ -155,7 +156,7 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         q = self._tracker.read(_label_of(info, "step"))
-        paid = float(self.joint.paid[q])
+        paid = self._paid[q]
         info["env_reward"] = float(reward)
         info["nmr_reward"] = paid
         info["nmr"] = self._fired[q]

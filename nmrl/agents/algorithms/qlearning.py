@@ -64,7 +64,8 @@ def q_update(
     q = tables.q
     target = reward
     if not (terminated or (truncated and not tables.bootstrap_truncated)):
-        target += tables.gamma * q[x2].max()
+        row = q[x2]
+        target += tables.gamma * row[K.greedy(row)]  # its max; a loop is faster compiled
     q[x, a] += tables.alpha * (target - q[x, a])
     return 0
 

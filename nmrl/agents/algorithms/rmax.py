@@ -75,34 +75,6 @@ class RMaxTables(NamedTuple):
 
 
 @jit
-def record(t: RMaxTables, x: int, a: int, reward: float, x2: int, terminated: bool) -> int:
-    """Count one transition of the pair (x, a) into x2.
-
-    Returns -1 if the pair has no room for another distinct successor
-    (nothing is changed), otherwise the pair's new visit count.
-    """
-    m = t.successors.shape[2]
-    for j in range(m):
-        if t.successors[x, a, j] == x2:
-            t.counts[x, a, j] += 1
-            break
-        if t.successors[x, a, j] < 0:
-            t.successors[x, a, j] = x2
-            t.counts[x, a, j] = 1
-            break
-    else:
-        return -1
-    if t.visits[x].sum() == 0:
-        t.visited[t.schedule[3]] = x
-        t.schedule[3] += 1
-    t.visits[x, a] += 1
-    t.reward_sums[x, a] += reward
-    if terminated:
-        t.ends[x2] = True
-    return int(t.visits[x, a])
-
-
-@jit
 def plan(t: RMaxTables) -> int:
     """Plan on the known model; ``q`` is overwritten with the action values.
 
@@ -115,25 +87,27 @@ def plan(t: RMaxTables) -> int:
     0. Returns the sweeps done.
     """
     q, successors, counts, visits = t.q, t.successors, t.counts, t.visits
+    ends, visited, reward_sums = t.ends, t.visited, t.reward_sums
+    known, v_max, gamma, tolerance = t.known, t.v_max, t.gamma, t.tolerance
     n_actions, m = successors.shape[1], successors.shape[2]
     horizon, n_visited = t.horizon, t.schedule[3]
     values = np.empty(successors.shape[0])
     for x in range(successors.shape[0]):
-        values[x] = 0.0 if t.ends[x] else (q[x].max() if horizon <= 0 else t.v_max)
+        values[x] = 0.0 if ends[x] else (q[x].max() if horizon <= 0 else v_max)
     if horizon > 0:
         for i in range(n_visited):
-            values[t.visited[i]] = 0.0
+            values[visited[i]] = 0.0
     sweeps = horizon if horizon > 0 else t.max_sweeps
     new_values = values.copy()
     for sweep in range(sweeps):
         change = 0.0
         for i in range(n_visited):
-            x = t.visited[i]
+            x = visited[i]
             best = -np.inf
             for a in range(n_actions):
                 v = visits[x, a]
-                if v < t.known:
-                    new = t.v_max
+                if v < known:
+                    new = v_max
                 else:
                     total = 0.0
                     for j in range(m):
@@ -141,16 +115,16 @@ def plan(t: RMaxTables) -> int:
                         if s < 0:
                             break
                         total += counts[x, a, j] * values[s]
-                    new = (t.reward_sums[x, a] + t.gamma * total) / v
+                    new = (reward_sums[x, a] + gamma * total) / v
                 diff = abs(new - q[x, a])
                 if diff > change:
                     change = diff
                 q[x, a] = new
                 if new > best:
                     best = new
-            new_values[x] = 0.0 if t.ends[x] else best
+            new_values[x] = 0.0 if ends[x] else best
         values[:] = new_values
-        if horizon <= 0 and change <= t.tolerance:
+        if horizon <= 0 and change <= tolerance:
             return sweep + 1
     return sweeps
 
@@ -169,18 +143,33 @@ def rmax_update(
 ) -> int:
     """Count the step; online, replan (batched: once ``replan_interval`` steps
     have passed since the last plan and some pair has become known since)."""
-    count = record(t, x, a, reward, x2, terminated)
-    if count < 0:
+    successors, counts, visits, schedule = t.successors, t.counts, t.visits, t.schedule
+    for j in range(successors.shape[2]):
+        if successors[x, a, j] == x2:
+            counts[x, a, j] += 1
+            break
+        if successors[x, a, j] < 0:
+            successors[x, a, j] = x2
+            counts[x, a, j] = 1
+            break
+    else:
         return -1
+    if visits[x].sum() == 0:
+        t.visited[schedule[3]] = x
+        schedule[3] += 1
+    visits[x, a] += 1
+    t.reward_sums[x, a] += reward
+    if terminated:
+        t.ends[x2] = True
     if online:
-        if count == t.known:
-            t.schedule[0] += 1
-        t.schedule[1] += 1
-        if t.schedule[0] > 0 and t.schedule[1] >= t.replan_interval:
+        if visits[x, a] == t.known:
+            schedule[0] += 1
+        schedule[1] += 1
+        if schedule[0] > 0 and schedule[1] >= t.replan_interval:
             plan(t)
-            t.schedule[0] = 0
-            t.schedule[1] = 0
-            t.schedule[2] += 1
+            schedule[0] = 0
+            schedule[1] = 0
+            schedule[2] += 1
     return 0
 
 
