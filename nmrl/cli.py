@@ -284,9 +284,19 @@ def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
         sample = abbadingo_sample(alphabet, rows)
         start = time.perf_counter()
         if args.algorithm == "edsm":
-            dfa = edsm(sample, max_states=args.max_states, retries=args.retries, unseen=args.unseen)
+            dfa = edsm(
+                sample,
+                max_hypothesis_states=args.max_hypothesis_states,
+                retries=args.retries,
+                unseen=args.unseen,
+            )
         else:
-            dfa = rpni(sample, max_states=args.max_states, retries=args.retries, unseen=args.unseen)
+            dfa = rpni(
+                sample,
+                max_hypothesis_states=args.max_hypothesis_states,
+                retries=args.retries,
+                unseen=args.unseen,
+            )
         seconds = time.perf_counter() - start
         stats["words"] = len(sample)
     stats["states"] = dfa.n_states
@@ -513,7 +523,9 @@ def _parser() -> argparse.ArgumentParser:
         help="lstar, kv: each membership query also labels the word's prefixes, as an "
         "episode would (counts queries as resets)",
     )
-    learn_.add_argument("--max-states", type=int, help="edsm, rpni: fail beyond this many states")
+    learn_.add_argument(
+        "--max-hypothesis-states", type=int, help="edsm, rpni: fail beyond this many states"
+    )
     learn_.add_argument(
         "--retries", type=int, default=0, help="edsm, rpni: halve the negatives this often"
     )

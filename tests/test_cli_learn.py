@@ -75,8 +75,8 @@ def test_passive_learning_then_classify(capsys, tmp_path, problem, algorithm):
 
 def test_edsm_bound_and_errors_exit_2(capsys, tmp_path, problem):
     train = tmp_path / "train.abbadingo"
-    status, _, err = run(capsys, "learn", "edsm", train, "--max-states", "2")
-    assert status == 2 and "max_states=2" in err
+    status, _, err = run(capsys, "learn", "edsm", train, "--max-hypothesis-states", "2")
+    assert status == 2 and "max_hypothesis_states=2" in err
     status, out, _ = run(capsys, "learn", "edsm", train, "--search", "3")
     assert status == 0 and "learned" in out
     status, _, err = run(capsys, "learn", "rpni", train, "--search", "3")

@@ -79,13 +79,13 @@ def test_max_states_and_the_retry_policy():
     target = random_dfa(AB, 12, seed=7, minimal=True)
     rows = [(w, target.accepts(w)) for w in all_words(AB, 9)]
     sample = Sample.from_words(AB, rows)
-    assert edsm(sample, max_states=target.n_states) == target
-    with pytest.raises(LearningError, match="max_states=3"):
-        edsm(sample, max_states=3)
+    assert edsm(sample, max_hypothesis_states=target.n_states) == target
+    with pytest.raises(LearningError, match="max_hypothesis_states=3"):
+        edsm(sample, max_hypothesis_states=3)
     with pytest.raises(LearningError, match="after 2 retries"):
-        edsm(sample, max_states=3, retries=2)
+        edsm(sample, max_hypothesis_states=3, retries=2)
     # With few enough negatives left, the positives alone fit in two states.
-    loose = edsm(sample, max_states=2, retries=20)
+    loose = edsm(sample, max_hypothesis_states=2, retries=20)
     assert all(loose.accepts(w) for w, label in rows if label)
 
 

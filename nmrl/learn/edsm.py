@@ -23,7 +23,7 @@ Unseen = Literal["sink", "self-loop"]
 def edsm(
     sample: Sample,
     *,
-    max_states: int | None = None,
+    max_hypothesis_states: int | None = None,
     retries: int = 0,
     unseen: Unseen = "sink",
     weighted: bool = True,
@@ -49,12 +49,12 @@ def edsm(
     ----------
     sample : Sample
         The labelled prefix tree (from a trace store, words or an Abbadingo file).
-    max_states : int, optional
+    max_hypothesis_states : int, optional
         Fail if more red states than this are needed (the rejecting sink for
         unseen transitions is not counted).
     retries : int
         On failure, halve the maximum length of the negative words kept and try
-        again, at most this many times. ``max_states=20, retries=20`` is the
+        again, at most this many times. ``max_hypothesis_states=20, retries=20`` is the
         policy of Gaon & Brafman's experiments.
     unseen : {"sink", "self-loop"}
         Where transitions that no sample word takes go.
@@ -99,13 +99,13 @@ def edsm(
     """
     if search < 0:
         raise LearningError(f"search must be >= 0, not {search}")
-    return _learn(sample, _merging.EDSM, max_states, retries, unseen, weighted, search)
+    return _learn(sample, _merging.EDSM, max_hypothesis_states, retries, unseen, weighted, search)
 
 
 def rpni(
     sample: Sample,
     *,
-    max_states: int | None = None,
+    max_hypothesis_states: int | None = None,
     retries: int = 0,
     unseen: Unseen = "sink",
 ) -> DFA:
@@ -129,13 +129,13 @@ def rpni(
     >>> [dfa.accepts(("a",) * n) for n in range(5)]
     [True, False, True, False, True]
     """
-    return _learn(sample, _merging.RPNI, max_states, retries, unseen, False, 0)
+    return _learn(sample, _merging.RPNI, max_hypothesis_states, retries, unseen, False, 0)
 
 
 def _learn(
     sample: Sample,
     order: int,
-    max_states: int | None,
+    max_hypothesis_states: int | None,
     retries: int,
     unseen: Unseen,
     weighted: bool,
@@ -143,14 +143,16 @@ def _learn(
 ) -> DFA:
     if unseen not in ("sink", "self-loop"):
         raise LearningError(f"unseen must be 'sink' or 'self-loop', not {unseen!r}")
-    if max_states is not None and max_states < 1:
-        raise LearningError(f"max_states must be at least 1, not {max_states}")
+    if max_hypothesis_states is not None and max_hypothesis_states < 1:
+        raise LearningError(
+            f"max_hypothesis_states must be at least 1, not {max_hypothesis_states}"
+        )
     if retries < 0:
         raise LearningError(f"retries must be >= 0, not {retries}")
     conflict = sample.conflicts()
     if conflict is not None:
         raise LearningError(f"the sample labels the word {conflict!r} both ways")
-    bound = sample.n_nodes if max_states is None else max_states
+    bound = sample.n_nodes if max_hypothesis_states is None else max_hypothesis_states
     negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
     for attempt in range(retries + 1):
         red, trans, pos = _run(sample, order, weighted, bound, _merging.GREEDY)
@@ -168,7 +170,7 @@ def _learn(
             negative_length //= 2
             sample = sample.restricted(max_negative_length=negative_length)
     raise LearningError(
-        f"state merging needed more than max_states={max_states} states"
+        f"state merging needed more than max_hypothesis_states={max_hypothesis_states} states"
         + (f" after {retries} retries" if retries else "")
     )
 

@@ -114,15 +114,15 @@ class EDSMOptions(LearningOptions):
 
 
 def edsm_retrying(
-    sample: Sample, reward: str, max_states: int, retries: int, search: int = 0
+    sample: Sample, reward: str, max_hypothesis_states: int, retries: int, search: int = 0
 ) -> tuple[DFA, Sample] | None:
-    """EDSM with the paper's retry policy: on needing more than ``max_states``
+    """EDSM with the paper's retry policy: on needing more than ``max_hypothesis_states``
     states, try again with negatives only up to half the length, up to
     ``retries`` times. The DFA and the sample it fits, or None."""
     negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
     for attempt in range(retries + 1):
         try:
-            return edsm(sample, max_states=max_states, search=search), sample
+            return edsm(sample, max_hypothesis_states=max_hypothesis_states, search=search), sample
         except LearningError as exc:
             log.info("EDSM for %s, attempt %d: %s", reward, attempt + 1, exc)
             negative_length //= 2
