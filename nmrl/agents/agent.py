@@ -293,7 +293,7 @@ class Agent:
         if self.fast is not None:
             f = self.fast
             self._episode_state[:3] = (f.model.initial, 0, f.reward.initial)
-            self._width = max(self._width, int(f.model.successors.shape[2]))
+            self._width = int(f.model.successors.shape[2])  # its own outcomes: no more
         self._horizon = horizon_of(env) or 0
         self._v_max = optimistic_value(env, self.gamma)
         self._automata: tuple[DFA, ...] = source.attach(self)
