@@ -327,8 +327,10 @@ class Agent:
         return self.algorithm.q
 
     def epsilon_now(self) -> float:
-        """The current exploration rate."""
-        return float(K.epsilon_at(self.steps, *self.epsilon))
+        """The current exploration rate (the kernels' :func:`~nmrl.agents._kernels.epsilon_at`,
+        in Python: the same arithmetic, without a compiled call per step)."""
+        start, end, decay = self.epsilon
+        return max(end, start - decay * self.steps)
 
     def _context(self) -> Context:
         return Context(
@@ -483,16 +485,14 @@ class Agent:
         return int(self.view.delta[v, self.alphabet.index(info["label"])])
 
     def _run_python(self, total_steps: int) -> None:
-        start, end, decay = self.epsilon
         n_view = self.view.n_states
         v = int(self._episode_state[3])
         for _ in range(total_steps):
-            x = self.indexer(self._observation) * n_view + v
-            epsilon = K.epsilon_at(self.steps, start, end, decay)
-            a = K.choose(self.algorithm.q, x, epsilon, self.rng)
+            x = self.indexer.product(self._observation, v, n_q=n_view)
+            a = K.choose(self.algorithm.q, x, self.epsilon_now(), self.rng)
             observation, reward, terminated, truncated, info = self.env.step(a)
             v2 = self._view_step(v, info)
-            x2 = self.indexer(observation) * n_view + v2
+            x2 = self.indexer.product(observation, v2, n_q=n_view)
             self.steps += 1
             if terminated or truncated:
                 self.episodes += 1

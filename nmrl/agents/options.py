@@ -26,20 +26,17 @@ nmrl.errors.OptionError: sise: unknown option (did you mean 'size'?); the option
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
 import math
 import types
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal
 
 from nmrl.errors import OptionError
 
-__all__ = ["ExplorationOptions", "Options", "build", "names", "split"]
-
-OptionsT = TypeVar("OptionsT", bound="Options")
+__all__ = ["ExplorationOptions", "Options", "names", "split"]
 
 
 _HINTS: dict[type, dict[str, Any]] = {}
@@ -115,10 +112,6 @@ class Options:
         if not condition:
             raise OptionError(f"{message}, not {getattr(self, option)!r}", option=option)
 
-    def replace(self: OptionsT, **changes: Any) -> OptionsT:
-        """A copy with some options changed (checked again)."""
-        return dataclasses.replace(self, **changes)
-
 
 @dataclass(frozen=True)
 class ExplorationOptions(Options):
@@ -172,9 +165,3 @@ def split(values: Mapping[str, Any], classes: Sequence[type[Options]]) -> list[d
             listed = ", ".join(sorted(known))
             raise OptionError(f"unknown option{hint}; the options are {listed}", option=name)
     return [{f.name: values[f.name] for f in fields(cls) if f.name in values} for cls in classes]
-
-
-def build(cls: type[OptionsT], values: Mapping[str, Any]) -> OptionsT:
-    """``cls`` made from ``values``, all of which must be its options."""
-    (own,) = split(values, [cls])
-    return cls(**own)

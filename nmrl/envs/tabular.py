@@ -130,10 +130,6 @@ class TabularModel:
         single.setflags(write=False)
         return single
 
-    def sample(self, state: int, action: int, rng: np.random.Generator) -> int:
-        """The outcome index of one step, drawn by :func:`sample_outcome`."""
-        return sample_outcome(self.cumulative[state, action], int(self.single[state, action]), rng)
-
     @cached_property
     def rows(self) -> tuple[list[Any], ...]:
         """The arrays a step reads, as nested lists (fast to index one by one from

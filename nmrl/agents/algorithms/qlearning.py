@@ -130,7 +130,7 @@ class QLearningAlgorithm:
         return self._tables.q
 
     def grow(self) -> None:
-        raise AssertionError("Q-learning's tables never need more room")
+        raise AssertionError(f"{self.name}'s tables never need more room")
 
     def after_replay(self) -> None:
         pass

@@ -11,8 +11,7 @@ import numpy.typing as npt
 from nmrl._jit import jit
 from nmrl.agents import _kernels as K
 from nmrl.agents._kernels import greedy
-from nmrl.agents.algorithms import Context
-from nmrl.agents.algorithms.qlearning import QLearningOptions, QTables
+from nmrl.agents.algorithms.qlearning import QLearningAlgorithm, QLearningOptions, QTables
 from nmrl.agents.options import Options
 
 IntArray = npt.NDArray[np.int64]
@@ -78,12 +77,13 @@ def expected_sarsa_replay(
     return K.replay(expected_sarsa_update, tables, log, view_delta, view_initial, epsilon)
 
 
-class ExpectedSarsaAlgorithm:
+class ExpectedSarsaAlgorithm(QLearningAlgorithm):
     """Expected SARSA: the target is the value of the ε-greedy policy the agent follows.
 
     It learns the values of the exploring policy rather than of the greedy
     one, so it is safer than Q-learning where exploration is costly, and its
-    targets have less variance than SARSA's (no sampled next action).
+    targets have less variance than SARSA's (no sampled next action). Its
+    tables are Q-learning's; only the update differs.
 
     References
     ----------
@@ -96,23 +96,3 @@ class ExpectedSarsaAlgorithm:
     update = staticmethod(expected_sarsa_update)
     run = staticmethod(expected_sarsa_run)
     replay = staticmethod(expected_sarsa_replay)
-    learn_from_greedy = False
-    may_skip_greedy = True
-
-    def __init__(self, options: ExpectedSarsaOptions, context: Context) -> None:
-        q = np.full((context.n_views, context.n_actions), options.initial_value)
-        self._tables = QTables(q, options.alpha, context.gamma, options.bootstrap_truncated)
-
-    @property
-    def tables(self) -> QTables:
-        return self._tables
-
-    @property
-    def q(self) -> npt.NDArray[np.float64]:
-        return self._tables.q
-
-    def grow(self) -> None:
-        raise AssertionError("Expected SARSA's tables never need more room")
-
-    def after_replay(self) -> None:
-        pass
