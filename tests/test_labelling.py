@@ -175,3 +175,7 @@ def test_the_labelling_wrapper_labels_any_env_and_names_a_bad_symbol():
         model_of_toy_text(gym.make("FrozenLake-v1"), lambda *t: "lava", LAKE_SYMBOLS)
     with pytest.raises(NmrlError, match="no transition table"):
         model_of_toy_text(gym.make("CartPole-v1"), lake_label, LAKE_SYMBOLS)
+    with pytest.raises(NmrlError, match="cannot make the toy-text environment 'NoLake-v1'"):
+        from_toy_text("NoLake-v1", lake_label, LAKE_SYMBOLS)
+    with pytest.raises(NmrlError, match="slippy"):
+        from_toy_text("FrozenLake-v1", lake_label, LAKE_SYMBOLS, slippy=True)

@@ -174,7 +174,10 @@ def from_toy_text(
     gymnasium.Env
         The world, in a ``TimeLimit`` if it has a step limit.
     """
-    made = gym.make(env, **kwargs) if isinstance(env, str) else env
+    try:
+        made = gym.make(env, **kwargs) if isinstance(env, str) else env
+    except (gym.error.Error, TypeError) as err:
+        raise NmrlError(f"cannot make the toy-text environment {env!r}: {err}") from None
     limit = max_episode_steps
     if limit is None and made.spec is not None:
         limit = made.spec.max_episode_steps
