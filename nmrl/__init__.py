@@ -18,6 +18,7 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from nmrl import envs  # registers the environments with gymnasium
+from nmrl._files import input_limit, max_input_bytes
 from nmrl.automata import DFA, Alphabet
 from nmrl.errors import NmrlError
 from nmrl.spec import Reward, Spec, load_spec, parse_spec
@@ -48,7 +49,9 @@ __all__ = [
     "__version__",
     "agents",
     "envs",
+    "input_limit",
     "load_spec",
+    "max_input_bytes",
     "parse_spec",
     "solve",
 ]

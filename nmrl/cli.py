@@ -12,15 +12,23 @@ import re
 import signal
 import sys
 import time
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
 from nmrl import __version__
-from nmrl._files import write_atomically
+from nmrl._files import (
+    DEFAULT_MAX_INPUT_BYTES,
+    input_limit,
+    parse_json,
+    parse_size,
+    read_input,
+    write_atomically,
+)
 from nmrl._resources import data_dir
 from nmrl.automata import DEFAULT_MAX_STATES, DFA, Alphabet
-from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError
+from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError, SpecWarning
 from nmrl.spec import Spec, builtin_specs, load_spec
 
 _LEARNERS = ("lstar", "kv", "edsm", "rpni")
@@ -54,8 +62,14 @@ def parse_trace(text: str, alphabet: Alphabet) -> list[int]:
         token = match.group()
         where = f"trace symbol {number} (column {match.start() + 1})"
         if token.startswith("{"):
+            if alphabet.kind == "events":
+                raise FormatError(
+                    f"{_clip(token)} is a set of propositions, but the alphabet is of "
+                    "events: write the event's name alone",
+                    where=where,
+                )
             if not token.endswith("}") or len(token) < 2:
-                raise FormatError(f"unbalanced brace in {token!r}", where=where)
+                raise FormatError(f"unbalanced brace in {_clip(token)}", where=where)
             parts = [p for p in re.split(r"[\s,]+", token[1:-1].strip()) if p]
             symbol: object = frozenset(parts)
         else:
@@ -67,10 +81,17 @@ def parse_trace(text: str, alphabet: Alphabet) -> list[int]:
     return indices
 
 
+def _clip(text: str, width: int = 40) -> str:
+    """``repr(text)``, cut to about ``width`` characters."""
+    return repr(text) if len(text) <= width else repr(text[: width - 3]) + "..."
+
+
 def _spec_files(arguments: Sequence[str]) -> list[str]:
     """Expand folders (and the shipped ``specs`` folder's subfolders) into spec files."""
     files: list[str] = []
     for argument in arguments:
+        if argument == "":
+            raise SpecFileError("the spec's name is empty", filename="''")
         path = Path(argument)
         folder = path if path.is_dir() else None
         if folder is None and not path.exists():
@@ -113,16 +134,31 @@ def _summary(out: TextIO, name: str, spec: Spec, table: bool) -> None:
             _write_table(out, dfa)
 
 
-def _max_states(args: argparse.Namespace) -> int | None:
-    if args.max_states is not None and args.max_states < 1:
-        raise FormatError(f"--max-states must be at least 1, not {args.max_states}")
-    limit: int | None = args.max_states
-    return limit
+def _at_least(low: int) -> Any:
+    """An argparse type: an integer of at least ``low`` (argparse reports others, exit 2)."""
+
+    def convert(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be at least {low}, not {value}")
+        return value
+
+    return convert
+
+
+def _size(text: str) -> int:
+    try:
+        return parse_size(text)
+    except FormatError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
     files = _spec_files(args.spec)
-    limit = _max_states(args)
+    limit = args.max_states
     specs = [(name, load_spec(name, max_states=limit)) for name in files]
     for name, spec in specs:
         if args.reward is not None and args.reward not in spec.rewards:
@@ -180,7 +216,7 @@ def _cmd_agents(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
-    spec = load_spec(args.spec, max_states=_max_states(args))
+    spec = load_spec(args.spec, max_states=args.max_states)
     indices = parse_trace(args.trace, spec.alphabet)
     word = spec.alphabet.decode(indices)
     paid = spec.paid(word)
@@ -207,16 +243,7 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
 
 def _read_dfa(path: str) -> DFA:
     """A DFA from a JSON file: a DFA document, or the output of ``nmrl learn``."""
-    try:
-        text = Path(path).read_text()
-    except OSError as err:
-        raise FormatError(f"cannot read the file: {err.strerror}", where=path) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise FormatError(
-            f"not JSON: {err.msg}", where=f"{path}:{err.lineno}:{err.colno}"
-        ) from None
+    data = parse_json(read_input(path, what="DFA file"), where=path)
     if isinstance(data, dict) and "dfa" in data:
         data = data["dfa"]
     try:
@@ -392,10 +419,6 @@ def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     config = load_config(args.config, quick=args.quick)
     folder = Path(args.out) if args.out else Path("results") / (
         config.name + ("-quick" if args.quick else ""))  # fmt: skip
-    if args.workers is not None and args.workers < 1:
-        raise FormatError(f"--workers must be at least 1, not {args.workers}")
-    if args.runs is not None and args.runs < 1:
-        raise FormatError(f"--runs must be at least 1, not {args.runs}")
     first = args.runs
     progress = _Progress(sys.stderr)
     # A job scheduler's SIGTERM stops the sweep as Ctrl-C does: workers stopped,
@@ -463,9 +486,18 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"nmrl {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    reads = argparse.ArgumentParser(add_help=False)
+    reads.add_argument(
+        "--max-input-size",
+        type=_size,
+        metavar="SIZE",
+        help="refuse input files larger than this, such as 200M or 2G (default: "
+        f"{DEFAULT_MAX_INPUT_BYTES >> 20}M)",
+    )
 
     compile_ = commands.add_parser(
         "compile",
+        parents=[reads],
         help="compile spec files to minimal DFAs",
         description="Compile spec files (paths, folders or shipped spec names) to minimal DFAs.",
     )
@@ -478,11 +510,12 @@ def _parser() -> argparse.ArgumentParser:
         "transition tables; json: the DFAs; dot: Graphviz drawings",
     )
     compile_.add_argument("--reward", help="only this reward")
-    compile_.add_argument("--max-states", type=int, help=_MAX_STATES_HELP)
+    compile_.add_argument("--max-states", type=_at_least(1), help=_MAX_STATES_HELP)
     compile_.set_defaults(run=_cmd_compile)
 
     check = commands.add_parser(
         "check",
+        parents=[reads],
         help="show which rewards a trace is paid",
         description="Run a trace through a spec and show the rewards paid at each step.",
     )
@@ -493,7 +526,7 @@ def _parser() -> argparse.ArgumentParser:
         help='whitespace-separated symbols: "a1 a1 a3" or, for propositions, "{p,q} {} p"',
     )
     check.add_argument("--format", choices=("text", "json"), default="text")
-    check.add_argument("--max-states", type=int, help=_MAX_STATES_HELP)
+    check.add_argument("--max-states", type=_at_least(1), help=_MAX_STATES_HELP)
     check.set_defaults(run=_cmd_check)
 
     agents = commands.add_parser(
@@ -507,6 +540,7 @@ def _parser() -> argparse.ArgumentParser:
 
     learn_ = commands.add_parser(
         "learn",
+        parents=[reads],
         help="learn a DFA with L*, Kearns-Vazirani, EDSM or RPNI",
         description="Learn a DFA: actively (lstar, kv) from a target that answers queries, "
         "or passively (edsm, rpni) from an Abbadingo-format sample.",
@@ -524,15 +558,17 @@ def _parser() -> argparse.ArgumentParser:
         "episode would (counts queries as resets)",
     )
     learn_.add_argument(
-        "--max-hypothesis-states", type=int, help="edsm, rpni: fail beyond this many states"
+        "--max-hypothesis-states",
+        type=_at_least(1),
+        help="edsm, rpni: fail beyond this many states",
     )
     learn_.add_argument(
-        "--retries", type=int, default=0, help="edsm, rpni: halve the negatives this often"
+        "--retries", type=_at_least(0), default=0, help="edsm, rpni: halve the negatives this often"
     )
     learn_.add_argument("--unseen", choices=("sink", "self-loop"), default="sink")
     learn_.add_argument(
         "--search",
-        type=int,
+        type=_at_least(0),
         default=0,
         help="edsm: also try other choices at the first SEARCH merge decisions (slower, "
         "solves sparser samples)",
@@ -543,6 +579,7 @@ def _parser() -> argparse.ArgumentParser:
 
     classify = commands.add_parser(
         "classify",
+        parents=[reads],
         help="label words with a DFA",
         description="Print 1 or 0 for each word of an Abbadingo file: whether the DFA accepts it.",
     )
@@ -552,6 +589,7 @@ def _parser() -> argparse.ArgumentParser:
 
     run = commands.add_parser(
         "run",
+        parents=[reads],
         help="run an experiment config (resumable)",
         description="Run every (task, agent, run) of an experiment config that the results "
         "folder does not hold yet, then write results.csv and the report. Running it again "
@@ -564,7 +602,7 @@ def _parser() -> argparse.ArgumentParser:
         help="the results folder (default: results/<config name>, or results/<config "
         "name>-quick with --quick)",
     )
-    run.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    run.add_argument("--workers", type=_at_least(1), help="worker processes (default: all cores)")
     run.add_argument(
         "--backend",
         choices=("local", "dask"),
@@ -574,7 +612,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--scheduler", help="dask: a scheduler address (default: a local cluster)")
     run.add_argument(
         "--runs",
-        type=int,
+        type=_at_least(1),
         metavar="N",
         help="run only the first N runs of each (task, agent) now; a later call without "
         "--runs on the same folder runs the rest",
@@ -584,6 +622,7 @@ def _parser() -> argparse.ArgumentParser:
 
     report = commands.add_parser(
         "report",
+        parents=[reads],
         help="plot and tabulate a results folder",
         description="Draw the learning curves (the paper's figures, and IQM curves), write "
         "the steps-to-95% table and a Markdown and HTML page into RESULTS/report.",
@@ -602,12 +641,29 @@ _MAX_STATES_HELP = (
 )
 
 
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """nmrl's warnings as one message each on standard error, spec warnings located."""
+    text = str(message)
+    if not isinstance(message, SpecWarning):
+        text = f"nmrl: warning: {text}"
+    sys.stderr.write(text + "\n")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``nmrl`` command; returns the exit status (2 on bad input)."""
     parser = _parser()
     args = parser.parse_args(argv)
     try:
-        status: int = args.run(args, sys.stdout)
+        with input_limit(getattr(args, "max_input_size", None)), warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            status: int = args.run(args, sys.stdout)
     except NmrlError as exc:
         message = str(exc) if isinstance(exc, SpecError) else f"nmrl: error: {exc}"
         sys.stderr.write(message + "\n")

@@ -23,6 +23,7 @@ __all__ = [
     "FormatError",
     "LearningError",
     "NmrlError",
+    "NmrlTypeError",
     "NmrlWarning",
     "OptionError",
     "SpecError",
@@ -30,6 +31,7 @@ __all__ = [
     "SpecLimitError",
     "SpecSemanticError",
     "SpecSyntaxError",
+    "SpecWarning",
     "StateLimitError",
 ]
 
@@ -38,8 +40,46 @@ class NmrlError(Exception):
     """Base class of every error nmrl raises on bad input."""
 
 
+class NmrlTypeError(NmrlError, TypeError):
+    """An argument of the wrong type: a spec text that is not a str, say."""
+
+
 class NmrlWarning(UserWarning):
     """Something works, but not as well as it could (a fallback to a slower path, say)."""
+
+
+class SpecWarning(NmrlWarning):
+    """A spec text that compiles but is likely wrong (a reward that can never be paid).
+
+    Located and rendered as :class:`SpecError` is.
+
+    Examples
+    --------
+    >>> print(SpecWarning("never paid", source="reward r = 1 regex { none }",
+    ...                   filename="r.nmr", line=1, column=8))
+    r.nmr:1:8: warning: never paid
+      reward r = 1 regex { none }
+             ^
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        source: str | None = None,
+        filename: str = "<string>",
+        line: int | None = None,
+        column: int | None = None,
+    ) -> None:
+        self.message = message
+        self.source = source
+        self.filename = filename
+        self.line = line
+        self.column = column
+        super().__init__(message)
+
+    def __str__(self) -> str:
+        return _render("warning", self.message, self.source, self.filename, self.line, self.column)
 
 
 class AlphabetError(NmrlError, ValueError):
@@ -146,6 +186,51 @@ class FormatError(NmrlError, ValueError):
         super().__init__(f"{where}: {message}" if where else message)
 
 
+#: The most characters of a line that an error's excerpt shows.
+_EXCERPT = 76
+
+
+def _source_line(source: str | None, line: int | None) -> str | None:
+    if source is None or line is None:
+        return None
+    lines = source.splitlines()
+    return lines[line - 1] if 1 <= line <= len(lines) else ""
+
+
+def _render(
+    severity: str,
+    message: str,
+    source: str | None,
+    filename: str,
+    line: int | None,
+    column: int | None,
+) -> str:
+    """``file:line:column: severity: message``, then the line with a caret under the column."""
+    where = filename
+    if line is not None:
+        where += f":{line}"
+        if column is not None:
+            where += f":{column}"
+    text = f"{where}: {severity}: {message}"
+    excerpt = _source_line(source, line)
+    if excerpt is not None:
+        excerpt = excerpt.expandtabs(1)
+        caret = (column or 1) - 1
+        if len(excerpt) > _EXCERPT:
+            # A window of the line around the column, so that a long line
+            # is not echoed whole.
+            start = min(max(0, caret - _EXCERPT // 2), len(excerpt) - _EXCERPT)
+            window = excerpt[start : start + _EXCERPT]
+            left = "..." if start > 0 else ""
+            right = "..." if start + _EXCERPT < len(excerpt) else ""
+            excerpt = left + window + right
+            caret = caret - start + len(left)
+        text += f"\n  {excerpt}"
+        if column is not None:
+            text += "\n  " + " " * caret + "^"
+    return text
+
+
 class SpecError(NmrlError, ValueError):
     """An error in a spec text, located by file, line and column.
 
@@ -195,26 +280,10 @@ class SpecError(NmrlError, ValueError):
     @property
     def source_line(self) -> str | None:
         """The offending line of the source, or None if unknown."""
-        if self.source is None or self.line is None:
-            return None
-        lines = self.source.splitlines()
-        if 1 <= self.line <= len(lines):
-            return lines[self.line - 1]
-        return ""
+        return _source_line(self.source, self.line)
 
     def _render(self) -> str:
-        where = self.filename
-        if self.line is not None:
-            where += f":{self.line}"
-            if self.column is not None:
-                where += f":{self.column}"
-        text = f"{where}: error: {self.message}"
-        excerpt = self.source_line
-        if excerpt is not None:
-            text += f"\n  {excerpt.expandtabs(1)}"
-            if self.column is not None:
-                text += "\n  " + " " * (self.column - 1) + "^"
-        return text
+        return _render("error", self.message, self.source, self.filename, self.line, self.column)
 
     def __str__(self) -> str:
         return self._render()

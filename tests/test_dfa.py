@@ -280,7 +280,7 @@ def test_dot_quotes_labels():
         ({"alphabet": ["a"]}, "missing key"),
         (
             {"alphabet": ["a"], "states": 1, "initial": 0, "accepting": [], "delta": [[1]]},
-            "entries",
+            r"delta\[0\]\[0\]: expected a state from 0 to 0, got 1",
         ),
         (
             {"alphabet": ["a"], "states": 1, "initial": 0, "accepting": [], "delta": [[0, 0]]},

@@ -232,8 +232,18 @@ def test_bandit_model_and_validation():
         env.step(7)
 
 
+class _EmitsUp(gym.Wrapper):
+    """Labels every step "up", without declaring an alphabet."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated, {**info, "label": "up"}
+
+
 def test_labels_the_spec_does_not_know_are_reported():
-    env = NMRReward(RobotWorld(layout_seed=0), "bandit/reward1")
+    # An env that declares its alphabet is checked when wrapped (test_hardening);
+    # one that does not is checked label by label.
+    env = NMRReward(_EmitsUp(gym.make("FrozenLake-v1")), "bandit/reward1")
     env.reset(seed=0)
     with pytest.raises(NmrlError, match="label the spec does not know"):
         env.step(0)

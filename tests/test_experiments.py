@@ -249,7 +249,9 @@ def test_cli_runs_the_first_runs_now_and_the_rest_later(tiny, tmp_path, capsys):
     captured = capsys.readouterr()
     assert "8 runs done" in captured.out and "8 already done" in captured.err
     assert {r["run"] for r in read_results(out)} == {0, 1}
-    assert main(["run", str(tiny), "--out", out, "--runs", "0"]) == 2
+    with pytest.raises(SystemExit) as exit_:  # argparse's error
+        main(["run", str(tiny), "--out", out, "--runs", "0"])
+    assert exit_.value.code == 2
 
 
 def test_kill_9_midway_then_resume(tiny, tmp_path):

@@ -166,8 +166,10 @@ def test_the_cli_exits_2_past_the_limit_and_accepts_a_higher_one(tmp_path, capsy
     capsys.readouterr()
     assert main(["compile", str(spec), "--max-states", "100"]) == 0
     assert "65 states" in capsys.readouterr().out
-    assert main(["compile", str(spec), "--max-states", "0"]) == 2
-    assert "--max-states must be at least 1, not 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:  # argparse's error
+        main(["compile", str(spec), "--max-states", "0"])
+    assert exit_.value.code == 2
+    assert "argument --max-states: must be at least 1, not 0" in capsys.readouterr().err
 
 
 def test_state_limit_is_checked_and_restored():

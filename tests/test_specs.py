@@ -103,7 +103,7 @@ def test_missing_spec_file():
 def test_unreadable_and_non_utf8_files(tmp_path):
     folder = tmp_path / "folder.nmr"
     folder.mkdir()
-    with pytest.raises(SpecFileError, match="cannot read"):
+    with pytest.raises(SpecFileError, match="not a regular file"):
         load_spec(folder)
     bad = tmp_path / "bad.nmr"
     bad.write_bytes(b"alphabet events { a }\nreward r = 1 regex { \xff }\n")

@@ -323,5 +323,18 @@ class Alphabet:
     def __hash__(self) -> int:
         return self._hash
 
+    def describe(self, width: int = 80) -> str:
+        """The kind and the names, as a spec declares them, cut to about ``width`` characters.
+
+        Examples
+        --------
+        >>> Alphabet.events(["a", "b"]).describe()
+        'events {a b}'
+        """
+        names = " ".join(self._names)
+        if len(names) > width:
+            names = names[: width - 3] + "..."
+        return f"{self._kind} {{{names}}}"
+
     def __repr__(self) -> str:
         return f"Alphabet.{self._kind}({list(self._names)!r})"

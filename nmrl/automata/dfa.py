@@ -489,20 +489,28 @@ class DFA:
             acc = fa & ~fb
         return DFA._from_classes(self._alphabet, delta, acc, class_of)
 
-    def __and__(self, other: DFA) -> DFA:
+    def __and__(self, other: object) -> DFA:
         """Intersection."""
+        if not isinstance(other, DFA):
+            return NotImplemented
         return self._product(other, "and")
 
-    def __or__(self, other: DFA) -> DFA:
+    def __or__(self, other: object) -> DFA:
         """Union."""
+        if not isinstance(other, DFA):
+            return NotImplemented
         return self._product(other, "or")
 
-    def __xor__(self, other: DFA) -> DFA:
+    def __xor__(self, other: object) -> DFA:
         """Symmetric difference."""
+        if not isinstance(other, DFA):
+            return NotImplemented
         return self._product(other, "xor")
 
-    def __sub__(self, other: DFA) -> DFA:
+    def __sub__(self, other: object) -> DFA:
         """Difference: the words of ``self`` that ``other`` rejects."""
+        if not isinstance(other, DFA):
+            return NotImplemented
         return self._product(other, "sub")
 
     def __invert__(self) -> DFA:

@@ -19,14 +19,15 @@ True
 from __future__ import annotations
 
 import itertools
-import json
 from functools import cache
 from typing import Any
 
 import numpy as np
 
+from nmrl._files import parse_json
 from nmrl.automata.alphabet import Alphabet
 from nmrl.automata.dfa import DFA
+from nmrl.automata.limits import max_states
 from nmrl.errors import AutomatonError, FormatError
 
 __all__ = ["dfa_from_dot", "dfa_from_json", "dfa_to_dot", "dfa_to_json", "dfa_to_networkx"]
@@ -45,10 +46,26 @@ def dfa_to_json(dfa: DFA) -> dict[str, Any]:
     }
 
 
-def _int(value: object, where: str) -> int:
+def _int(value: object, where: str, below: int | None = None) -> int:
+    """An integer in ``[0, below)`` (or ``[1, max_states()]`` when ``below`` is None)."""
     if isinstance(value, bool) or not isinstance(value, int):
-        raise FormatError(f"expected an integer, got {value!r}", where=where)
+        raise FormatError(f"expected an integer, got {_short(value)}", where=where)
+    if below is None:
+        if not 1 <= value <= max_states():
+            raise FormatError(
+                f"expected 1 to {max_states():,} states (the state limit), got {_short(value)}",
+                where=where,
+            )
+    elif not 0 <= value < below:
+        raise FormatError(
+            f"expected a state from 0 to {below - 1}, got {_short(value)}", where=where
+        )
     return value
+
+
+def _short(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def dfa_from_json(data: str | dict[str, Any]) -> DFA:
@@ -61,10 +78,7 @@ def dfa_from_json(data: str | dict[str, Any]) -> DFA:
         tables are inconsistent; the message names the key.
     """
     if isinstance(data, str):
-        try:
-            data = json.loads(data)
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"not JSON: {exc.msg}", where=f"line {exc.lineno}") from None
+        data = parse_json(data, where="<string>")
     if not isinstance(data, dict):
         raise FormatError("a DFA is a JSON object")
     missing = [key for key in _JSON_KEYS if key not in data]
@@ -72,11 +86,11 @@ def dfa_from_json(data: str | dict[str, Any]) -> DFA:
         raise FormatError(f"missing key(s) {', '.join(missing)}")
     alphabet = Alphabet.from_json(data["alphabet"])
     states = _int(data["states"], "states")
-    initial = _int(data["initial"], "initial")
+    initial = _int(data["initial"], "initial", states)
     accepting_raw = data["accepting"]
     if not isinstance(accepting_raw, list):
         raise FormatError("expected a list of states", where="accepting")
-    accepting = [_int(q, f"accepting[{i}]") for i, q in enumerate(accepting_raw)]
+    accepting = [_int(q, f"accepting[{i}]", states) for i, q in enumerate(accepting_raw)]
     delta_raw = data["delta"]
     if not isinstance(delta_raw, list) or len(delta_raw) != states:
         raise FormatError(f"expected a list of {states} rows", where="delta")
@@ -84,7 +98,7 @@ def dfa_from_json(data: str | dict[str, Any]) -> DFA:
         if not isinstance(row, list) or len(row) != len(alphabet):
             raise FormatError(f"expected a row of {len(alphabet)} states", where=f"delta[{q}]")
         for i, target in enumerate(row):
-            _int(target, f"delta[{q}][{i}]")
+            _int(target, f"delta[{q}][{i}]", states)
     try:
         return DFA(
             alphabet=alphabet,

@@ -24,6 +24,8 @@ import numpy as np
 
 from nmrl.automata import _engine
 from nmrl.automata.dfa import DFA, Word
+from nmrl.automata.limits import max_states
+from nmrl.errors import StateLimitError
 
 __all__ = [
     "complement",
@@ -160,6 +162,13 @@ def power(dfa: DFA, low: int, high: int | None) -> DFA:
     if low < 0 or (high is not None and high < low):
         raise ValueError(f"invalid repetition bounds {{{low},{high}}}")
     base = dfa.minimize()
+    shortest = base.shortest_word()
+    # Every word of L^low is at least low·|shortest| long, and the states
+    # along the shortest one are distinct (each is one step nearer to
+    # acceptance): the result has more states than that length. Check before
+    # building towards an automaton the limit refuses.
+    if shortest is not None and low * len(shortest) + 1 > max_states():
+        raise StateLimitError(max_states())
     head = _times(base, low)
     if high is None:
         tail: DFA | None = star(base)

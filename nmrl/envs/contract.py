@@ -48,6 +48,7 @@ __all__ = [
     "DiscountedEnv",
     "LabelledEnv",
     "TabularEnv",
+    "alphabet_of",
     "discount_of",
     "horizon_of",
 ]
@@ -101,6 +102,25 @@ class DiscountedEnv(Protocol):
     def default_discount(self) -> float:
         """The discount."""
         ...
+
+
+def alphabet_of(env: gym.Env[Any, Any]) -> Alphabet | None:
+    """The label alphabet of ``env`` or of a wrapper of it (:class:`LabelledEnv`), if any.
+
+    Examples
+    --------
+    >>> alphabet_of(gym.make("nmrl/NonMarkovianBandit-v0")).names
+    ('a1', 'a2', 'a3', 'a4')
+    >>> alphabet_of(gym.make("FrozenLake-v1")) is None
+    True
+    """
+    current: Any = env
+    while True:
+        if isinstance(current, LabelledEnv):
+            return current.alphabet
+        if not isinstance(current, gym.Wrapper):
+            return None
+        current = current.env
 
 
 def discount_of(env: gym.Env[Any, Any], gamma: float | None = None) -> float:

@@ -8,11 +8,19 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from nmrl.automata import DFA, JointAutomaton
+from nmrl.envs.contract import alphabet_of
 from nmrl.envs.indexing import ObservationIndex
-from nmrl.errors import NmrlError
+from nmrl.errors import AlphabetError, NmrlError, NmrlTypeError
 from nmrl.spec import Spec, load_spec, parse_spec
 
-__all__ = ["NMRReward", "ProductObservation", "find_wrapper", "joint_of", "spec_from"]
+__all__ = [
+    "NMRReward",
+    "ProductObservation",
+    "check_alphabet",
+    "find_wrapper",
+    "joint_of",
+    "spec_from",
+]
 
 
 W = TypeVar("W", bound=gym.Wrapper[Any, Any, Any, Any])
@@ -52,9 +60,37 @@ def spec_from(reward_spec: str | Spec) -> Spec:
     """
     if isinstance(reward_spec, Spec):
         return reward_spec
+    if not isinstance(reward_spec, str):
+        raise NmrlTypeError(
+            f"reward_spec is a spec's text, path or name (a str), not {type(reward_spec).__name__}"
+        )
     if "{" in reward_spec:
         return parse_spec(reward_spec)
     return load_spec(reward_spec)
+
+
+def check_alphabet(env: gym.Env[Any, Any], spec: Spec) -> None:
+    """Refuse a spec whose alphabet is not the labels' alphabet of ``env`` (if it declares one).
+
+    Raises
+    ------
+    AlphabetError
+        Naming both alphabets.
+
+    Examples
+    --------
+    >>> check_alphabet(gym.make("nmrl/RobotWorld-v0"), spec_from("bandit/reward1"))
+    Traceback (most recent call last):
+        ...
+    nmrl.errors.AlphabetError: the spec bandit/reward1 is over events {a1 a2 a3 a4}, but ...
+    """
+    labels = alphabet_of(env)
+    if labels is not None and labels != spec.alphabet:
+        name = "" if spec.filename == "<string>" else f" {spec.filename}"
+        raise AlphabetError(
+            f"the spec{name} is over {spec.alphabet.describe()}, but the "
+            f"environment's labels are {labels.describe()}"
+        )
 
 
 def joint_of(spec: Spec) -> JointAutomaton:
@@ -135,6 +171,7 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         gym.Wrapper.__init__(self, env)
         self.reward_spec = reward_spec
         self.nmr_spec = spec_from(reward_spec)
+        check_alphabet(env, self.nmr_spec)
         self.joint = joint_of(self.nmr_spec)
         self._tracker = _Tracker(self.joint)
         self._fired = [self.joint.fired_names(q) for q in range(self.joint.n_states)]
@@ -209,7 +246,9 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                     "ProductObservation needs a reward_spec, or an NMRReward wrapper below it"
                 ) from None
         self.reward_spec = reward_spec
-        self.joint = joint_of(spec_from(reward_spec))
+        spec = spec_from(reward_spec)
+        check_alphabet(env, spec)
+        self.joint = joint_of(spec)
         self._tracker = _Tracker(self.joint)
         self.flatten = flatten
         sizes = list(self.joint.sizes)

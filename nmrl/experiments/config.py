@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from nmrl._files import InputError, read_input
 from nmrl._resources import data_dir
 from nmrl.agents.algorithms import ALGORITHMS
 from nmrl.agents.registry import AGENTS, kind_of
@@ -183,9 +184,11 @@ def find_config(name: str) -> Path:
     >>> find_config("experiments/bandit").name
     'bandit.toml'
     """
+    if name == "":
+        raise ConfigError("the config's name is empty", filename="''")
     path = Path(name)
-    if path.is_file():
-        return path
+    if path.exists():
+        return path  # read_input refuses what is not a regular file
     shipped = data_dir("specs") / path.as_posix().removeprefix("specs/")
     for candidate in (shipped, shipped.with_suffix(".toml")):
         if candidate.is_file():
@@ -211,9 +214,9 @@ def load_config(name: str | Path, *, quick: bool = False) -> ExperimentConfig:
     """
     path = find_config(str(name))
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise ConfigError(f"cannot read the file: {err}", filename=str(path)) from None
+        text = read_input(path, what="config")
+    except InputError as err:
+        raise ConfigError(err.message, filename=err.where) from None
     return parse_config(text, filename=str(path), quick=quick)
 
 
@@ -225,6 +228,20 @@ def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
         else:
             merged[key] = value
     return merged
+
+
+#: The most steps a run may take: a day and more at the compiled loops' speed.
+MAX_STEPS = 10**12
+#: The most evaluations (checkpoints) a run may make.
+MAX_EVALUATIONS = 100_000
+#: The range of each integer key of a config.
+_RANGES = {
+    "steps": (1, MAX_STEPS),
+    "eval_every": (1, MAX_STEPS),
+    "runs": (1, 100_000),
+    "eval_episodes": (0, 10_000_000),
+    "root_seed": (0, 2**63 - 1),
+}
 
 
 class _Checker:
@@ -239,11 +256,13 @@ class _Checker:
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         return self.fail(where + key, f"unknown key{hint}; the keys are {', '.join(sorted(known))}")
 
-    def integer(self, data: Mapping[str, Any], key: str, *, minimum: int) -> int:
+    def integer(self, data: Mapping[str, Any], key: str, *, minimum: int, maximum: int) -> int:
         value = data[key]
         if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
             what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
             raise self.fail(key, f"must be {what}, not {value!r}")
+        if value > maximum:
+            raise self.fail(key, f"must be at most {maximum:,}, not {value:,}")
         return value
 
     def string(self, data: Mapping[str, Any], key: str) -> str:
@@ -358,12 +377,18 @@ def parse_config(text: str, *, filename: str = "<string>", quick: bool = False) 
     if len(set(agents)) != len(agents):
         raise check.fail("agents", "names an agent twice")
     resolved: dict[str, Any] = {}
-    for key, minimum in (("steps", 1), ("eval_every", 1), ("runs", 1), ("eval_episodes", 0),
-                         ("root_seed", 0)):  # fmt: skip
+    for key, (minimum, maximum) in _RANGES.items():
         if key in data:
-            resolved[key] = check.integer(data, key, minimum=minimum)
+            resolved[key] = check.integer(data, key, minimum=minimum, maximum=maximum)
     if resolved["eval_every"] > resolved["steps"]:
         raise check.fail("eval_every", f"is more than steps ({resolved['steps']})")
+    if resolved["steps"] // resolved["eval_every"] > MAX_EVALUATIONS:
+        raise check.fail(
+            "eval_every",
+            f"gives {resolved['steps'] // resolved['eval_every']:,} evaluations per run, "
+            f"more than {MAX_EVALUATIONS:,}: make it at least "
+            f"{-(-resolved['steps'] // MAX_EVALUATIONS):,}",
+        )
     if "gamma" in data:
         gamma = data["gamma"]
         if isinstance(gamma, bool) or not isinstance(gamma, int | float) or not 0 < gamma <= 1:
@@ -400,11 +425,25 @@ def _try_agents(check: _Checker, config: ExperimentConfig) -> None:
 
     from nmrl.agents import make
 
-    task = config.tasks[0]
-    try:
-        env = gym.make(config.env, reward_spec=task.text, **config.env_options)
-    except (TypeError, NmrlError) as err:
-        raise check.fail("env_options", f"the environment does not take them: {err}") from None
+    envs = []
+    for task in config.tasks:
+        try:
+            envs.append(gym.make(config.env, reward_spec=task.text, **config.env_options))
+        except NmrlError as err:
+            raise check.fail(f"tasks.{task.name}", str(err)) from None
+        except TypeError as err:
+            message = str(err).split(" was raised from the environment creator")[0]
+            if "reward_spec" in message:
+                raise check.fail(
+                    "env",
+                    f"{config.env} takes no reward_spec: a config's environment is one of "
+                    "nmrl's, or registered with an entry point that takes reward_spec "
+                    "(docs/environments.md, 'Your own environment')",
+                ) from None
+            raise check.fail(
+                "env_options", f"the environment does not take them: {message}"
+            ) from None
+    env = envs[0]
     for agent in config.agents:
         options = config.options_for(agent)
         try:

@@ -22,7 +22,6 @@ Plots need matplotlib and the intervals scipy: ``pip install 'nmrl[experiments]'
 from __future__ import annotations
 
 import html
-import json
 import math
 from collections import defaultdict
 from dataclasses import dataclass
@@ -31,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from nmrl._files import write_atomically
+from nmrl._files import parse_json, read_input, write_atomically
 from nmrl.agents.registry import kind_of
 from nmrl.errors import FormatError, NmrlError
 from nmrl.experiments.results import read_results
@@ -275,8 +274,11 @@ def write_report(results: str | Path) -> Report:
     if not rows:
         raise FormatError("no finished runs yet", where=str(folder / "results.csv"))
     config: dict[str, Any] = {}
-    if (folder / "config.json").exists():
-        config = json.loads((folder / "config.json").read_text())
+    config_path = folder / "config.json"
+    if config_path.exists():
+        config = parse_json(read_input(config_path, what="config"), where=str(config_path))
+        if not isinstance(config, dict):
+            raise FormatError("not a config (a JSON object)", where=str(config_path))
     title = config.get("description") or config.get("name") or folder.name
     out = folder / "report"
     out.mkdir(parents=True, exist_ok=True)

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from nmrl._files import write_atomically
+from nmrl._files import read_input, write_atomically
 from nmrl.errors import FormatError
 
 if TYPE_CHECKING:
@@ -110,10 +110,7 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
     path = Path(path)
     if path.is_dir():
         path = path / "results.csv"
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise FormatError(f"cannot read the results: {err.strerror}", where=str(path)) from None
+    text = read_input(path, what="results file")
     reader = csv.DictReader(io.StringIO(text))
     if tuple(reader.fieldnames or ()) != COLUMNS:
         raise FormatError(f"the header is not {','.join(COLUMNS)}", where=f"{path}:1")

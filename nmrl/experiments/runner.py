@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any, Literal, Protocol
 
 from nmrl._files import write_atomically
-from nmrl.errors import ConfigError, NmrlError
+from nmrl.errors import ConfigError, FormatError, NmrlError
 from nmrl.experiments.config import PROTOCOL_KEYS, ExperimentConfig, _with_gamma
 from nmrl.experiments.results import write_results
 
@@ -386,6 +386,10 @@ def _pooled(plans: list[RunPlan], workers: int, signals: _HeldSignals) -> Iterat
             pool.shutdown(wait=True)
 
 
+#: Seconds to wait for a Dask scheduler to answer.
+_CONNECT_TIMEOUT = 10
+
+
 def _dask(plans: list[RunPlan], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:
     try:
         import dask.distributed
@@ -401,7 +405,10 @@ def _dask(plans: list[RunPlan], workers: int, scheduler: str | None) -> Iterator
         client = distributed.Client(cluster)
     else:
         cluster = None
-        client = distributed.Client(scheduler)
+        try:
+            client = distributed.Client(scheduler, timeout=_CONNECT_TIMEOUT)
+        except (OSError, ValueError, TypeError) as err:
+            raise NmrlError(f"cannot reach the Dask scheduler {scheduler!r}: {err}") from None
     try:
         # retries: a run on a lost worker is run again elsewhere.
         futures = client.map(_attempt, plans, pure=False, retries=2)
@@ -456,7 +463,14 @@ def run_sweep(
     if scheduler is not None and backend != "dask":
         raise NmrlError("a scheduler address needs the dask back end")
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise FormatError("the results folder is a file, not a folder", where=str(out))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise FormatError(
+            f"cannot make the results folder: {err.strerror}", where=str(out)
+        ) from None
     _check_folder(out, config)
     grid = plans(config)
     done = {p.name for p in grid if _done(out, p)}

@@ -9,11 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
+from nmrl._files import read_input
 from nmrl.automata import DFA, Alphabet, Seed, Word, random_dfa
 from nmrl.errors import FormatError, LearningError
 from nmrl.learn.sample import Sample
 
 __all__ = [
+    "MAX_ABBADINGO_SYMBOLS",
     "AbbadingoProblem",
     "abbadingo_alphabet",
     "abbadingo_problem",
@@ -26,6 +28,10 @@ __all__ = [
 Row = tuple[Word, int]
 
 
+#: The largest alphabet an Abbadingo header may declare.
+MAX_ABBADINGO_SYMBOLS = 1 << 16
+
+
 def abbadingo_alphabet(k: int) -> Alphabet:
     """The events alphabet ``0 … k-1`` that Abbadingo files use.
 
@@ -34,8 +40,8 @@ def abbadingo_alphabet(k: int) -> Alphabet:
     >>> abbadingo_alphabet(2).symbols
     ('0', '1')
     """
-    if k < 1:
-        raise FormatError(f"an alphabet needs at least one symbol, not {k}")
+    if not 1 <= k <= MAX_ABBADINGO_SYMBOLS:
+        raise FormatError(f"an alphabet has 1 to {MAX_ABBADINGO_SYMBOLS:,} symbols, not {k:,}")
     return Alphabet.events([str(i) for i in range(k)])
 
 
@@ -69,23 +75,23 @@ def read_abbadingo(source: str | Path, *, text: str | None = None) -> tuple[Alph
     """
     name = str(source)
     if text is None:
-        try:
-            text = Path(source).read_text()
-        except OSError as err:
-            raise FormatError(f"cannot read the file: {err.strerror}", where=name) from None
+        text = read_input(source, what="sample file")
     lines = [(i, line.split()) for i, line in enumerate(text.splitlines(), 1) if line.strip()]
     if not lines:
         raise FormatError("empty file: expected a header 'N K'", where=name)
     head_line, head = lines[0]
     values = _ints(head, f"{name}:{head_line}", "the header 'N K'")
-    if len(values) != 2 or values[0] < 0 or values[1] < 1:
+    if len(values) != 2 or values[0] < 0 or not 1 <= values[1] <= MAX_ABBADINGO_SYMBOLS:
         raise FormatError(
-            "the header must be 'N K' with N >= 0, K >= 1", where=f"{name}:{head_line}"
+            f"the header must be 'N K' with N >= 0 and 1 <= K <= {MAX_ABBADINGO_SYMBOLS:,}, "
+            f"not {_short(' '.join(head))!r}",
+            where=f"{name}:{head_line}",
         )
     n, k = values
     alphabet = abbadingo_alphabet(k)
     symbols = alphabet.symbols
     rows: list[Row] = []
+    first_seen: dict[tuple[int, ...], tuple[int, int]] = {}
     for number, fields in lines[1:]:
         where = f"{name}:{number}"
         values = _ints(fields, where, "a line 'label length s1 ... sn'")
@@ -101,6 +107,15 @@ def read_abbadingo(source: str | Path, *, text: str | None = None) -> tuple[Alph
         bad = [s for s in word if not 0 <= s < k]
         if bad:
             raise FormatError(f"symbol {bad[0]} is not in 0..{k - 1}", where=where)
+        if label != -1:
+            key = tuple(word)
+            seen = first_seen.setdefault(key, (label, number))
+            if seen[0] != label:
+                raise FormatError(
+                    f"the word {_short(' '.join(fields[2:]) or '(empty)')!r} is labelled {label} "
+                    f"here and {seen[0]} at line {seen[1]}",
+                    where=where,
+                )
         rows.append((tuple(symbols[s] for s in word), label))
     if len(rows) != n:
         raise FormatError(
@@ -114,8 +129,12 @@ def _ints(fields: Sequence[str], where: str, what: str) -> list[int]:
         return [int(f) for f in fields]
     except ValueError:
         raise FormatError(
-            f"expected integers in {what}, got {' '.join(fields)!r}", where=where
+            f"expected integers in {what}, got {_short(' '.join(fields))!r}", where=where
         ) from None
+
+
+def _short(text: str) -> str:
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def write_abbadingo(alphabet: Alphabet, rows: Iterable[tuple[Word, int | bool]]) -> str:

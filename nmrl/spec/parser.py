@@ -19,7 +19,7 @@ import lark
 from lark import Token, Transformer
 
 from nmrl._resources import grammar_path
-from nmrl.errors import SpecSemanticError, SpecSyntaxError
+from nmrl.errors import NmrlTypeError, SpecSemanticError, SpecSyntaxError
 from nmrl.spec import ast
 
 __all__ = ["KEYWORDS", "ParsedReward", "ParsedSpec", "parse_body", "parse_spec_tree"]
@@ -168,6 +168,12 @@ class _ToAst(Transformer[Token, Any]):
             raise self._error(
                 f"the reward value {number!s} is not a finite number", _position(number)
             )
+        mantissa = str(number).lower().split("e")[0]
+        if value == 0 and mantissa.strip("+-0.") != "":
+            raise self._error(
+                f"the reward value {number!s} is too small: it rounds to 0", _position(number)
+            )
+        value += 0.0  # -0 is 0
         body_pos = getattr(body, "pos", None) or _position(number)
         return ParsedReward(
             self._name(name_token, "a reward"), value, language, body, _position(name_token),
@@ -442,6 +448,8 @@ def _parse_example(text: str) -> Any:
 
 
 def _parse(text: str, start: str, filename: str) -> Any:
+    if not isinstance(text, str):
+        raise NmrlTypeError(f"a spec text is a str, not {type(text).__name__}")
     parser = _parser(start)
     try:
         return parser.parse(text)

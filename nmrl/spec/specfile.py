@@ -3,15 +3,24 @@
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from nmrl._files import InputError, read_input
 from nmrl._resources import data_dir
 from nmrl.automata import DFA, Alphabet, Symbol
-from nmrl.errors import AlphabetError, SpecError, SpecFileError, SpecSemanticError
+from nmrl.errors import (
+    AlphabetError,
+    NmrlTypeError,
+    SpecError,
+    SpecFileError,
+    SpecSemanticError,
+    SpecWarning,
+)
 from nmrl.spec import ast
 from nmrl.spec.compile import compile_body
 from nmrl.spec.parser import parse_spec_tree
@@ -144,6 +153,11 @@ def parse_spec(text: str, *, filename: str = "<string>", max_states: int | None 
         alphabet or no reward, or gives a non-finite value.
     SpecLimitError
         If compiling a reward builds an automaton past the state limit.
+
+    Warns
+    -----
+    SpecWarning
+        For a reward whose language is empty: it can never be paid.
     """
     parsed = parse_spec_tree(text, filename=filename)
 
@@ -185,6 +199,17 @@ def parse_spec(text: str, *, filename: str = "<string>", max_states: int | None 
             dfa = compile_body(declared.body, declared.language, alphabet, max_states=max_states)
         except SpecError as exc:
             raise exc.located(text, filename) from None
+        if not dfa.accepting.any():
+            warnings.warn(
+                SpecWarning(
+                    f"reward {declared.name!r} can never be paid: its language is empty",
+                    source=text,
+                    filename=filename,
+                    line=declared.body_pos.line,
+                    column=declared.body_pos.column,
+                ),
+                stacklevel=2,
+            )
         rewards[declared.name] = Reward(
             declared.name, declared.value, declared.language, declared.body, dfa
         )
@@ -214,6 +239,12 @@ def resolve_spec(name_or_path: str | Path) -> Path:
     SpecFileError
         If neither exists.
     """
+    if not isinstance(name_or_path, str | Path):
+        raise NmrlTypeError(
+            f"a spec is named by a str or a Path, not {type(name_or_path).__name__}"
+        )
+    if str(name_or_path) == "":
+        raise SpecFileError("the spec's name is empty", filename="''")
     path = Path(name_or_path)
     if path.exists():
         return path
@@ -253,22 +284,9 @@ def load_spec(name_or_path: str | Path, *, max_states: int | None = None) -> Spe
     path = resolve_spec(name_or_path)
     filename = str(name_or_path)
     try:
-        data = path.read_bytes()
-    except OSError as exc:
+        text = read_input(path, what="spec file")
+    except InputError as exc:
         raise SpecFileError(
-            f"cannot read the spec file: {exc.strerror}", filename=filename
-        ) from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        before = data[: exc.start]
-        line = before.count(b"\n") + 1
-        column = exc.start - (before.rfind(b"\n") + 1) + 1
-        raise SpecFileError(
-            f"the spec file is not UTF-8 text (byte 0x{data[exc.start]:02x})",
-            source=data.decode("utf-8", errors="replace"),
-            filename=filename,
-            line=line,
-            column=column,
+            exc.message, source=exc.text, filename=filename, line=exc.line, column=exc.column
         ) from None
     return parse_spec(text, filename=filename, max_states=max_states)
