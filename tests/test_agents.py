@@ -164,6 +164,7 @@ def test_the_compiled_path_sees_through_transparent_wrappers_and_says_why_it_fal
     assert not agent.compiled
 
 
+@pytest.mark.slow  # compiles the loops from nothing, twice
 def test_a_process_adds_its_kernels_to_a_cache_another_process_wrote(tmp_path):
     """Each process compiles the loop of the algorithms it uses into numba's
     cache; a later process with another algorithm adds its own to the same

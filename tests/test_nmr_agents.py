@@ -471,7 +471,7 @@ def test_a_wrong_forced_negative_restarts_the_learner():
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
     agent = make("qlearning+lstar", env, seed=0, attempts=1, epsilon_decay=1e-4, unknown="negative")
     agent.source._tried = Hopeless()
-    agent.learn(5_000)
+    agent.learn(1_000)  # 3 restarts by then
     assert agent.source.restarts >= 1
     assert agent.source.learners["three_three_two"].next_query() is not None  # still learning
 
