@@ -358,7 +358,39 @@ def _cmd_classify(args: argparse.Namespace, out: TextIO) -> int:
             f"{dfa.alphabet.to_json()}",
             where=args.words,
         )
-    out.write("".join(f"{int(dfa.accepts(word))}\n" for word, _ in rows))
+    labels = [int(dfa.accepts(word)) for word, _ in rows]
+    if not args.accuracy:
+        out.write("".join(f"{label}\n" for label in labels))
+        return 0
+    known = [(mine, given) for mine, (_, given) in zip(labels, rows, strict=True) if given >= 0]
+    if not known:
+        raise FormatError("no word of the file is labelled 0 or 1", where=args.words)
+    right = sum(mine == given for mine, given in known)
+    out.write(f"accuracy {right / len(known):.4f}: {right} of {len(known)} labelled words\n")
+    return 0
+
+
+def _cmd_abbadingo(args: argparse.Namespace, out: TextIO) -> int:
+    from nmrl.learn import abbadingo_problem, write_abbadingo
+
+    problem = abbadingo_problem(
+        args.states, args.words, n_test=args.test_words, k=args.symbols, seed=args.seed
+    )
+    folder = Path(args.out)
+    alphabet = problem.target.alphabet
+    files = {
+        "train.txt": write_abbadingo(alphabet, problem.train),
+        "test.txt": write_abbadingo(alphabet, problem.test),
+        "target.json": json.dumps(problem.target.to_json(), indent=2) + "\n",
+    }
+    for name, text in files.items():
+        write_atomically(folder / name, text)
+    out.write(
+        f"a target of {problem.target.n_states} states over {len(alphabet)} symbols; "
+        f"{len(problem.train)} training words in {folder / 'train.txt'}, "
+        f"{len(problem.test)} test words in {folder / 'test.txt'}, the target in "
+        f"{folder / 'target.json'}\n"
+    )
     return 0
 
 
@@ -581,11 +613,39 @@ def _parser() -> argparse.ArgumentParser:
         "classify",
         parents=[reads],
         help="label words with a DFA",
-        description="Print 1 or 0 for each word of an Abbadingo file: whether the DFA accepts it.",
+        description="Print 1 or 0 for each word of an Abbadingo file: whether the DFA accepts "
+        "it (the file's labels are ignored), or with --accuracy how many labels it matches.",
     )
     classify.add_argument("dfa", help="a DFA JSON file (or the output of 'nmrl learn')")
-    classify.add_argument("words", help="an Abbadingo-format file (labels are ignored)")
+    classify.add_argument("words", help="an Abbadingo-format file")
+    classify.add_argument(
+        "--accuracy",
+        action="store_true",
+        help="instead, print the fraction of the file's labelled words (1 or 0) that the "
+        "DFA labels the same",
+    )
     classify.set_defaults(run=_cmd_classify)
+
+    abbadingo = commands.add_parser(
+        "abbadingo",
+        help="draw an Abbadingo-style learning problem",
+        description="Draw a random target DFA of about STATES states and disjoint training "
+        "and test words, labelled by it, as in the Abbadingo One competition; write "
+        "OUT/train.txt, OUT/test.txt (Abbadingo format) and OUT/target.json.",
+    )
+    abbadingo.add_argument("states", type=_at_least(2), help="the nominal target size")
+    abbadingo.add_argument(
+        "--words", type=_at_least(1), default=1000, help="training words (default: 1000)"
+    )
+    abbadingo.add_argument(
+        "--test-words", type=_at_least(0), default=1800, help="test words (default: 1800)"
+    )
+    abbadingo.add_argument(
+        "--symbols", type=_at_least(1), default=2, help="alphabet size (default: 2)"
+    )
+    abbadingo.add_argument("--seed", type=_at_least(0), default=0, help="default: 0")
+    abbadingo.add_argument("--out", required=True, help="the folder to write the files in")
+    abbadingo.set_defaults(run=_cmd_abbadingo)
 
     run = commands.add_parser(
         "run",
