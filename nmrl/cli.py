@@ -446,11 +446,18 @@ def _interrupt(signum: int, frame: object) -> None:
 
 
 def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
-    from nmrl.experiments import load_config, run_sweep
+    from nmrl.experiments import load_config, plans, run_sweep
 
     config = load_config(args.config, quick=args.quick)
     folder = Path(args.out) if args.out else Path("results") / (
         config.name + ("-quick" if args.quick else ""))  # fmt: skip
+    if args.check:
+        grid = plans(config)
+        out.write(
+            f"{args.config}: valid; {len(config.tasks)} tasks x {len(config.agents)} agents x "
+            f"{config.runs} runs = {len(grid)} runs of {config.steps:,} steps, into {folder}\n"
+        )
+        return 0
     first = args.runs
     progress = _Progress(sys.stderr)
     # A job scheduler's SIGTERM stops the sweep as Ctrl-C does: workers stopped,
@@ -678,6 +685,12 @@ def _parser() -> argparse.ArgumentParser:
         "--runs on the same folder runs the rest",
     )
     run.add_argument("--no-report", action="store_true", help="skip the plots and tables")
+    run.add_argument(
+        "--check",
+        action="store_true",
+        help="check the config (keys, values, specs against the environment, every agent's "
+        "options) and say what would run; run nothing",
+    )
     run.set_defaults(run=_cmd_run)
 
     report = commands.add_parser(

@@ -367,3 +367,18 @@ def test_dfa_operators_with_other_types_are_type_errors():
     for operation in (lambda: dfa & 3, lambda: dfa | "x", lambda: 3 ^ dfa, lambda: dfa - None):
         with pytest.raises(TypeError, match="unsupported operand"):
             operation()
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "says"),
+    [
+        ("known_threshold", "99999999999999999999", "must be below 2**62 in magnitude"),
+        ("replan_interval", "-99999999999999999999", "must be below 2**62 in magnitude"),
+        ("epsilon_decay", "inf", "must be a finite number, not inf"),
+    ],
+)
+def test_agent_options_out_of_the_compiled_loops_range(capsys, files, option, value, says):
+    text = OK_CONFIG.replace('"qlearning+oracle"', '"rmax+oracle"')
+    (files / "c.toml").write_text(text + f"[options.rmax]\n{option} = {value}\n")
+    err = fails(capsys, "run", files / "c.toml", "--check")
+    assert f"c.toml: options.rmax.{option}: agent 'rmax+oracle': {says}" in err

@@ -48,6 +48,10 @@ def _hints(cls: type) -> dict[str, Any]:
     return _HINTS[cls]
 
 
+#: Integer options stay below this in magnitude, so that the compiled loops hold them.
+_INT_BOUND = 2**62
+
+
 def _check(name: str, value: Any, kind: Any) -> Any:
     """``value`` as a value of type ``kind`` (ints are numbers), or an OptionError."""
     origin = typing.get_origin(kind)
@@ -77,10 +81,14 @@ def _check(name: str, value: Any, kind: Any) -> Any:
     if kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise OptionError(f"must be an integer, not {value!r}", option=name)
+        if not -_INT_BOUND < value < _INT_BOUND:
+            raise OptionError(f"must be below 2**62 in magnitude, not {value!r}", option=name)
         return value
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value):
             raise OptionError(f"must be a number, not {value!r}", option=name)
+        if not math.isfinite(value):
+            raise OptionError(f"must be a finite number, not {value!r}", option=name)
         return float(value)
     if kind is str:
         if not isinstance(value, str):
