@@ -382,3 +382,35 @@ def test_agent_options_out_of_the_compiled_loops_range(capsys, files, option, va
     (files / "c.toml").write_text(text + f"[options.rmax]\n{option} = {value}\n")
     err = fails(capsys, "run", files / "c.toml", "--check")
     assert f"c.toml: options.rmax.{option}: agent 'rmax+oracle': {says}" in err
+
+
+def test_a_body_too_deep_to_compile_stops_the_parse():
+    from nmrl.errors import SpecSemanticError
+    from nmrl.spec.parser import parse_spec_tree
+
+    text = (
+        "alphabet events { a b }\nreward r = 1 regex { " + "(a | " * 2000 + "b" + ")" * 2000 + " }"
+    )
+    with pytest.raises(SpecSemanticError, match="nests operators more than 1000 deep"):
+        parse_spec_tree(text)  # the parser, before any compilation
+    parens = "alphabet events { a b }\nreward r = 1 regex { " + "(" * 2000 + "b" + ")" * 2000 + " }"
+    assert nmrl.parse_spec(parens).rewards["r"].dfa.accepts("b")  # parentheses add no depth
+
+
+def test_long_sequences_of_steps_compile_as_one_word():
+    # 900 steps nest 900 deep: past what recursion allowed (about 330), now a
+    # direct chain automaton.
+    spec = nmrl.parse_spec(
+        "alphabet events { a b }\nreward r = 1 regex { any* " + "a b " * 450 + "}"
+    )
+    dfa = spec.rewards["r"].dfa
+    assert dfa.accepts("b" + "ab" * 450) and not dfa.accepts("ab" * 449 + "aa")
+    assert dfa.n_states == 901  # the KMP automaton of (ab)^450: one state per prefix
+
+
+def test_a_spec_compiles_each_distinct_body_once():
+    text = "alphabet events { a b }\n" + "".join(
+        f"reward r{i} = 1 regex {{ any* a b }}\n" for i in range(3)
+    )
+    rewards = nmrl.parse_spec(text).rewards
+    assert rewards["r0"].dfa is rewards["r1"].dfa is rewards["r2"].dfa

@@ -45,17 +45,25 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable
+from functools import reduce
 from typing import Generic, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-from nmrl.automata import DFA, Alphabet, _engine, state_limit
+from nmrl.automata import DFA, Alphabet, _engine, max_states, state_limit
 from nmrl.automata.operations import concatenate, power, reverse, without_empty_word
 from nmrl.errors import SpecError, SpecLimitError, SpecSemanticError, StateLimitError
 from nmrl.spec import ast
 
-__all__ = ["compile_body", "compile_ltlf", "compile_ppltl", "compile_regex", "symbol_mask"]
+__all__ = [
+    "Compilers",
+    "compile_body",
+    "compile_ltlf",
+    "compile_ppltl",
+    "compile_regex",
+    "symbol_mask",
+]
 
 BoolArray = npt.NDArray[np.bool_]
 T = TypeVar("T")
@@ -140,21 +148,68 @@ def _undeclared(atom: ast.Atom, alphabet: Alphabet) -> SpecSemanticError:
 # -- regular expressions -------------------------------------------------------
 
 
+#: Sub-expressions of a parsed body taller than this are cached by identity:
+#: hashing a syntax tree recurses through it.
+_HASHED_HEIGHT = 200
+
+
+def _key(node: ast.Node) -> ast.Node | int:
+    """The cache key of a node: itself (by structure), or its identity when tall."""
+    return node if getattr(node, "_height", 0) <= _HASHED_HEIGHT else id(node)
+
+
+def _factors(node: ast.Concat) -> list[ast.Node]:
+    """The factors of a chain ``f1 f2 … fn`` of concatenations, left to right.
+
+    The parser builds a chain left-deep; its left spine is walked without
+    recursion. A concatenation on the right (a parenthesised group) stays one
+    factor, compiled as a sub-expression, so that the state limit's error can
+    point at it.
+    """
+    rights: list[ast.Node] = []
+    current: ast.Node = node
+    while isinstance(current, ast.Concat):
+        rights.append(current.right)
+        current = current.left
+    return [current, *reversed(rights)]
+
+
+def _word(alphabet: Alphabet, masks: list[BoolArray]) -> DFA:
+    """The minimal DFA of the words of ``len(masks)`` steps, step i's symbol in ``masks[i]``.
+
+    Built directly as a chain (states 0..n, then a sink), not by concatenation.
+    """
+    n = len(masks)
+    if n == 1:
+        return DFA.symbols(alphabet, masks[0])
+    if n + 2 > max_states():
+        raise StateLimitError(max_states())
+    sink = n + 1
+    delta = np.full((n + 2, len(alphabet)), sink, dtype=np.int64)
+    if n:
+        delta[:n] = np.where(np.stack(masks), np.arange(1, n + 1)[:, None], sink)
+    return DFA(alphabet=alphabet, delta=delta, accepting=[n]).minimize()
+
+
 class _Compiler(Generic[T]):
     """Compiles each distinct sub-expression once (nodes compare by structure)."""
 
     def __init__(self, alphabet: Alphabet) -> None:
         self.alphabet = alphabet
-        self.cache: dict[ast.Node, T] = {}
+        self.cache: dict[ast.Node | int, T] = {}
+        self.held: list[ast.Node] = []
         self.masks: dict[ast.Node, BoolArray | None] = {}
 
     def __call__(self, node: ast.Node) -> T:
-        cached = self.cache.get(node)
+        key = _key(node)
+        cached = self.cache.get(key)
         if cached is None:
             try:
-                cached = self.cache[node] = self._compile(node)
+                cached = self.cache[key] = self._compile(node)
             except StateLimitError as err:
                 raise _too_large(node, err) from None
+            if key is not node:
+                self.held.append(node)  # keeps id(node) from being reused
         return cached
 
     def _compile(self, node: ast.Node) -> T:
@@ -193,7 +248,21 @@ class _RegexCompiler(_Compiler[DFA]):
         if isinstance(node, ast.Empty):
             return DFA.empty(ab)
         if isinstance(node, ast.Concat):
-            return concatenate(self(node.left), self(node.right))
+            # A chain of concatenations, read as its factors (no recursion down
+            # the chain); each run of single steps is one word automaton.
+            parts: list[DFA] = []
+            run: list[BoolArray] = []
+            for factor in _factors(node):
+                if isinstance(factor, ast.Step):
+                    run.append(symbol_mask(factor.formula, ab))
+                    continue
+                if run:
+                    parts.append(_word(ab, run))
+                    run = []
+                parts.append(self(factor))
+            if run:
+                parts.append(_word(ab, run))
+            return reduce(concatenate, parts)
         if isinstance(node, ast.Union_):
             return self(node.left) | self(node.right)
         if isinstance(node, ast.Intersection):
@@ -535,8 +604,56 @@ def compile_ltlf(formula: ast.Node, alphabet: Alphabet) -> DFA:
     return _LtlfCompiler(alphabet)(formula).get("forward")
 
 
+class Compilers:
+    """The compilers of one alphabet, which share what they compiled across bodies.
+
+    A spec's rewards often repeat sub-expressions (``any*``, a step, a whole
+    body); :func:`~nmrl.spec.parse_spec` compiles all of a spec's bodies with
+    one ``Compilers``, so each distinct sub-expression is compiled once.
+
+    Examples
+    --------
+    >>> from nmrl.spec.parser import parse_body
+    >>> ab = Alphabet.events(["a", "b"])
+    >>> shared = Compilers(ab)
+    >>> first = compile_body(parse_body("any* a b", "regex"), "regex", ab, compilers=shared)
+    >>> again = compile_body(parse_body("any* a b", "regex"), "regex", ab, compilers=shared)
+    >>> first is again
+    True
+    """
+
+    def __init__(self, alphabet: Alphabet) -> None:
+        self.alphabet = alphabet
+        self._regex = _RegexCompiler(alphabet)
+        self._ltlf = _LtlfCompiler(alphabet)
+        self._ppltl = _PpltlCompiler(alphabet)
+        self._bodies: dict[tuple[str, ast.Node | int], DFA] = {}
+        self._held: list[ast.Node] = []  # keeps the ids of bodies keyed by identity
+
+    def body(self, body: ast.Node, language: ast.Language) -> DFA:
+        """The DFA of a body (see :func:`compile_body`), from the cache if compiled before."""
+        key = (language, _key(body))
+        found = self._bodies.get(key)
+        if found is None:
+            if language == "regex":
+                found = without_empty_word(self._regex(body))
+            elif language == "ltlf":
+                found = self._ltlf(body).get("forward")
+            else:
+                found = self._ppltl(body)
+            self._bodies[key] = found
+            if key[1] is not body:
+                self._held.append(body)
+        return found
+
+
 def compile_body(
-    body: ast.Node, language: ast.Language, alphabet: Alphabet, *, max_states: int | None = None
+    body: ast.Node,
+    language: ast.Language,
+    alphabet: Alphabet,
+    *,
+    max_states: int | None = None,
+    compilers: Compilers | None = None,
 ) -> DFA:
     """The DFA of a reward body: its language's non-empty words, minimal and canonical.
 
@@ -548,6 +665,8 @@ def compile_body(
     max_states : int, optional
         The state limit of every automaton built on the way (by default the
         one in force, :func:`nmrl.automata.max_states`).
+    compilers : Compilers, optional
+        Compilers over ``alphabet`` to share with other bodies.
 
     Raises
     ------
@@ -572,13 +691,13 @@ def compile_body(
     """
     if language not in ast.LANGUAGES:
         raise ValueError(f"unknown language {language!r}")
+    if compilers is None:
+        compilers = Compilers(alphabet)
+    elif compilers.alphabet != alphabet:
+        raise ValueError("the compilers are over another alphabet")
     try:
         with state_limit(max_states):
-            if language == "regex":
-                return without_empty_word(compile_regex(body, alphabet))
-            if language == "ltlf":
-                return compile_ltlf(body, alphabet)
-            return compile_ppltl(body, alphabet)
+            return compilers.body(body, language)
     except StateLimitError as err:
         # Not located deeper (the body was written by a program, without positions).
         raise _limit_error(err.limit, getattr(body, "pos", None)) from None

@@ -10,6 +10,7 @@ and a caret excerpt.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache, partial
@@ -100,6 +101,18 @@ _VALUE_TERMINALS = frozenset({"NAME", "INT", "NUMBER", "ALPHABET_KIND"})
 _PARENTHESISED = frozenset({"l_atom", "p_atom", "r_atom"})
 
 
+def _too_deep(pos: ast.Position | None) -> SpecSemanticError:
+    """A body nested deeper than any compiler can recurse (one frame a level at least)."""
+    limit = sys.getrecursionlimit()
+    return SpecSemanticError(
+        f"the body nests operators more than {limit} deep, too deep to compile within "
+        f"Python's recursion limit ({limit}); for a long sequence of steps, a repetition "
+        "such as 'any{500}' nests one level",
+        line=pos.line if pos else None,
+        column=pos.column if pos else None,
+    )
+
+
 class _ToAst(Transformer[Token, Any]):
     """AST nodes built as the parser reduces; rule names may carry a ``regex__`` namespace.
 
@@ -139,7 +152,21 @@ class _ToAst(Transformer[Token, Any]):
             for c in children
             if not isinstance(c, Token) or c.type.rsplit("__", 1)[-1] in _VALUE_TERMINALS
         ]
-        return method(kept, pos)
+        node = method(kept, pos)
+        if isinstance(node, ast.Node):
+            # The tree's height, kept on each node as it is built: a body too
+            # deep to compile stops the parse where it gets too deep, rather
+            # than after the whole body is read.
+            height = 0
+            for c in kept:
+                if c is node:  # parentheses: the inner node itself
+                    return node
+                if isinstance(c, ast.Node):
+                    height = max(height, c.__dict__.get("_height", 0))
+            if height >= sys.getrecursionlimit():
+                raise _too_deep(pos)
+            node.__dict__["_height"] = height + 1  # frozen: not through setattr
+        return node
 
     @staticmethod
     def _inner(c: list[Any], pos: ast.Position | None) -> Any:

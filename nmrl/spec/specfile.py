@@ -22,7 +22,7 @@ from nmrl.errors import (
     SpecWarning,
 )
 from nmrl.spec import ast
-from nmrl.spec.compile import compile_body
+from nmrl.spec.compile import Compilers, compile_body
 from nmrl.spec.parser import parse_spec_tree
 from nmrl.spec.semantics import in_language
 
@@ -187,6 +187,8 @@ def parse_spec(text: str, *, filename: str = "<string>", max_states: int | None 
         raise error("the spec declares no reward", ast.Position(len(lines), len(lines[-1]) + 1))
     rewards: dict[str, Reward] = {}
     positions: dict[str, ast.Position] = {}
+    # Sub-expressions, and bodies, written the same way (positions aside) compile once.
+    compilers = Compilers(alphabet)
     for declared in parsed.rewards:
         if declared.name in rewards:
             first = positions[declared.name]
@@ -196,7 +198,13 @@ def parse_spec(text: str, *, filename: str = "<string>", max_states: int | None 
             )
         positions[declared.name] = declared.name_pos
         try:
-            dfa = compile_body(declared.body, declared.language, alphabet, max_states=max_states)
+            dfa = compile_body(
+                declared.body,
+                declared.language,
+                alphabet,
+                max_states=max_states,
+                compilers=compilers,
+            )
         except SpecError as exc:
             raise exc.located(text, filename) from None
         if not dfa.accepting.any():
