@@ -703,14 +703,18 @@ def compile_body(
         raise _limit_error(err.limit, getattr(body, "pos", None)) from None
     except RecursionError:
         # The compilers recurse on the syntax tree, one Python frame or more a level.
-        pos = getattr(body, "pos", None)
-        raise SpecSemanticError(
-            f"the body nests operators {_depth(body)} deep, too deep to compile within "
-            f"Python's recursion limit ({sys.getrecursionlimit()}); for a long sequence of "
-            "steps, a repetition such as 'any{500}' nests one level",
-            line=pos.line if pos else None,
-            column=pos.column if pos else None,
-        ) from None
+        raise too_deep(str(_depth(body)), getattr(body, "pos", None)) from None
+
+
+def too_deep(depth: str, pos: ast.Position | None) -> SpecSemanticError:
+    """The error of a body nested ``depth`` deep, past what the compilers can recurse."""
+    return SpecSemanticError(
+        f"the body nests operators {depth} deep, too deep to compile within Python's "
+        f"recursion limit ({sys.getrecursionlimit()}); for a long sequence of steps, a "
+        "repetition such as 'any{500}' nests one level",
+        line=pos.line if pos else None,
+        column=pos.column if pos else None,
+    )
 
 
 def _depth(node: ast.Node) -> int:

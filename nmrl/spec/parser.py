@@ -101,18 +101,6 @@ _VALUE_TERMINALS = frozenset({"NAME", "INT", "NUMBER", "ALPHABET_KIND"})
 _PARENTHESISED = frozenset({"l_atom", "p_atom", "r_atom"})
 
 
-def _too_deep(pos: ast.Position | None) -> SpecSemanticError:
-    """A body nested deeper than any compiler can recurse (one frame a level at least)."""
-    limit = sys.getrecursionlimit()
-    return SpecSemanticError(
-        f"the body nests operators more than {limit} deep, too deep to compile within "
-        f"Python's recursion limit ({limit}); for a long sequence of steps, a repetition "
-        "such as 'any{500}' nests one level",
-        line=pos.line if pos else None,
-        column=pos.column if pos else None,
-    )
-
-
 class _ToAst(Transformer[Token, Any]):
     """AST nodes built as the parser reduces; rule names may carry a ``regex__`` namespace.
 
@@ -164,7 +152,10 @@ class _ToAst(Transformer[Token, Any]):
                 if isinstance(c, ast.Node):
                     height = max(height, c.__dict__.get("_height", 0))
             if height >= sys.getrecursionlimit():
-                raise _too_deep(pos)
+                # Deeper than any compiler can recurse (a frame a level at least).
+                from nmrl.spec.compile import too_deep
+
+                raise too_deep(f"more than {sys.getrecursionlimit()}", pos)
             node.__dict__["_height"] = height + 1  # frozen: not through setattr
         return node
 
