@@ -459,3 +459,27 @@ def test_colliding_hopcroft_weights_fall_back_to_the_exact_hopcroft(monkeypatch)
     result = dfa.minimize()
     assert result.n_states == expected
     assert result.equivalent(dfa)
+
+
+@given(data=st.data())
+def test_the_one_word_subset_kernel_builds_the_generic_kernels_sets(data):
+    """Up to 64 states the subset construction holds each set in one word; it
+    must build the same sets, in the same order, and stop at the same limit."""
+    from nmrl.automata import _kernels
+
+    w = data.draw(st.integers(1, _kernels.BIT_STATES))
+    m = data.draw(st.integers(1, 4))
+    table = np.array(
+        data.draw(st.lists(st.lists(st.integers(0, w - 1), min_size=m, max_size=m),
+                           min_size=w, max_size=w)),
+        dtype=np.int32,
+    )  # fmt: skip
+    flags = st.lists(st.booleans(), min_size=w, max_size=w)
+    rule_mask = np.array(data.draw(flags), dtype=bool)
+    final = np.array(data.draw(flags), dtype=bool)
+    target = data.draw(st.integers(-1, w - 1))
+    first = np.array(sorted(data.draw(st.sets(st.integers(0, w - 1), min_size=1))), dtype=np.int64)
+    limit = data.draw(st.sampled_from([2, 10, 1000]))
+    generic = _kernels.image_subsets(table, rule_mask, target, first, final, limit)
+    small = _kernels.image_subsets_small(table, rule_mask, target, first, final, limit)
+    assert np.array_equal(generic[0], small[0]) and np.array_equal(generic[1], small[1])

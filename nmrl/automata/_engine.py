@@ -126,6 +126,7 @@ def load_kernels() -> None:
     )
     start = np.zeros(1, dtype=np.int64)
     kernels.image_subsets(table, accepting, 0, start, accepting, 4)
+    kernels.image_subsets_small(table, accepting, 0, start, accepting, 4)
     kernels.preimage_subsets(table, start, accepting, 4)
     partition = np.zeros(2, dtype=np.int64)
     found, n_found = kernels.hopcroft(table, partition, _hash_coefficients(2))
@@ -962,7 +963,14 @@ def image_subsets(
         small = _small_subsets(first, image, m, final, limit)
         if small is not None:
             return small
-    compiled: tuple[Int32Array, BoolArray] = _kernels().image_subsets(
+    kernels = _kernels()
+    # Up to 64 states, each set is one word (the same sets, much faster).
+    construct = (
+        kernels.image_subsets_small
+        if width <= kernels.BIT_STATES and m <= 256
+        else kernels.image_subsets
+    )
+    compiled: tuple[Int32Array, BoolArray] = construct(
         _int32(table), _flags(mask), int(target), np.asarray(first, dtype=np.int64),
         _flags(final), limit,
     )  # fmt: skip

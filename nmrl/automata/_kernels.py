@@ -36,7 +36,7 @@ _DENSE_PAIRS = 1 << 22
 
 
 @inline_jit
-def _mix(h: np.uint64, value: int) -> np.uint64:
+def _mix(h: np.uint64, value: int | np.uint64) -> np.uint64:
     x = (h ^ np.uint64(value)) * _MUL
     return x ^ (x >> _SHIFT)
 
@@ -653,6 +653,134 @@ def image_subsets(
             )  # fmt: skip
         i += 1
     return delta[:count].copy(), accepting[:count].copy()
+
+
+#: :func:`image_subsets_small` holds a set of up to this many states in one word.
+BIT_STATES = 64
+
+
+@jit
+def image_subsets_small(
+    table: npt.NDArray[np.integer],
+    rule_mask: BoolArray,
+    rule_target: int,
+    first: IntArray,
+    final: BoolArray,
+    limit: int,
+) -> tuple[Int32Array, BoolArray]:
+    """:func:`image_subsets` for tables of at most :data:`BIT_STATES` states.
+
+    The same sets in the same order, each held as the bits of one word: the
+    image of a set on a class is eight look-ups, one per byte of the set, in
+    a table of the images of every byte's states; the sets are found by a
+    hash of the word. A construction heading for the limit gets there many
+    times faster, in a small fraction of the memory.
+    """
+    w, m = table.shape
+    role = _image_roles(table, rule_mask, rule_target, final)
+    keep = np.uint64(0)
+    universal_bits = np.uint64(0)
+    rule_bits = np.uint64(0)
+    final_bits = np.uint64(0)
+    one = np.uint64(1)
+    for s in range(w):
+        bit = one << np.uint64(s)
+        if role[s] == _KEEP:
+            keep |= bit
+        elif role[s] == _UNIVERSAL:
+            universal_bits |= bit
+        if rule_mask[s]:
+            rule_bits |= bit
+        if final[s]:
+            final_bits |= bit
+    target_bit = one << np.uint64(rule_target) if rule_target >= 0 else np.uint64(0)
+    alone = one << np.uint64(role[w]) if role[w] >= 0 else np.uint64(0)
+    # images[c, j, v]: the successors on class c of the states whose bits are
+    # v in byte j of a set.
+    images = np.zeros((m, 8, 256), dtype=np.uint64)
+    for c in range(m):
+        for s in range(w):
+            bit = one << np.uint64(table[s, c])
+            j, b = s // 8, s % 8
+            for v in range(256):
+                if (v >> b) & 1:
+                    images[c, j, v] |= bit
+    start = np.uint64(0)
+    for t in range(first.size):
+        start |= one << np.uint64(first[t])
+    sets = np.empty(64, dtype=np.uint64)
+    sets[0] = _bit_reduce(start, keep, universal_bits, alone)
+    delta = np.empty((64, m), dtype=np.int32)
+    slots = np.full(128, -1, dtype=np.int64)
+    _bit_find(sets, slots, sets[0], 0)
+    count = 1
+    i = 0
+    byte = np.uint64(255)
+    while i < count:
+        if count > limit:
+            return delta[:0].copy(), np.zeros(0, dtype=np.bool_)
+        sets = _grow(sets, count + m)
+        delta = _grow_rows(delta, i + 1)
+        if 2 * (count + m) > slots.size:
+            slots = _bit_rehash(sets, count, 4 * (count + m))
+        current = sets[i]
+        for c in range(m):
+            image = np.uint64(0)
+            for j in range(8):
+                v = (current >> np.uint64(8 * j)) & byte
+                if v:
+                    image |= images[c, j, v]
+            if rule_target >= 0 and image & rule_bits:
+                image |= target_bit
+            image = _bit_reduce(image, keep, universal_bits, alone)
+            found = _bit_find(sets, slots, image, count)
+            if found == count:
+                count += 1
+            delta[i, c] = found
+        i += 1
+    accepting = np.empty(count, dtype=np.bool_)
+    for q in range(count):
+        accepting[q] = (sets[q] & final_bits) != 0
+    return delta[:count].copy(), accepting
+
+
+@inline_jit
+def _bit_reduce(
+    image: np.uint64, keep: np.uint64, universal_bits: np.uint64, alone: np.uint64
+) -> np.uint64:
+    """The set ``image`` without its dead states, or the universal state alone."""
+    if image & universal_bits:
+        return alone
+    return image & keep
+
+
+@inline_jit
+def _bit_find(sets: Any, slots: IntArray, value: np.uint64, count: int) -> int:
+    """The number of the set ``value``; added as set ``count`` if new (room is reserved)."""
+    mask = slots.size - 1
+    j = _slot(_mix(_SEED, value), mask)
+    while slots[j] >= 0:
+        if sets[slots[j]] == value:
+            return int(slots[j])
+        j = (j + 1) & mask
+    sets[count] = value
+    slots[j] = count
+    return count
+
+
+@jit
+def _bit_rehash(sets: Any, count: int, needed: int) -> IntArray:
+    size = 128
+    while size < needed:
+        size *= 2
+    slots = np.full(size, -1, dtype=np.int64)
+    mask = size - 1
+    for q in range(count):
+        j = _slot(_mix(_SEED, sets[q]), mask)
+        while slots[j] >= 0:
+            j = (j + 1) & mask
+        slots[j] = q
+    return slots
 
 
 @jit
