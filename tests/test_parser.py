@@ -294,3 +294,56 @@ def test_generated_spec_texts_are_valid(text):
     assert spec.rewards
     for reward in spec.rewards.values():
         assert not reward.dfa.accepts(())
+
+
+def _positions(parsed):
+    """Every position a parsed spec holds: its names', and every node's of every body."""
+    from nmrl.spec import ast as spec_ast
+
+    found = [parsed.alphabet_pos, *parsed.name_positions]
+    for reward in parsed.rewards:
+        found += [reward.name_pos, reward.body_pos]
+        stack = [reward.body]
+        while stack:
+            node = stack.pop()
+            found.append((type(node).__name__, getattr(node, "pos", None)))
+            stack.extend(spec_ast.children(node))
+    return found
+
+
+def _both_ways(text):
+    """The scanner's reading of a spec text (None where it declines) and the grammar's."""
+    from nmrl.spec.parser import _Outline, _parse
+
+    try:
+        fast = _Outline(text).read()
+    except NmrlError:
+        fast = None
+    try:
+        full = _parse(text, "spec", "<string>")
+    except NmrlError:
+        full = None
+    return fast, full
+
+
+@given(text=spec_texts(max_rewards=4))
+def test_the_scanner_reads_a_spec_as_the_grammar_does(text):
+    fast, full = _both_ways(text)
+    assert full is not None and fast == full
+    assert _positions(fast) == _positions(full)
+
+
+@given(data=st.data())
+def test_the_scanner_never_accepts_what_the_grammar_refuses(data):
+    """On mutated texts the scanner either declines or reads exactly what the grammar reads."""
+    text = data.draw(spec_texts(max_rewards=3))
+    for _ in range(data.draw(st.integers(1, 3))):
+        at = data.draw(st.integers(0, len(text)))
+        piece = data.draw(st.sampled_from(
+            ["{", "}", "#", "\n", " ", "reward", "=", "1", "-", "a", "{2}", "regex", "X", "(", ""]
+        ))  # fmt: skip
+        cut = data.draw(st.integers(0, 3))
+        text = text[:at] + piece + text[at + cut :]
+    fast, full = _both_ways(text)
+    if fast is not None:
+        assert fast == full and _positions(fast) == _positions(full)

@@ -10,9 +10,10 @@ and a caret excerpt.
 from __future__ import annotations
 
 import math
+import re
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import cache, partial
 from typing import Any
 
@@ -446,7 +447,13 @@ def _syntax_error(
             message = f"unexpected {str(token)!r}"
         message += f"; expected {_describe_expected(parser, set(exc.expected))}"
         if start == "spec":
-            label = exc.match_examples(_parse_example, _EXAMPLES, use_accepts=True)
+            try:
+                label = exc.match_examples(_parse_example, _EXAMPLES, use_accepts=True)
+            except TypeError:
+                # lark 1.3's match_examples formats a parser state with %d in a
+                # debug message when two examples share a state but not what
+                # they accept; the error then goes without its label.
+                label = None
             if label is not None:
                 message = f"{label} ({message})"
     else:  # pragma: no cover - lark raises only the two kinds above with LALR
@@ -480,12 +487,145 @@ def _parse(text: str, start: str, filename: str) -> Any:
 def parse_spec_tree(text: str, *, filename: str = "<string>") -> ParsedSpec:
     """Parse a whole spec file into its declarations (no semantic checks).
 
+    The declarations are read by a scanner of regular expressions, and each
+    distinct body text is parsed once by its language's grammar, its nodes
+    then placed where the body stands in the file. Whatever the scanner does
+    not read (a syntax error among others) is parsed whole with the spec
+    grammar, which gives the same result or the error.
+
     Raises
     ------
     SpecSyntaxError
         If the text does not follow the grammar.
     """
+    if not isinstance(text, str):
+        raise NmrlTypeError(f"a spec text is a str, not {type(text).__name__}")
+    try:
+        outlined = _Outline(text).read()
+    except (lark.exceptions.LarkError, SpecSyntaxError, SpecSemanticError):
+        outlined = None
+    if outlined is not None:
+        return outlined
     return _parse(text, "spec", filename)  # type: ignore[no-any-return]
+
+
+_WORD_END = r"(?![A-Za-z0-9_])"
+_SKIP = re.compile(r"(?:[ \t\f\r\n]+|#[^\n]*)*")
+_ALPHABET = re.compile(r"alphabet" + _WORD_END)
+_KIND = re.compile(r"(?:events|propositions)" + _WORD_END)
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_REWARD = re.compile(r"reward" + _WORD_END)
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_LANGUAGE = re.compile(r"(?:regex|ltlf|ppltl)" + _WORD_END)
+# A body's own braces are a repetition's bounds ({2}, {2,}, {2,5}); a comment
+# runs to the end of its line (possessive: never shorter) and may hold any.
+_BODY = re.compile(r"\{(?:[^{}#]|#[^\n]*+|\{[ \t\f\r\n0-9,]*\})*\}")
+#: Bodies taller than this are left to the whole-file parse (moving them recurses).
+_MOVED_HEIGHT = 200
+
+
+class _Outline:
+    """The declarations of a spec text read by regular expressions, or None where they fail."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+        self.at = 0
+        self.line = 1
+        self.line_start = 0  # the offset of the current line's first character
+        self.bodies: dict[tuple[str, str], Any] = {}
+
+    def _token(self, pattern: re.Pattern[str], kind: str) -> Token | None:
+        self.at = _SKIP.match(self.text, self.at).end()  # type: ignore[union-attr]
+        found = pattern.match(self.text, self.at)
+        if found is None:
+            return None
+        start = found.start()
+        newlines = self.text.count("\n", self.line_start, start)
+        if newlines:
+            self.line += newlines
+            self.line_start = self.text.rfind("\n", 0, start) + 1
+        token = Token(kind, found.group(), start, self.line, start - self.line_start + 1)
+        self.at = found.end()
+        newlines = token.count("\n")
+        if newlines:
+            self.line += newlines
+            self.line_start = self.text.rfind("\n", 0, self.at) + 1
+        return token
+
+    def _literal(self, char: str) -> bool:
+        self.at = _SKIP.match(self.text, self.at).end()  # type: ignore[union-attr]
+        if self.text.startswith(char, self.at):
+            self.at += 1
+            return True
+        return False
+
+    def read(self) -> ParsedSpec | None:
+        make = _ToAst()
+        if self._token(_ALPHABET, "ALPHABET") is None:
+            return None
+        kind = self._token(_KIND, "ALPHABET_KIND")
+        if kind is None or not self._literal("{"):
+            return None
+        names = []
+        while not self._literal("}"):
+            name = self._token(_NAME, "NAME")
+            if name is None:
+                return None
+            make._name(name, "an alphabet symbol")
+            names.append(name)
+        rewards = []
+        while self._token(_REWARD, "REWARD") is not None:
+            name = self._token(_NAME, "NAME")
+            if name is None or not self._literal("="):
+                return None
+            number = self._token(_NUMBER, "NUMBER")
+            language = self._token(_LANGUAGE, "LANGUAGE")
+            body = self._token(_BODY, "BODY") if number and language else None
+            if body is None:
+                return None
+            key = (str(language), body[1:-1])
+            relative = self.bodies.get(key)
+            if relative is None:
+                relative = self.bodies[key] = _parse(key[1], key[0], "<body>")  # type: ignore[arg-type]
+            if relative.__dict__.get("_height", 0) > _MOVED_HEIGHT:
+                return None
+            moved = _moved(relative, int(body.line or 1), int(body.column or 1) + 1)
+            rewards.append(make._reward([name, number, moved], key[0], None))  # type: ignore[arg-type]
+        if _SKIP.match(self.text, self.at).end() != len(self.text):  # type: ignore[union-attr]
+            return None
+        return ParsedSpec(
+            str(kind),
+            tuple(str(t) for t in names),
+            tuple(_position(t) for t in names),
+            _position(kind),
+            tuple(rewards),
+        )
+
+
+def _moved(node: Any, line: int, column: int) -> Any:
+    """A copy of a body's tree, its positions moved from the body's start to (line, column).
+
+    Copied through the instances' dictionaries: nodes are frozen, and this
+    runs for every node of every reward.
+    """
+    kind = type(node)
+    names = _FIELDS.get(kind)
+    if names is None:
+        names = _FIELDS[kind] = tuple(f.name for f in fields(kind))
+    state = dict(node.__dict__)
+    for name in names:
+        value = state[name]
+        if isinstance(value, ast.Node):
+            state[name] = _moved(value, line, column)
+        elif isinstance(value, ast.Position):
+            shift = column - 1 if value.line == 1 else 0
+            state[name] = ast.Position(value.line + line - 1, value.column + shift)
+    copy = object.__new__(kind)
+    copy.__dict__.update(state)
+    return copy
+
+
+_FIELDS: dict[type, tuple[str, ...]] = {}
 
 
 def parse_body(text: str, language: ast.Language, *, filename: str = "<string>") -> ast.Node:

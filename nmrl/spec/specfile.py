@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import gc
 import json
 import warnings
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -159,6 +161,25 @@ def parse_spec(text: str, *, filename: str = "<string>", max_states: int | None 
     SpecWarning
         For a reward whose language is empty: it can never be paid.
     """
+    # The parse and the compilers make many small objects that all live on;
+    # the cyclic garbage collector's passes over them made a file of many
+    # rewards take quadratic time. They are paused for the call.
+    with _collector_paused():
+        return _parse_spec(text, filename, max_states)
+
+
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _parse_spec(text: str, filename: str, max_states: int | None) -> Spec:
     parsed = parse_spec_tree(text, filename=filename)
 
     def error(message: str, pos: ast.Position) -> SpecSemanticError:
