@@ -518,8 +518,10 @@ _REWARD = re.compile(r"reward" + _WORD_END)
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _LANGUAGE = re.compile(r"(?:regex|ltlf|ppltl)" + _WORD_END)
 # A body's own braces are a repetition's bounds ({2}, {2,}, {2,5}); a comment
-# runs to the end of its line (possessive: never shorter) and may hold any.
-_BODY = re.compile(r"\{(?:[^{}#]|#[^\n]*+|\{[ \t\f\r\n0-9,]*\})*\}")
+# runs to the end of its line and may hold any. The alternatives start with
+# different characters, so every quantifier is possessive: nothing to
+# backtrack into, and no backtracking state kept for a long body.
+_BODY = re.compile(r"\{(?:[^{}#]++|#[^\n]*+|\{[ \t\f\r\n0-9,]*+\})*+\}")
 #: Bodies taller than this are left to the whole-file parse (moving them recurses).
 _MOVED_HEIGHT = 200
 
