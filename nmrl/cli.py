@@ -447,11 +447,14 @@ def _interrupt(signum: int, frame: object) -> None:
 
 def _cmd_run(args: argparse.Namespace, out: TextIO) -> int:
     from nmrl.experiments import load_config, plans, run_sweep
+    from nmrl.experiments.runner import folder_config
 
     config = load_config(args.config, quick=args.quick)
     folder = Path(args.out) if args.out else Path("results") / (
         config.name + ("-quick" if args.quick else ""))  # fmt: skip
     if args.check:
+        if folder.is_dir():
+            folder_config(folder, config)  # refuses a folder of another protocol
         grid = plans(config)
         out.write(
             f"{args.config}: valid; {len(config.tasks)} tasks x {len(config.agents)} agents x "

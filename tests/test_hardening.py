@@ -414,3 +414,21 @@ def test_a_spec_compiles_each_distinct_body_once():
     )
     rewards = nmrl.parse_spec(text).rewards
     assert rewards["r0"].dfa is rewards["r1"].dfa is rewards["r2"].dfa
+
+
+@pytest.mark.parametrize("document", ["[1, 2]", '{"held": 3}', '{"held": {"tasks": []}}'])
+def test_a_results_folder_whose_config_json_nmrl_did_not_write(capsys, files, document):
+    (files / "out").mkdir()
+    (files / "out" / "config.json").write_text(document)
+    for extra in ((), ("--check",)):
+        err = fails(capsys, "run", files / "ok.toml", "--out", files / "out", *extra)
+        assert "config.json: not a config that 'nmrl run' wrote" in err
+
+
+def test_check_refuses_a_folder_of_another_protocol(capsys, files):
+    assert main(["run", str(files / "ok.toml"), "--out", str(files / "out"), "--no-report"]) == 0
+    (files / "c.toml").write_text(OK_CONFIG.replace("steps = 1000", "steps = 2000"))
+    err = fails(capsys, "run", files / "c.toml", "--out", files / "out", "--check")
+    assert "holds runs whose 'steps' was 1000" in err
+    status, out, _ = run(capsys, "run", files / "ok.toml", "--out", files / "out", "--check")
+    assert status == 0 and "valid; 1 tasks x 1 agents x 1 runs = 1 runs" in out

@@ -197,15 +197,28 @@ class SweepSummary:
 
 
 def _check_folder(out: Path, config: ExperimentConfig) -> None:
-    """Refuse a folder that holds runs of another protocol; otherwise save the config.
+    """Refuse a folder that holds runs of another protocol; otherwise save the config."""
+    path = out / "config.json"
+    write_atomically(path, json.dumps(folder_config(out, config), indent=2) + "\n")
+
+
+def folder_config(out: str | Path, config: ExperimentConfig) -> dict[str, Any]:
+    """The ``config.json`` a sweep of ``config`` in the folder ``out`` would write; nothing written.
 
     Besides the resolved config, ``config.json`` keeps, under ``"held"``, every
     task's spec text and every agent's options that the folder ever ran with,
     so that a config that drops an agent and later brings it back with other
     options is refused too.
+
+    Raises
+    ------
+    ConfigError
+        If the folder holds runs of another protocol, or a ``config.json``
+        that nmrl did not write.
     """
     from nmrl import __version__
 
+    out = Path(out)
     path = out / "config.json"
     document = {"nmrl_version": __version__, **config.to_json()}
     held: dict[str, dict[str, Any]] = {
@@ -215,12 +228,22 @@ def _check_folder(out: Path, config: ExperimentConfig) -> None:
     if path.exists():
         try:
             old = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as err:
+        except (OSError, json.JSONDecodeError, RecursionError, UnicodeDecodeError) as err:
             raise ConfigError(f"unreadable: {err}", filename=str(path)) from None
+        # Folders written before "held" existed have none.
+        empty: dict[str, Any] = {"tasks": {}, "agent_options": {}}
+        before = old.get("held", empty) if isinstance(old, dict) else None
+        if not (
+            isinstance(before, dict)
+            and isinstance(before.get("tasks"), dict)
+            and isinstance(before.get("agent_options"), dict)
+        ):
+            raise ConfigError(
+                "not a config that 'nmrl run' wrote: choose another --out", filename=str(path)
+            )
         for key in PROTOCOL_KEYS:
             if old.get(key) != document[key]:
                 raise _other_protocol(out, config, key, f"{key!r} was {old.get(key)!r}")
-        before = old.get("held", {"tasks": {}, "agent_options": {}})
         for task, text in held["tasks"].items():
             if before["tasks"].get(task, text) != text:
                 raise _other_protocol(out, config, f"tasks.{task}", "task had another spec")
@@ -232,7 +255,7 @@ def _check_folder(out: Path, config: ExperimentConfig) -> None:
                     f"not {options!r}",
                 )  # fmt: skip
         held = {k: {**before[k], **held[k]} for k in held}
-    write_atomically(path, json.dumps({**document, "held": held}, indent=2) + "\n")
+    return {**document, "held": held}
 
 
 def _other_protocol(out: Path, config: ExperimentConfig, key: str, what: str) -> ConfigError:
