@@ -28,7 +28,7 @@ from nmrl._files import (
 )
 from nmrl._resources import data_dir
 from nmrl.automata import DEFAULT_MAX_STATES, DFA, Alphabet
-from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError, SpecWarning
+from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError, SpecWarning, shorten
 from nmrl.spec import Spec, builtin_specs, load_spec
 
 _LEARNERS = ("lstar", "kv", "edsm", "rpni")
@@ -64,12 +64,12 @@ def parse_trace(text: str, alphabet: Alphabet) -> list[int]:
         if token.startswith("{"):
             if alphabet.kind == "events":
                 raise FormatError(
-                    f"{_clip(token)} is a set of propositions, but the alphabet is of "
+                    f"{shorten(token, 40)!r} is a set of propositions, but the alphabet is of "
                     "events: write the event's name alone",
                     where=where,
                 )
             if not token.endswith("}") or len(token) < 2:
-                raise FormatError(f"unbalanced brace in {_clip(token)}", where=where)
+                raise FormatError(f"unbalanced brace in {shorten(token, 40)!r}", where=where)
             parts = [p for p in re.split(r"[\s,]+", token[1:-1].strip()) if p]
             symbol: object = frozenset(parts)
         else:
@@ -79,11 +79,6 @@ def parse_trace(text: str, alphabet: Alphabet) -> list[int]:
         except NmrlError as exc:
             raise FormatError(str(exc), where=where) from None
     return indices
-
-
-def _clip(text: str, width: int = 40) -> str:
-    """``repr(text)``, cut to about ``width`` characters."""
-    return repr(text) if len(text) <= width else repr(text[: width - 3]) + "..."
 
 
 def _spec_files(arguments: Sequence[str]) -> list[str]:

@@ -33,6 +33,7 @@ __all__ = [
     "SpecSyntaxError",
     "SpecWarning",
     "StateLimitError",
+    "shorten",
 ]
 
 
@@ -184,6 +185,17 @@ class FormatError(NmrlError, ValueError):
         self.message = message
         self.where = where
         super().__init__(f"{where}: {message}" if where else message)
+
+
+def shorten(text: str, width: int = 60) -> str:
+    """``text`` cut to ``width`` characters with ``...``, for quoting input in a message.
+
+    Examples
+    --------
+    >>> shorten("a" * 100, 10)
+    'aaaaaaa...'
+    """
+    return text if len(text) <= width else text[: width - 3] + "..."
 
 
 #: The most characters of a line that an error's excerpt shows.

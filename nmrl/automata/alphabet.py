@@ -19,7 +19,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from nmrl.errors import AlphabetError
+from nmrl.errors import AlphabetError, shorten
 
 __all__ = ["MAX_PROPOSITIONS", "Alphabet", "Symbol"]
 
@@ -331,10 +331,7 @@ class Alphabet:
         >>> Alphabet.events(["a", "b"]).describe()
         'events {a b}'
         """
-        names = " ".join(self._names)
-        if len(names) > width:
-            names = names[: width - 3] + "..."
-        return f"{self._kind} {{{names}}}"
+        return f"{self._kind} {{{shorten(' '.join(self._names), width)}}}"
 
     def __repr__(self) -> str:
         return f"Alphabet.{self._kind}({list(self._names)!r})"

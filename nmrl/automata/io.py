@@ -28,7 +28,7 @@ from nmrl._files import parse_json
 from nmrl.automata.alphabet import Alphabet
 from nmrl.automata.dfa import DFA
 from nmrl.automata.limits import max_states
-from nmrl.errors import AutomatonError, FormatError
+from nmrl.errors import AutomatonError, FormatError, shorten
 
 __all__ = ["dfa_from_dot", "dfa_from_json", "dfa_to_dot", "dfa_to_json", "dfa_to_networkx"]
 
@@ -64,8 +64,7 @@ def _int(value: object, where: str, below: int | None = None) -> int:
 
 
 def _short(value: object) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    return shorten(repr(value), 40)
 
 
 def dfa_from_json(data: str | dict[str, Any]) -> DFA:

@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal, Protocol
 
-from nmrl._files import write_atomically
+from nmrl._files import parse_json, read_input, write_atomically
 from nmrl.errors import ConfigError, FormatError, NmrlError
 from nmrl.experiments.config import PROTOCOL_KEYS, ExperimentConfig, _with_gamma
 from nmrl.experiments.results import write_results
@@ -227,9 +227,9 @@ def folder_config(out: str | Path, config: ExperimentConfig) -> dict[str, Any]:
     }
     if path.exists():
         try:
-            old = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError, RecursionError, UnicodeDecodeError) as err:
-            raise ConfigError(f"unreadable: {err}", filename=str(path)) from None
+            old = parse_json(read_input(path, what="config"), where=str(path))
+        except FormatError as err:
+            raise ConfigError(f"unreadable: {err.message}", filename=err.where) from None
         # Folders written before "held" existed have none.
         empty: dict[str, Any] = {"tasks": {}, "agent_options": {}}
         before = old.get("held", empty) if isinstance(old, dict) else None

@@ -11,7 +11,7 @@ import numpy as np
 
 from nmrl._files import read_input
 from nmrl.automata import DFA, Alphabet, Seed, Word, random_dfa
-from nmrl.errors import FormatError, LearningError
+from nmrl.errors import FormatError, LearningError, shorten
 from nmrl.learn.sample import Sample
 
 __all__ = [
@@ -84,7 +84,7 @@ def read_abbadingo(source: str | Path, *, text: str | None = None) -> tuple[Alph
     if len(values) != 2 or values[0] < 0 or not 1 <= values[1] <= MAX_ABBADINGO_SYMBOLS:
         raise FormatError(
             f"the header must be 'N K' with N >= 0 and 1 <= K <= {MAX_ABBADINGO_SYMBOLS:,}, "
-            f"not {_short(' '.join(head))!r}",
+            f"not {shorten(' '.join(head))!r}",
             where=f"{name}:{head_line}",
         )
     n, k = values
@@ -112,7 +112,7 @@ def read_abbadingo(source: str | Path, *, text: str | None = None) -> tuple[Alph
             seen = first_seen.setdefault(key, (label, number))
             if seen[0] != label:
                 raise FormatError(
-                    f"the word {_short(' '.join(fields[2:]) or '(empty)')!r} is labelled {label} "
+                    f"the word {shorten(' '.join(fields[2:]) or '(empty)')!r} is labelled {label} "
                     f"here and {seen[0]} at line {seen[1]}",
                     where=where,
                 )
@@ -129,12 +129,8 @@ def _ints(fields: Sequence[str], where: str, what: str) -> list[int]:
         return [int(f) for f in fields]
     except ValueError:
         raise FormatError(
-            f"expected integers in {what}, got {_short(' '.join(fields))!r}", where=where
+            f"expected integers in {what}, got {shorten(' '.join(fields))!r}", where=where
         ) from None
-
-
-def _short(text: str) -> str:
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def write_abbadingo(alphabet: Alphabet, rows: Iterable[tuple[Word, int | bool]]) -> str:
