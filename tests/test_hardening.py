@@ -432,3 +432,9 @@ def test_check_refuses_a_folder_of_another_protocol(capsys, files):
     assert "holds runs whose 'steps' was 1000" in err
     status, out, _ = run(capsys, "run", files / "ok.toml", "--out", files / "out", "--check")
     assert status == 0 and "valid; 1 tasks x 1 agents x 1 runs = 1 runs" in out
+
+
+def test_an_abbadingo_problem_past_the_state_limit(capsys, tmp_path):
+    err = fails(capsys, "abbadingo", "1000000000", "--out", tmp_path / "p")
+    assert "more than the state limit of 4,194,304" in err
+    assert not (tmp_path / "p").exists()

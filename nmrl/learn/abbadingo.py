@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from nmrl._files import read_input
-from nmrl.automata import DFA, Alphabet, Seed, Word, random_dfa
+from nmrl.automata import DFA, Alphabet, Seed, Word, max_states, random_dfa
 from nmrl.errors import FormatError, LearningError, shorten
 from nmrl.learn.sample import Sample
 
@@ -219,6 +219,11 @@ def abbadingo_problem(
     """
     if n < 2:
         raise LearningError(f"the target size must be at least 2, not {n}")
+    if math.ceil(4 * n / 3) > max_states():
+        raise LearningError(
+            f"a target of about {n:,} states is drawn from {math.ceil(4 * n / 3):,}, more "
+            f"than the state limit of {max_states():,}"
+        )
     rng = np.random.default_rng(seed)
     alphabet = abbadingo_alphabet(k)
     depth = round(2 * math.log2(n)) - 2
