@@ -1,5 +1,6 @@
 """The trace store and weighted samples."""
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -137,3 +138,95 @@ def test_store_inconsistency_is_a_shortest_wrong_word(target, hypothesis, traces
         assert len(word) == len(expected)
         assert hypothesis.accepts(word) != store.membership(word, "r")
     assert store.inconsistency(target, "r") is None
+
+
+class _Reference:
+    """The trace store's meaning, written plainly: a dict of prefixes to counts."""
+
+    def __init__(self, max_negatives=None):
+        self.visits, self.paid, self.negatives, self.max_negatives = {}, {}, [], max_negatives
+
+    def add(self, word, paid):
+        prefixes = [tuple(word[: t + 1]) for t in range(len(word))]
+        for p, r in zip(prefixes, paid, strict=True):
+            self.visits[p] = self.visits.get(p, 0) + 1
+            if r:
+                self.paid[p] = self.paid.get(p, 0) + 1
+        if not any(paid):
+            self.negatives.append(prefixes)
+            if self.max_negatives is not None and len(self.negatives) > self.max_negatives:
+                for p in self.negatives.pop(0):
+                    self.visits[p] -= 1
+
+    def unseen_deviation(self, word, k):
+        for t in range(len(word)):
+            for b in range(k):
+                if b != word[t] and (*word[:t], b) not in self.visits:
+                    return (*word[:t], b)
+            if tuple(word[: t + 1]) not in self.visits:
+                return None
+        return None
+
+
+@given(
+    k=st.sampled_from([2, 3, 200]),
+    data=st.data(),
+    max_negatives=st.none() | st.integers(0, 3),
+)
+def test_compact_store_matches_a_plain_model(k, data, max_negatives):
+    symbols = st.integers(0, k - 1) if k < 10 else st.sampled_from([0, 1, 7, 150, 199])
+    episodes = data.draw(
+        st.lists(st.lists(st.tuples(symbols, st.booleans()), min_size=0, max_size=7), max_size=12)
+    )
+    alphabet = Alphabet.events([f"s{i}" for i in range(k)])
+    store, plain = (
+        TraceStore(alphabet, ["r"], max_negatives=max_negatives),
+        _Reference(max_negatives),
+    )
+    for episode in episodes:
+        word, paid = [a for a, _ in episode], ["r" if p else None for _, p in episode]
+        store.add_indices(word, paid)
+        plain.add(word, [bool(p) for p in paid])
+    assert store.n_nodes == len(plain.visits) + 1
+    for prefix, visits in plain.visits.items():
+        assert store.counts_indices(prefix, "r") == (
+            plain.paid.get(prefix, 0),
+            visits - plain.paid.get(prefix, 0),
+        )
+    probe = data.draw(st.lists(symbols, max_size=6))
+    assert store.unseen_deviation(probe) == plain.unseen_deviation(probe, k)
+
+
+def test_counts_widen_to_int64_before_they_could_overflow(monkeypatch):
+    import nmrl.learn.trace_store as module
+
+    monkeypatch.setattr(module, "_COUNT_LIMIT", 3)
+    store = TraceStore(AB, ["r"])
+    for _ in range(5):
+        store.add("ab", [None, "r"])
+    assert store._visits.dtype == np.int64 and store._paid["r"].dtype == np.int64
+    assert store.counts("ab", "r") == (5, 0) and store.counts("a", "r") == (0, 5)
+
+
+def test_a_store_takes_about_twenty_bytes_a_node():
+    alphabet = Alphabet.events([f"s{i}" for i in range(8)])
+    store = TraceStore(alphabet, ["r", "q"])
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        store.add_indices(rng.integers(0, 8, 30).tolist(), [None] * 30)
+    # int32 parent, first child, next sibling, visits; int8 symbols; two int32 counts
+    assert store.nbytes == (4 * 4 + 1 + 2 * 4) * store._parent.size
+    assert store.n_nodes > 0.9 * 2000 * 30 - 8**4  # nearly every step a new prefix
+
+
+def test_a_bound_on_negatives_needs_them_recorded_from_the_start():
+    store = TraceStore(AB)
+    store.add("ab", [None, None])
+    with pytest.raises(LearningError, match="made without max_negatives"):
+        store.max_negatives = 5
+    store.add("ab", [None, "r"])
+    bounded = TraceStore(AB, max_negatives=1)
+    bounded.add("a", [None])
+    bounded.max_negatives = 3  # recorded: it may change
+    bounded.add("b", [None])
+    assert bounded.n_traces == 2

@@ -127,7 +127,7 @@ class _Tracker:
             raise NmrlError(
                 f"the environment emitted a label the spec does not know: {exc}"
             ) from None
-        self.state = self._delta[self.state][symbol]
+        self.state = int(self._delta[self.state][symbol])
         return self.state
 
 

@@ -8,6 +8,8 @@ import numpy.typing as npt
 from nmrl._jit import jit
 
 IntArray = npt.NDArray[np.int64]
+#: A child table: ``trans[v, a]`` is a node, or -1.
+TransArray = npt.NDArray[np.int32]
 LogKinds = npt.NDArray[np.int8]
 
 # What the undo log records: which array an entry changed.
@@ -19,7 +21,7 @@ EDSM, RPNI = 0, 1
 
 @jit
 def _undo(
-    trans: IntArray,
+    trans: TransArray,
     pos: IntArray,
     neg: IntArray,
     log_kind: LogKinds,
@@ -42,12 +44,12 @@ def _undo(
 
 @jit
 def _fold(
-    trans: IntArray,
+    trans: TransArray,
     pos: IntArray,
     neg: IntArray,
     red: int,
     blue: int,
-    stack: IntArray,
+    stack: npt.NDArray[np.int32],
     log_kind: LogKinds,
     log_index: IntArray,
     log_old: IntArray,
@@ -103,7 +105,7 @@ def _fold(
 
 @jit
 def blue_fringe(
-    trans: IntArray,
+    trans: TransArray,
     pos: IntArray,
     neg: IntArray,
     order: int,
@@ -128,18 +130,24 @@ def blue_fringe(
     """
     n, k = trans.shape
     is_red = np.zeros(n, dtype=np.bool_)
-    red = np.empty(n, dtype=np.int64)
+    # Sized by what can be needed, not by n * k: red gets at most max_red + 1
+    # states (the one past the bound fails) and at least its root; the blue
+    # nodes are distinct children of red ones; a fold logs at most three
+    # entries per node it folds (its two counts and the transition that
+    # hangs it on), and folds each node at most once.
+    red = np.empty(min(n, max_red + 2), dtype=np.int64)
     red[0] = 0
     is_red[0] = True
     n_red = 1
-    stack = np.empty((n + 1, 2), dtype=np.int64)
-    size = n * (k + 2) + 2
+    stack = np.empty((n + 1, 2), dtype=np.int32)
+    size = 3 * n + 2
     log_kind = np.empty(size, dtype=np.int8)
     log_index = np.empty(size, dtype=np.int64)
     log_old = np.empty(size, dtype=np.int64)
-    blue = np.empty(n * k + 1, dtype=np.int64)
-    blue_parent = np.empty(n * k + 1, dtype=np.int64)
-    blue_symbol = np.empty(n * k + 1, dtype=np.int64)
+    most_blue = min(n, (max_red + 1) * k) + 1
+    blue = np.empty(most_blue, dtype=np.int64)
+    blue_parent = np.empty(most_blue, dtype=np.int64)
+    blue_symbol = np.empty(most_blue, dtype=np.int64)
     decision = 0
     while True:
         n_blue = 0
@@ -206,7 +214,7 @@ def blue_fringe(
 
 def warm_up() -> None:
     """Compile the kernels (or load them from numba's cache) on a tiny input."""
-    trans = np.array([[1, -1], [-1, -1]], dtype=np.int64)
+    trans = np.array([[1, -1], [-1, -1]], dtype=np.int32)
     blue_fringe(trans, np.array([0, 1]), np.array([1, 0]), EDSM, True, 10, GREEDY)
 
 

@@ -27,12 +27,13 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Collection, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from nmrl._jit import jit
-from nmrl.learn.trace_store import TraceStore
+from nmrl.learn.trace_store import TraceStore, _child
 
 __all__ = ["TransitionTests", "separating_words"]
 
@@ -117,9 +118,10 @@ def _by_length(length: IntArray) -> tuple[IntArray, IntArray]:
 
 @jit
 def _cover(
-    parent: IntArray,
-    symbol: IntArray,
-    children: IntArray,
+    parent: npt.NDArray[np.int32],
+    symbol: npt.NDArray[Any],
+    first_child: npt.NDArray[np.int32],
+    after: npt.NDArray[np.int32],
     start: int,
     n: int,
     states: IntArray,
@@ -155,7 +157,7 @@ def _cover(
                 x, y, node = r, q2, c
                 for _ in range(steps):
                     a = first[x, y]
-                    node = children[node, a]
+                    node = _child(first_child, after, symbol, node, a)
                     if node < 0:
                         break
                     x, y = delta[x, a], delta[y, a]
@@ -208,8 +210,9 @@ class TransitionTests:
             grown = np.zeros(max(n, 2 * self._states.size), dtype=np.int64)
             grown[: self._done] = self._states[: self._done]
             self._states = grown
+        parent, symbol, first_child, after = s.tree()
         _cover(
-            s._parent, s._symbol, s._children, self._done, n, self._states, self.delta,
+            parent, symbol, first_child, after, self._done, n, self._states, self.delta,
             self.first, self._order, self._starts, self._longest, self.tested,
         )  # fmt: skip
         self._done = n

@@ -178,7 +178,9 @@ def _learn(
 def _run(
     sample: Sample, order: int, weighted: bool, bound: int, plan: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    trans = sample.children.copy()
+    n = sample.n_nodes
+    trans = np.full((n, len(sample.alphabet)), -1, dtype=np.int32)
+    trans[sample.parent[1:], sample.symbol[1:]] = np.arange(1, n, dtype=np.int32)
     pos = sample.positive.copy()
     neg = sample.negative.copy()
     red = _merging.blue_fringe(trans, pos, neg, order, weighted, bound, plan)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Collection, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -20,17 +21,46 @@ __all__ = ["Paid", "TraceStore"]
 Paid = str | Collection[str] | None
 
 IntArray = npt.NDArray[np.int64]
+#: The store's node and count arrays: int32 (counts become int64 if they must).
+Int32Array = npt.NDArray[np.int32]
+
+#: The most nodes a store holds (its node numbers are int32).
+MAX_NODES = 2**31 - 1
+# Counts are int32 until this many traces were added (a trace adds at most one
+# to each node's counts); then they become int64.
+_COUNT_LIMIT = 2**31 - 1
+
+
+def _symbol_dtype(k: int) -> type[np.signedinteger[Any]]:
+    """The smallest signed integer type that holds the symbol indices 0..k-1."""
+    for dtype in (np.int8, np.int16):
+        if k - 1 <= np.iinfo(dtype).max:
+            return dtype
+    return np.int32
 
 
 @jit
-def _walk(children: IntArray, word: IntArray) -> int:  # pragma: no cover
+def _child(  # pragma: no cover - compiled
+    first: Int32Array, after: Int32Array, symbol: npt.NDArray[Any], node: int, a: int
+) -> int:
+    """The child of ``node`` by symbol ``a``, or -1 (0 ends a sibling list: the
+    root is nobody's child)."""
+    c = first[node]
+    while c != 0:
+        if symbol[c] == a:
+            return int(c)
+        c = after[c]
+    return -1
+
+
+@jit
+def _walk(  # pragma: no cover - compiled
+    first: Int32Array, after: Int32Array, symbol: npt.NDArray[Any], word: IntArray
+) -> int:
     """The node of the prefix ``word``, or -1 if it was never stored (or has a bad symbol)."""
     node = 0
-    k = children.shape[1]
     for a in word:
-        if a < 0 or a >= k:
-            return -1
-        node = children[node, a]
+        node = _child(first, after, symbol, node, a)
         if node < 0:
             return -1
     return node
@@ -38,29 +68,30 @@ def _walk(children: IntArray, word: IntArray) -> int:  # pragma: no cover
 
 @jit
 def _insert(
-    children: IntArray,
-    parent: IntArray,
-    symbol: IntArray,
-    depth: IntArray,
-    visits: IntArray,
+    parent: Int32Array,
+    symbol: npt.NDArray[Any],
+    first: Int32Array,
+    after: Int32Array,
+    visits: npt.NDArray[Any],
     n_nodes: int,
     word: IntArray,
-    path: IntArray,
+    path: Int32Array,
 ) -> int:  # pragma: no cover - compiled
     """Walk ``word`` down the tree, adding nodes as needed (there is room for
     ``len(word)`` more), counting a visit at each; ``path`` gets the nodes.
-    Returns the new number of nodes."""
+    A new node goes first in its parent's list of children. Returns the new
+    number of nodes."""
     node = 0
     for t in range(word.shape[0]):
         a = word[t]
-        nxt = children[node, a]
+        nxt = _child(first, after, symbol, node, a)
         if nxt < 0:
             nxt = n_nodes
             n_nodes += 1
-            children[node, a] = nxt
             parent[nxt] = node
             symbol[nxt] = a
-            depth[nxt] = depth[node] + 1
+            after[nxt] = first[node]
+            first[node] = nxt
         node = nxt
         visits[node] += 1
         path[t] = node
@@ -68,12 +99,20 @@ def _insert(
 
 
 @jit
+def _depths(parent: Int32Array, n: int) -> IntArray:  # pragma: no cover - compiled
+    """Each node's depth, in one pass (parents are stored before their children)."""
+    depth = np.zeros(n, dtype=np.int64)
+    for v in range(1, n):
+        depth[v] = depth[parent[v]] + 1
+    return depth
+
+
+@jit
 def _first_wrong(
-    parent: IntArray,
-    symbol: IntArray,
-    depth: IntArray,
-    visits: IntArray,
-    paid: IntArray,
+    parent: Int32Array,
+    symbol: npt.NDArray[Any],
+    visits: npt.NDArray[Any],
+    paid: npt.NDArray[Any],
     n: int,
     delta: npt.NDArray[np.int32],
     initial: int,
@@ -85,12 +124,15 @@ def _first_wrong(
 
     Parents are stored before their children, so one pass in node order runs
     the automaton over every stored prefix."""
-    states = np.empty(n, dtype=np.int64)
+    states = np.empty(n, dtype=np.int32)
+    depth = np.zeros(n, dtype=np.int32)
     states[0] = initial
     best, best_depth = -1, np.iinfo(np.int64).max
     for v in range(1, n):
-        q = delta[states[parent[v]], symbol[v]]
+        u = parent[v]
+        q = delta[states[u], symbol[v]]
         states[v] = q
+        depth[v] = depth[u] + 1
         pos = paid[v]
         if (pos > 0 and not accepting[q]) or (visits[v] - pos > 0 and accepting[q]):
             if depth[v] < best_depth and depth[v] <= max_depth:
@@ -104,7 +146,14 @@ class TraceStore:
     Each node of the tree is a word (a prefix of some stored trace) and counts
     how many stored traces passed through it and, per reward type, how many of
     those were paid at that step. A reward type's negatives at a node are the
-    visits it was not paid. Looking up a word's label costs O(len(word)).
+    visits it was not paid. Looking up a word's label costs O(len(word))
+    steps down lists of children.
+
+    The tree is stored compactly, about 20 bytes per node plus 4 per reward
+    type: int32 arrays of each node's parent, first child and next sibling,
+    its symbol in the smallest integer type that holds the alphabet, and
+    int32 counts (int64 once more than 2**31 - 1 traces were added). Nodes
+    are numbered in the order they were first stored.
 
     The empty word has no step, so the store never knows its label (in nmrl a
     reward is never paid before the first step: answer it as negative).
@@ -152,19 +201,26 @@ class TraceStore:
             raise LearningError(f"max_negatives must be >= 0, not {max_negatives}")
         self._alphabet = alphabet
         self._k = len(alphabet)
-        self.max_negatives = max_negatives
+        self._max_negatives = max_negatives
         self.max_length = max_length
         self.drop_no_effect = drop_no_effect
-        # The tree as arrays with room to grow: node 0 is the empty word.
+        # The tree as arrays with room to grow: node 0 is the empty word. Node
+        # 0 is nobody's child, so 0 in ``_first`` and ``_after`` means none.
         self._n = 1
-        self._children = np.full((64, self._k), -1, dtype=np.int64)
-        self._parent = np.full(64, -1, dtype=np.int64)
-        self._depth = np.zeros(64, dtype=np.int64)
-        self._symbol = np.zeros(64, dtype=np.int64)
-        self._visits = np.zeros(64, dtype=np.int64)
-        self._paid: dict[str, IntArray] = {}
-        self._negative_traces: deque[IntArray] = deque()
+        capacity = 64
+        self._parent = np.zeros(capacity, dtype=np.int32)
+        self._parent[0] = -1
+        self._symbol = np.zeros(capacity, dtype=_symbol_dtype(self._k))
+        self._first = np.zeros(capacity, dtype=np.int32)
+        self._after = np.zeros(capacity, dtype=np.int32)
+        self._count_dtype: type[np.signedinteger[Any]] = np.int32
+        self._visits: npt.NDArray[Any] = np.zeros(capacity, dtype=np.int32)
+        self._paid: dict[str, npt.NDArray[Any]] = {}
+        # The paths of the negative traces, oldest first: kept only with a
+        # bound on them, to take the oldest out again.
+        self._negative_traces: deque[Int32Array] = deque()
         self._n_traces = 0
+        self._added = 0
         self._n_positive_traces = 0
         self._shortest_positive: int | None = None
         self._first_paid: int | None = None
@@ -173,33 +229,67 @@ class TraceStore:
 
     # -- adding --------------------------------------------------------------
 
-    def _reward_counts(self, reward: str) -> IntArray:
+    @property
+    def max_negatives(self) -> int | None:
+        """The bound on stored negative traces (None: no bound)."""
+        return self._max_negatives
+
+    @max_negatives.setter
+    def max_negatives(self, value: int | None) -> None:
+        if value is not None and value < 0:
+            raise LearningError(f"max_negatives must be >= 0, not {value}")
+        unrecorded = self._n_traces - self._n_positive_traces - len(self._negative_traces)
+        if value is not None and unrecorded:
+            raise LearningError(
+                f"this store was made without max_negatives and holds {unrecorded} negative "
+                f"traces it cannot take out again: give max_negatives when making it"
+            )
+        self._max_negatives = value
+
+    def _reward_counts(self, reward: str) -> npt.NDArray[Any]:
         counts = self._paid.get(reward)
         if counts is None:
             if not isinstance(reward, str) or not reward:
                 raise LearningError(f"a reward type is a non-empty string, not {reward!r}")
-            counts = self._paid[reward] = np.zeros(self._parent.shape[0], dtype=np.int64)
+            counts = self._paid[reward] = np.zeros(self._parent.shape[0], dtype=self._count_dtype)
         return counts
 
     def _reserve(self, extra: int) -> None:
-        """Room for ``extra`` more nodes."""
+        """Room for ``extra`` more nodes.
+
+        The arrays grow one at a time, each freed before the next is copied,
+        so growing needs the memory of one more array, not of the whole tree.
+        """
         capacity = self._parent.shape[0]
         if self._n + extra <= capacity:
             return
-        new = max(2 * capacity, self._n + extra)
+        if self._n + extra > MAX_NODES:
+            raise LearningError(
+                f"the trace store holds at most {MAX_NODES:,} prefixes; "
+                f"bound it (max_negatives, max_length)"
+            )
+        new = min(max(2 * capacity, self._n + extra), MAX_NODES)
+        n = self._n
 
-        def grown(array: IntArray, fill: int) -> IntArray:
-            out = np.full((new, *array.shape[1:]), fill, dtype=np.int64)
-            out[: self._n] = array[: self._n]
+        def grown(array: npt.NDArray[Any]) -> npt.NDArray[Any]:
+            out = np.zeros(new, dtype=array.dtype)  # untouched pages take no memory
+            out[:n] = array[:n]
             return out
 
-        self._children = grown(self._children, -1)
-        self._parent = grown(self._parent, -1)
-        self._depth = grown(self._depth, 0)
-        self._symbol = grown(self._symbol, 0)
-        self._visits = grown(self._visits, 0)
-        for reward, counts in self._paid.items():
-            self._paid[reward] = grown(counts, 0)
+        self._parent = grown(self._parent)
+        self._symbol = grown(self._symbol)
+        self._first = grown(self._first)
+        self._after = grown(self._after)
+        self._visits = grown(self._visits)
+        for reward in self._paid:
+            self._paid[reward] = grown(self._paid[reward])
+
+    def _widen_counts(self) -> None:
+        """Make the counts int64, before they could pass int32's range."""
+        self._count_dtype = np.int64
+        self._visits = self._visits.astype(np.int64)
+        for reward in self._paid:
+            self._paid[reward] = self._paid[reward].astype(np.int64)
 
     def add(
         self,
@@ -256,11 +346,14 @@ class TraceStore:
             bad = next(a for a in indices if not 0 <= a < k)
             raise LearningError(f"symbol index {bad} is not in 0..{k - 1}")
         self._reserve(len(indices))
-        path = np.empty(len(indices), dtype=np.int64)
+        if self._added >= _COUNT_LIMIT and self._count_dtype is not np.int64:
+            self._widen_counts()
+        path = np.empty(len(indices), dtype=np.int32)
         self._n = _insert(
-            self._children, self._parent, self._symbol, self._depth, self._visits, self._n,
+            self._parent, self._symbol, self._first, self._after, self._visits, self._n,
             word, path,
         )  # fmt: skip
+        self._added += 1
         positive = False
         for step, rewards in enumerate(paid, start=1):
             if not rewards:
@@ -275,12 +368,11 @@ class TraceStore:
             self._n_positive_traces += 1
             if self._shortest_positive is None or len(path) < self._shortest_positive:
                 self._shortest_positive = len(path)
-        else:
+        elif self._max_negatives is not None:
             self._negative_traces.append(path)
-            if self.max_negatives is not None:
-                while len(self._negative_traces) > self.max_negatives:
-                    np.subtract.at(self._visits, self._negative_traces.popleft(), 1)
-                    self._n_traces -= 1
+            while len(self._negative_traces) > self._max_negatives:
+                np.subtract.at(self._visits, self._negative_traces.popleft(), 1)
+                self._n_traces -= 1
 
     # -- reading -------------------------------------------------------------
 
@@ -319,9 +411,30 @@ class TraceStore:
         """The number of distinct prefixes ever stored (the tree's size)."""
         return self._n
 
+    @property
+    def nbytes(self) -> int:
+        """The memory the store's arrays take (what is reserved, resident or not)."""
+        arrays = (self._parent, self._symbol, self._first, self._after, self._visits)
+        paths = sum(path.nbytes for path in self._negative_traces)
+        return sum(a.nbytes for a in arrays) + sum(c.nbytes for c in self._paid.values()) + paths
+
     def _find(self, indices: Iterable[int]) -> int:
         word = np.fromiter(indices, dtype=np.int64)
-        return int(_walk(self._children, word)) if word.size else 0
+        return int(_walk(self._first, self._after, self._symbol, word)) if word.size else 0
+
+    def _children_of(self, node: int) -> set[int]:
+        """The symbols of ``node``'s children."""
+        out, c = set(), int(self._first[node])
+        while c:
+            out.add(int(self._symbol[c]))
+            c = int(self._after[c])
+        return out
+
+    def tree(self) -> tuple[Int32Array, npt.NDArray[Any], Int32Array, Int32Array]:
+        """The tree's arrays, for compiled readers: ``parent``, ``symbol``,
+        ``first`` (child) and ``after`` (next sibling), each with room beyond
+        :attr:`n_nodes`. They are the store's own: read them, never write."""
+        return self._parent, self._symbol, self._first, self._after
 
     def unseen_deviation(
         self, indices: Sequence[int], allowed: Collection[int] | None = None
@@ -339,15 +452,15 @@ class TraceStore:
         >>> store.unseen_deviation([0, 0])  # "a", "b" and "aa" seen: "ab" is not
         (0, 1)
         """
-        k, children = self._k, self._children
+        k = self._k
         limit = len(indices) if self.max_length is None else min(len(indices), self.max_length)
         node = 0
         for t in range(limit):
-            row = children[node]
+            seen = self._children_of(node)
             for b in range(k):
-                if b != indices[t] and row[b] < 0 and (allowed is None or b in allowed):
+                if b != indices[t] and b not in seen and (allowed is None or b in allowed):
                     return (*(int(a) for a in indices[:t]), b)
-            node = int(row[int(indices[t])])
+            node = int(_child(self._first, self._after, self._symbol, node, int(indices[t])))
             if node < 0:
                 return None  # the word itself leaves the store here
         return None
@@ -418,10 +531,10 @@ class TraceStore:
             raise LearningError("the DFA and the trace store have different alphabets")
         n = self._n
         paid = self._paid.get(reward)
-        counts = paid[:n] if paid is not None else np.zeros(n, dtype=np.int64)
+        counts = paid[:n] if paid is not None else np.zeros(n, dtype=self._count_dtype)
         node = int(
             _first_wrong(
-                self._parent, self._symbol, self._depth, self._visits, counts, n,
+                self._parent, self._symbol, self._visits, counts, n,
                 dfa.delta, dfa.initial, dfa.accepting,
                 np.iinfo(np.int64).max if max_length is None else max_length,
             )
@@ -457,13 +570,13 @@ class TraceStore:
         paid = self._paid.get(reward)
         positive = paid[:n].copy() if paid is not None else np.zeros_like(visits)
         negative = visits - positive
+        depth = _depths(self._parent, n)
         if max_length is not None:
-            deep = self._depth[:n] > max_length
+            deep = depth > max_length
             positive[deep] = 0
             negative[deep] = 0
-        sample = Sample(
-            self._alphabet, self._parent[:n], self._symbol[:n], positive, negative, self._depth[:n]
-        )
+        parent, symbol = self._parent[:n], self._symbol[:n]
+        sample = Sample(self._alphabet, parent, symbol, positive, negative, depth)
         if max_negative_length is not None:
             sample = sample.restricted(max_negative_length=max_negative_length)
         return sample
