@@ -38,6 +38,7 @@ from nmrl.envs.wrappers import NMRReward, find_wrapper
 from nmrl.errors import NmrlError
 
 __all__ = [
+    "Evaluation",
     "Evaluator",
     "GreedyPolicy",
     "ProductMDP",
@@ -165,6 +166,15 @@ def value_iteration(
     raise NmrlError(f"value iteration did not converge in {max_iterations} iterations")
 
 
+@dataclass(frozen=True)
+class Evaluation:
+    """A policy's exact value and its expected payments per episode (one entry per
+    reward type, in the spec's order; NaN without a horizon)."""
+
+    value: float
+    payments: FloatArray
+
+
 @dataclass(frozen=True, eq=False)
 class GreedyPolicy:
     """A deterministic policy on an agent's view: the model state times its automata.
@@ -217,16 +227,20 @@ def _forward(
     horizon: int,
     true_delta: IntArray,
     true_paid: FloatArray,
+    true_fired: IntArray,
     true_initial: int,
     view_delta: IntArray,
     view_initial: int,
     actions: IntArray,
     gamma: float,
+    payments: FloatArray,
 ) -> float:  # pragma: no cover - compiled
     """A deterministic policy's value over a horizon, by pushing the state
     distribution forward: only states the policy reaches are ever touched.
 
     A state is (model state, true joint DFA state, the policy's view state).
+    ``payments[i]`` gets the expected number of steps (undiscounted) at which
+    the ``i``-th reward type is paid.
     """
     n_true, n_view = true_delta.shape[0], view_delta.shape[0]
     n = successors.shape[0] * n_true * n_view
@@ -263,6 +277,13 @@ def _forward(
                 label = labels[s, a, j]
                 q2 = true_delta[q, label]
                 total += discount * m * p * (rewards[s, a, j] + true_paid[q2])
+                bits = true_fired[q2]
+                i = 0
+                while bits != 0:
+                    if bits & 1:
+                        payments[i] += m * p
+                    bits >>= 1
+                    i += 1
                 x2 = (successors[s, a, j] * n_true + q2) * n_view + view_delta[v, label]
                 if mass_next[x2] == 0.0:
                     active_next[n_next] = x2
@@ -325,6 +346,9 @@ class Evaluator:
         self.values = [r.value for r in rewards]
         self.gamma = discount_of(env, gamma)
         self.mdp = product(self.model, self.dfas, self.values, horizon=self.horizon)
+        #: The largest reward value of the task (the unit of :meth:`regret`).
+        self.unit = max((abs(v) for v in self.values), default=0.0) or 1.0
+        self._optimal_payments: FloatArray | None = None
         # The true reward DFAs as one automaton, for every evaluation.
         self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values)
         state_values, _ = value_iteration(self.mdp, self.gamma)
@@ -335,21 +359,36 @@ class Evaluator:
 
     def value(self, policy: GreedyPolicy) -> float:
         """The exact expected discounted return of ``policy`` (see :func:`policy_value`)."""
+        return self.evaluate(policy).value
+
+    def evaluate(self, policy: GreedyPolicy) -> Evaluation:
+        """``policy``'s exact value and, with a horizon, its expected payments.
+
+        Examples
+        --------
+        >>> import gymnasium as gym
+        >>> env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+        >>> evaluator = Evaluator(env)
+        >>> evaluator.evaluate(GreedyPolicy(np.array([2]))).payments.tolist()  # a3 forever
+        [0.0]
+        >>> evaluator.optimal_payments.tolist()  # a3 a3 a2: paid at steps 3, 6, ..., 18
+        [6.0]
+        """
         self._check(policy)
         model = self.model
         n_view = policy.n_q
-        true_delta, true_paid, true_initial = self._true.delta, self._true.paid, self._true.initial
+        true = self._true
         view = JointAutomaton(model.alphabet, policy.automata)
-        view_delta, view_initial = view.delta, view.initial
         actions = policy.actions.astype(np.int64)
+        payments = np.zeros(len(self.dfas))
         if self.horizon is not None:
             m = model
             args: tuple[Any, ...] = (
                 m.successors, m.probabilities, m.rewards, m.labels, m.terminal, m.initial,
-                self.horizon, true_delta, true_paid, true_initial, view_delta, view_initial,
-                actions, self.gamma,
+                self.horizon, true.delta, true.paid, true.fired, true.initial, view.delta,
+                view.initial, actions, self.gamma, payments,
             )  # fmt: skip
-            return float(_forward(*args))
+            return Evaluation(float(_forward(*args)), payments)
         agent = list(policy.automata)
         values = [*self.values, *([0.0] * len(agent))]
         mdp = product(model, [*self.dfas, *agent], values, horizon=self.horizon)
@@ -357,7 +396,59 @@ class Evaluator:
         s, q = np.divmod(x, mdp.n_q)
         weights = np.zeros(mdp.successors.shape[:2])
         weights[x, actions[s * n_view + q % n_view]] = 1.0
-        return float(mdp.initial @ _evaluate(mdp, weights, self.gamma))
+        payments[:] = np.nan  # no horizon: an episode may never end
+        return Evaluation(float(mdp.initial @ _evaluate(mdp, weights, self.gamma)), payments)
+
+    @property
+    def optimal_payments(self) -> FloatArray:
+        """The expected payments per episode, per reward type, of an optimal policy.
+
+        The policy is the one backward induction gives (with a horizon it
+        may depend on the time left), ties going to the lowest action. Other
+        optimal policies may be paid otherwise. NaN without a horizon.
+        """
+        if self._optimal_payments is None:
+            self._optimal_payments = self._pay_optimally()
+        return self._optimal_payments
+
+    def _pay_optimally(self) -> FloatArray:
+        mdp, horizon = self.mdp, self.horizon
+        payments = np.zeros(len(self.dfas))
+        if horizon is None:
+            payments[:] = np.nan
+            return payments
+        n = mdp.n_states
+        actions = np.empty((horizon, n), dtype=np.int64)
+        values = np.zeros(n)
+        for t in range(horizon - 1, -1, -1):  # at time t, horizon - t steps are left
+            q = _backup(mdp, values, self.gamma)
+            actions[t] = q.argmax(axis=1)
+            values = q.max(axis=1)
+        fired = self._true.fired
+        rows = np.arange(n)
+        mass = mdp.initial.copy()
+        total, discount = 0.0, 1.0
+        for t in range(horizon):
+            a = actions[t]
+            flow = mass[:, None] * mdp.probabilities[rows, a]
+            flow[mdp.terminal] = 0.0
+            successors = mdp.successors[rows, a]
+            total += discount * float((flow * mdp.rewards[rows, a]).sum())
+            bits = fired[successors % mdp.n_q]
+            for i in range(len(self.dfas)):
+                payments[i] += float(flow[(bits >> i) & 1 == 1].sum())
+            mass = np.asarray(
+                np.bincount(successors.ravel(), weights=flow.ravel(), minlength=n), dtype=np.float64
+            )
+            discount *= self.gamma
+        if not np.isclose(total, self.optimal, rtol=1e-9, atol=1e-9):  # pragma: no cover
+            raise NmrlError(f"the optimal policy's value {total} is not the optimum {self.optimal}")
+        return payments
+
+    def regret(self, value: float) -> float:
+        """How far a value (of :meth:`value`) falls short of the optimum, in units of
+        the task's largest reward (Robot World's 10: a regret of 1 is one payment)."""
+        return (self.optimal - value) / self.unit
 
     def returns(
         self,

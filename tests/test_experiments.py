@@ -203,8 +203,23 @@ def test_tiny_sweep_end_to_end_through_the_cli(tiny, tmp_path, capsys):
     for row in rows:
         assert row["value"] <= row["optimal"] + 1e-9
         assert row["normalised"] <= 1 + 1e-9
+        assert row["regret"] == pytest.approx((row["optimal"] - row["value"]) / 1.0)  # reward 1
+        assert row["payments"] >= 0.0 and row["optimal_payments"] > 0.0
     oracle = [r for r in rows if r["agent"] == "rmax+oracle" and r["step"] == 20000]
     assert all(r["normalised"] == pytest.approx(1.0) for r in oracle)
+    assert all(r["payments"] == pytest.approx(r["optimal_payments"]) for r in oracle)
+    paid = (out / "report" / "steps_to_paid.md").read_text()
+    assert "final payments / optimum's" in paid and "| r1 | rmax+oracle |" in paid
+    assert "within 5% of the optimum's" in (out / "report" / "report.md").read_text()
+    # A results file written before the payment columns reads, with NaN there.
+    old = out / "old.csv"
+    lines = (out / "results.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    keep = [i for i, c in enumerate(header) if c not in ("regret", "payments", "optimal_payments")]
+    old.write_text("\n".join(",".join(line.split(",")[i] for i in keep) for line in lines) + "\n")
+    before = read_results(old)
+    assert [r["value"] for r in before] == [r["value"] for r in rows]
+    assert all(math.isnan(r["payments"]) for r in before)
     assert all(r["automaton_states"] == 6 for r in oracle if r["task"] == "r1")
     lstar = [r for r in rows if r["agent"] == "qlearning+lstar"]
     assert max(r["equivalence_queries"] for r in lstar) >= 1

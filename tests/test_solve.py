@@ -1,5 +1,6 @@
 """Exact values: value iteration and policy evaluation on product MDPs."""
 
+import dataclasses
 import functools
 
 import gymnasium as gym
@@ -175,3 +176,50 @@ def test_errors():
         product(model, [load_spec("robot_world/reward1").rewards["pick_after_cleaning"].dfa])
     with pytest.raises(NmrlError, match="gamma"):
         value_iteration(product(model, []), 1.5)
+
+
+def test_expected_payments_equal_a_backward_count_on_the_whole_product():
+    # The payments of a policy that sees the true DFAs, greedy on the optimal
+    # values but random in a third of its states, per reward type, against
+    # backward evaluation (gamma 1) of a product that pays 1 for that type
+    # alone and nothing else.
+    env = gym.make("nmrl/RobotWorld-v0", layout_seed=2, reward_spec="robot_world/reward4")
+    env.reset(seed=0)
+    evaluator = Evaluator(env)
+    view = tuple(evaluator.dfas)
+    rng = np.random.default_rng(5)
+    actions = value_iteration(evaluator.mdp, evaluator.gamma)[1].argmax(axis=1)
+    noisy = rng.random(actions.size) < 1 / 3
+    actions[noisy] = rng.integers(7, size=int(noisy.sum()))
+    policy = GreedyPolicy(actions, view)
+    silent = dataclasses.replace(evaluator.model, rewards=np.zeros_like(evaluator.model.rewards))
+    evaluation = evaluator.evaluate(policy)
+    assert evaluation.value == pytest.approx(evaluator.value(policy), rel=1e-15)
+    n_view = policy.n_q
+    for i in range(len(view)):
+        ones = [1.0 if j == i else 0.0 for j in range(len(view))]
+        mdp = product(
+            silent, [*view, *view], [*ones, *[0.0] * len(view)], horizon=evaluator.horizon
+        )
+        x = np.arange(mdp.n_states)
+        s, q = np.divmod(x, mdp.n_q)
+        weights = np.zeros(mdp.successors.shape[:2])
+        weights[x, actions[s * n_view + q % n_view]] = 1.0
+        count = float(mdp.initial @ _evaluate(mdp, weights, 1.0))
+        assert evaluation.payments[i] == pytest.approx(count, rel=1e-12, abs=1e-12)
+        assert 0.05 < count < evaluator.optimal_payments[i]  # paid, but less than the optimum
+
+
+def test_optimal_payments_and_regret():
+    env = gym.make("nmrl/RobotWorld-v0", layout_seed=1, reward_spec="robot_world/reward4")
+    env.reset(seed=0)
+    evaluator = Evaluator(env)
+    # Both reward types are worth earning: the optimum is paid each, in expectation,
+    # more than half an episode.
+    assert (evaluator.optimal_payments > 0.5).all()  # 1.91 and 0.88 here
+    assert evaluator.unit == 10.0 and evaluator.regret(evaluator.optimal) == 0.0
+    assert evaluator.regret(evaluator.random) == pytest.approx(
+        (evaluator.optimal - evaluator.random) / 10.0
+    )
+    no_limit = NMRReward(NonMarkovianBandit(), "bandit/reward3")  # episodes never end
+    assert np.isnan(Evaluator(no_limit, gamma=0.9).optimal_payments).all()

@@ -14,6 +14,9 @@ writes into ``<folder>/report``:
   stays at or above 0.95 (median and 25–75 % over runs, how many runs got
   there, the ratio to the oracle agent with the same RL algorithm), and the
   final normalised value's IQM;
+- ``steps_to_paid.md``: the same for the greedy policy's expected payments
+  per episode against an optimal policy's (:func:`paid_fraction`): the steps
+  until they stay within 5 % of the optimum's (results that have payments);
 - ``report.md`` and ``report.html``: a page with both figures and the table.
 
 Plots need matplotlib and the intervals scipy: ``pip install 'nmrl[experiments]'``.
@@ -36,7 +39,7 @@ from nmrl.errors import FormatError, NmrlError
 from nmrl.experiments.results import read_results
 from nmrl.experiments.stats import iqm_interval, steps_quantiles, steps_to
 
-__all__ = ["Report", "steps_table", "write_report"]
+__all__ = ["Report", "paid_fraction", "steps_table", "write_report"]
 
 LEVEL = 0.95
 
@@ -85,8 +88,30 @@ def _order(rows: list[dict[str, Any]], key: str) -> list[str]:
     return list(seen)
 
 
-def steps_table(rows: list[dict[str, Any]], level: float = LEVEL) -> list[dict[str, Any]]:
-    """Per (task, agent): steps until the normalised value stays at or above ``level``.
+def paid_fraction(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The rows with ``paid``: the greedy policy's expected payments over an
+    optimal policy's (NaN where the optimum is never paid or not known).
+
+    A policy that ignores the non-Markovian reward is paid by chance only, so
+    this separates agents that learned the reward from those that did not
+    where the normalised value, dominated by the costs of moving, does not.
+    """
+    out = []
+    for row in rows:
+        best = row.get("optimal_payments", math.nan)
+        ok = isinstance(best, float) and math.isfinite(best) and best > 0.0
+        out.append({**row, "paid": row["payments"] / best if ok else math.nan})
+    return out
+
+
+def steps_table(
+    rows: list[dict[str, Any]], level: float = LEVEL, column: str = "normalised"
+) -> list[dict[str, Any]]:
+    """Per (task, agent): steps until ``column`` (by default the normalised value)
+    stays at or above ``level``.
+
+    With ``column="paid"`` (on :func:`paid_fraction`'s rows): until the greedy
+    policy's expected payments stay within ``1 - level`` of the optimum's.
 
     Returns
     -------
@@ -95,11 +120,11 @@ def steps_table(rows: list[dict[str, Any]], level: float = LEVEL) -> list[dict[s
         ``high`` (25th / 75th percentile; ``inf``: not reached), ``ratio`` (the
         median over the oracle's with the same RL algorithm, or None),
         ``final_iqm``, ``final_low``, ``final_high`` (IQM of the last
-        normalised value and its 95 % bootstrap interval).
+        value of ``column`` and its 95 % bootstrap interval).
     """
     table: list[dict[str, Any]] = []
     medians: dict[tuple[str, str], float] = {}
-    for (task, agent), curves in _points(rows, "normalised").items():
+    for (task, agent), curves in _points(rows, column).items():
         reached = [steps_to(c, level) for c in curves]
         median, low, high = steps_quantiles(reached)
         medians[(task, agent)] = median
@@ -124,10 +149,10 @@ def _k(steps: float) -> str:
     return f"{steps / 1e6:g}M" if steps >= 1e6 else f"{steps / 1e3:g}k"
 
 
-def _table_markdown(table: list[dict[str, Any]]) -> str:
+def _table_markdown(table: list[dict[str, Any]], final: str = "normalised") -> str:
     lines = [
         f"| task | agent | steps to {LEVEL:.0%} (median) | 25–75 % | reached | × oracle "
-        "| final normalised (IQM, 95 % CI) |",
+        f"| final {final} (IQM, 95 % CI) |",
         "|---|---|---:|---:|---:|---:|---:|",
     ]
     for e in table:
@@ -239,9 +264,9 @@ def _figures(rows: list[dict[str, Any]], folder: Path, title: str) -> list[Path]
     ]  # fmt: skip
 
 
-def _html_table(table: list[dict[str, Any]]) -> str:
+def _html_table(markdown: str) -> str:
     rows: list[str] = []
-    for line in _table_markdown(table).splitlines():
+    for line in markdown.splitlines():
         if line.startswith("|---"):
             continue
         cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
@@ -287,6 +312,15 @@ def write_report(results: str | Path) -> Report:
     table_md = _table_markdown(table)
     table_path = out / "steps_to_95.md"
     write_atomically(table_path, table_md)
+    paid_rows = paid_fraction(rows)
+    paid_md = paid_html = ""
+    if any(math.isfinite(r["paid"]) for r in paid_rows):
+        paid = steps_table(paid_rows, column="paid")
+        paid_table = _table_markdown(paid, final="payments / optimum's")
+        write_atomically(out / "steps_to_paid.md", paid_table)
+        heading = f"Steps until the expected payments stay within {1 - LEVEL:.0%} of the optimum's"
+        paid_md = f"\n## {heading}\n\n{paid_table}"
+        paid_html = f"<h2>{html.escape(heading)}</h2>\n{_html_table(paid_table)}\n"
     run_seconds: dict[tuple[str, str, int], float] = {}
     for r in rows:
         key = (r["task"], r["agent"], r["run"])
@@ -306,6 +340,7 @@ def write_report(results: str | Path) -> Report:
         "## Exact normalised value (IQM over runs, 95 % stratified bootstrap interval)\n\n"
         "![normalised](normalised.png)\n\n"
         f"## Steps until the normalised value stays at or above {LEVEL:.0%}\n\n{table_md}"
+        f"{paid_md}"
     )
     md_path = out / "report.md"
     write_atomically(md_path, markdown)
@@ -320,7 +355,7 @@ def write_report(results: str | Path) -> Report:
         "<h2>Exact normalised value (IQM, 95 % stratified bootstrap interval)</h2>\n"
         "<img src='normalised.png'>\n"
         f"<h2>Steps until the normalised value stays at or above {LEVEL:.0%}</h2>\n"
-        f"{_html_table(table)}\n</body></html>\n"
+        f"{_html_table(table_md)}\n{paid_html}</body></html>\n"
     )
     html_path = out / "report.html"
     write_atomically(html_path, page)

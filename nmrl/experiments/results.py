@@ -8,8 +8,12 @@ learn whole episodes may pass the checkpoint by less than an episode),
 ``eval_return`` (mean discounted return of the greedy policy over the
 evaluation episodes, the paper's measure), ``value`` (its exact expected
 discounted return), ``normalised`` ((value − random) / (optimal − random):
-0 is uniformly random play, 1 the optimum), ``optimal``,
-``automaton_states`` (states of the automata the policy sees, summed over
+0 is uniformly random play, 1 the optimum), ``optimal``, ``regret``
+((optimal − value) in units of the task's largest reward: 1 is one payment
+short), ``payments`` (the expected number of steps per episode at which the
+greedy policy is paid a reward of the spec, any type, undiscounted) and
+``optimal_payments`` (the same for an optimal policy; both NaN without a
+step limit), ``automaton_states`` (states of the automata the policy sees, summed over
 reward types), ``membership_queries`` and ``equivalence_queries`` (L*
 agents; 0 otherwise), ``wall_time`` (seconds since the run started).
 """
@@ -43,11 +47,16 @@ COLUMNS = (
     "value",
     "normalised",
     "optimal",
+    "regret",
+    "payments",
+    "optimal_payments",
     "automaton_states",
     "membership_queries",
     "equivalence_queries",
     "wall_time",
 )
+#: Columns added since the first results files, which read as NaN there.
+_ADDED = ("regret", "payments", "optimal_payments")
 _TEXT = ("task", "agent")
 _INT = ("run", "seed", "step", "agent_steps", "automaton_states", "membership_queries",
         "equivalence_queries")  # fmt: skip
@@ -82,7 +91,7 @@ def write_results(out: str | Path, grid: Sequence[RunPlan] | None = None) -> Pat
     writer.writeheader()
     for document in documents:
         for row in document["rows"]:
-            writer.writerow({k: _format(row[k]) for k in COLUMNS})
+            writer.writerow({k: _format(row.get(k, math.nan)) for k in COLUMNS})
     path = out / "results.csv"
     write_atomically(path, buffer.getvalue())
     return path
@@ -112,13 +121,15 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
         path = path / "results.csv"
     text = read_input(path, what="results file")
     reader = csv.DictReader(io.StringIO(text))
-    if tuple(reader.fieldnames or ()) != COLUMNS:
+    header = tuple(reader.fieldnames or ())
+    if header not in (COLUMNS, tuple(c for c in COLUMNS if c not in _ADDED)):
         raise FormatError(f"the header is not {','.join(COLUMNS)}", where=f"{path}:1")
+    missing = dict.fromkeys((c for c in _ADDED if c not in header), "nan")
     rows = []
     for line, raw in enumerate(reader, start=2):
         try:
             row: dict[str, Any] = {}
-            for key, value in raw.items():
+            for key, value in {**raw, **missing}.items():
                 if key in _TEXT:
                     row[key] = value
                 elif key in _INT:

@@ -142,7 +142,8 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
         checkpoint = min(checkpoint + plan.eval_every, plan.steps)
         agent.learn(max(checkpoint - agent.steps, 0))
         policy = agent.greedy_policy()
-        value = evaluator.value(policy)
+        evaluation = evaluator.evaluate(policy)
+        value = evaluation.value
         membership, equivalence = agent.source.queries()
         rows.append(
             {
@@ -158,6 +159,9 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
                 "value": value,
                 "normalised": evaluator.rescale(value) if scaled else float("nan"),
                 "optimal": evaluator.optimal,
+                "regret": evaluator.regret(value),
+                "payments": float(evaluation.payments.sum()),
+                "optimal_payments": float(evaluator.optimal_payments.sum()),
                 "automaton_states": sum(d.n_states for d in policy.automata),
                 "membership_queries": membership,
                 "equivalence_queries": equivalence,
