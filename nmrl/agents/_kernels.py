@@ -72,7 +72,8 @@ class Control(NamedTuple):
     episode; it stops early once the finished episodes reach
     ``until_episodes`` (if positive), and with ``watch`` at the end of the
     first episode in which a step fired otherwise than the view predicts.
-    Without ``learn`` the tables are not updated.
+    Without ``learn`` the tables are not updated; with ``counterfactual``
+    each step updates them for every view state (:func:`learn_step`).
     """
 
     steps: int
@@ -81,6 +82,7 @@ class Control(NamedTuple):
     until_episodes: int
     watch: bool
     learn: bool
+    counterfactual: bool
 
 
 class Follow(NamedTuple):
@@ -132,6 +134,49 @@ def choose(q: FloatArray, x: int, epsilon: float, rng: np.random.Generator) -> i
 
 
 _sample = jit(sample_outcome)
+
+
+@inline_jit
+def learn_step(
+    update: Any,
+    tables: Any,
+    view: Automaton,
+    counterfactual: bool,
+    s: int,
+    v: int,
+    a: int,
+    label: int,
+    r: float,
+    s2: int,
+    terminated: bool,
+    truncated: bool,
+    epsilon: float,
+    online: bool,
+) -> int:
+    """Learn from one step from view state ``v``; ``counterfactual``: from every view state.
+
+    Counterfactual experience (Toro Icarte et al., ICML 2018; JAIR 2022): the
+    step from environment state ``s`` could have been taken in any state
+    ``u`` of the view, which would then have gone to ``δ(u, label)`` and paid
+    what the view predicts there, ``r`` with the view's prediction for the
+    real step replaced by its prediction for ``u``'s. The other view states
+    are updated first (as replayed steps, ``online`` false), the real one
+    last. Returns ``update``'s result (negative: more room needed).
+    """
+    n_view = view.delta.shape[0]
+    v2 = view.delta[v, label]
+    if counterfactual and n_view > 1:
+        base = r - view.paid[v2]
+        for u in range(n_view):
+            if u == v:
+                continue
+            u2 = view.delta[u, label]
+            x, x2 = s * n_view + u, s2 * n_view + u2
+            if update(tables, x, a, base + view.paid[u2], x2, terminated, truncated, epsilon,
+                      False) < 0:  # fmt: skip
+                return -1
+    return int(update(tables, s * n_view + v, a, r, s2 * n_view + v2, terminated, truncated,
+                      epsilon, online))  # fmt: skip
 
 
 @inline_jit
@@ -189,7 +234,11 @@ def run(
         x2 = s2 * n_view + v2
         if control.learn:
             epsilon = epsilon_at(control.step0 + k + 1, start, end, decay)
-            if update(tables, x, a, r, x2, terminated, truncated, epsilon, True) < 0:
+            if control.counterfactual:
+                if learn_step(update, tables, view, True, s, v, a, label, r, s2, terminated,
+                              truncated, epsilon, True) < 0:  # fmt: skip
+                    return -1
+            elif update(tables, x, a, r, x2, terminated, truncated, epsilon, True) < 0:
                 return -1
         if logging:
             rows = log.rows
@@ -219,21 +268,20 @@ def run(
 
 @inline_jit
 def replay(
-    update: Any, tables: Any, log: Log, view_delta: IntArray, view_initial: int, epsilon: float
+    update: Any, tables: Any, log: Log, view: Automaton, counterfactual: bool, epsilon: float
 ) -> int:
-    """Learn from logged steps (rows as :func:`run` writes them) seen through a view.
+    """Learn from logged steps (rows as :func:`run` writes them) seen through a view
+    (with ``counterfactual``, from every view state, as :func:`learn_step`).
 
-    Each episode starts in ``view_initial``. Returns -1 if ``update`` asked
-    for more room, else 0.
+    Each episode starts in the view's initial state. Returns -1 if ``update``
+    asked for more room, else 0.
     """
-    n_view = view_delta.shape[0]
-    v = view_initial
+    v = view.initial
     for k in range(log.rows.shape[0]):
         row = log.rows[k]
         s, a, label, s2, end = row[0], row[1], row[2], row[3], row[4]
-        v2 = view_delta[v, label]
-        x, x2 = s * n_view + v, s2 * n_view + v2
-        if update(tables, x, a, log.rewards[k], x2, end == 2, end == 1, epsilon, False) < 0:
+        if learn_step(update, tables, view, counterfactual, s, v, a, label, log.rewards[k], s2,
+                      end == 2, end == 1, epsilon, False) < 0:  # fmt: skip
             return -1
-        v = view_initial if end else v2
+        v = view.initial if end else view.delta[v, label]
     return 0

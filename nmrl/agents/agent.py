@@ -32,7 +32,7 @@ from nmrl.envs.contract import ActingEnv, LabelledEnv, TabularEnv, discount_of, 
 from nmrl.envs.indexing import ObservationIndex
 from nmrl.envs.tabular import TabularModel
 from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper
-from nmrl.errors import NmrlError, NmrlWarning
+from nmrl.errors import NmrlError, NmrlWarning, OptionError
 from nmrl.learn import TraceStore
 from nmrl.solve import GreedyPolicy
 
@@ -297,9 +297,27 @@ class Agent:
         self._horizon = horizon_of(env) or 0
         self._v_max = optimistic_value(env, self.gamma)
         self._automata: tuple[DFA, ...] = source.attach(self)
+        self._values: tuple[float, ...] | None = None
+        if exploration.counterfactual:
+            self._values = self._reward_values(spec)
         self._build()
         if self.fast is not None:
             self._episode_state[3] = self.view.initial
+
+    def _reward_values(self, spec: Any) -> tuple[float, ...]:
+        """The value of each of the view's automata, from the spec, for counterfactual steps."""
+        if not self.source.has_automata:
+            raise OptionError(
+                "counterfactual=True needs automata (an oracle, L*, KV or EDSM source)",
+                option="counterfactual",
+            )
+        names = self.rewards or (tuple(spec.rewards) if spec is not None else ())
+        if spec is None or len(names) != len(self._automata):
+            raise OptionError(
+                "counterfactual=True needs the reward values: an env with an NMRReward wrapper",
+                option="counterfactual",
+            )
+        return tuple(float(spec.rewards[name].value) for name in names)
 
     def _unfit(self, fast: _Fast) -> str | None:
         """Why the compiled path cannot run this agent on ``fast`` (None: it can)."""
@@ -352,7 +370,9 @@ class Agent:
     def _build(self) -> None:
         """Fresh tables on the product with the current automata, then replay."""
         names = self.rewards if len(self.rewards) == len(self._automata) else None
-        self.view = JointAutomaton(self._view_alphabet(), self._automata, names=names)
+        # Counterfactual steps are paid what the view predicts: it needs the values.
+        values = self._values if self.exploration.counterfactual else None
+        self.view = JointAutomaton(self._view_alphabet(), self._automata, values, names=names)
         # The compiled path shows a ProductObservation's automata as the view.
         shown = self.fast.shown if self.fast is not None else None
         self._kernel_view = K.automaton(shown if shown is not None else self.view)
@@ -377,7 +397,8 @@ class Agent:
     def _replay(self, chunk: _Chunk, epsilon: float) -> bool:
         a = self.algorithm
         log_ = K.Log(chunk.log, chunk.rewards)
-        return bool(a.replay(a.tables, log_, self.view.delta, self.view.initial, epsilon) == 0)
+        view, counterfactual = K.automaton(self.view), self.exploration.counterfactual
+        return bool(a.replay(a.tables, log_, view, counterfactual, epsilon) == 0)
 
     def switch(self, automata: tuple[DFA, ...]) -> None:
         """Move to the product with new automata (if any changed)."""
@@ -465,42 +486,61 @@ class Agent:
         return done
 
     def _run_fast(self, total_steps: int) -> None:
-        control = K.Control(total_steps, self.steps, False, 0, False, True)
+        control = K.Control(
+            total_steps, self.steps, False, 0, False, True, self.exploration.counterfactual
+        )
         self.steps += self._call_kernel(control, K.NO_FOLLOW, K.NO_LOG, False)
         self.episodes = int(self._episode_state[4])
 
-    def _update(self, x: int, a: int, reward: float, x2: int, end: tuple[bool, bool]) -> None:
-        """One online update on the Python path (with room made if needed)."""
+    def _update(
+        self, s: int, v: int, a: int, label: int, reward: float, s2: int, end: tuple[bool, bool]
+    ) -> None:
+        """One online update on the Python path (with room made if needed): the
+        kernels' :func:`~nmrl.agents._kernels.learn_step`, step for step."""
         epsilon = self.epsilon_now()
-        while True:
-            algorithm = self.algorithm
-            if algorithm.update(algorithm.tables, x, a, reward, x2, *end, epsilon, True) >= 0:
-                return
-            algorithm.grow()
+        n, delta, paid = self.view.n_states, self.view.delta, self.view.paid
+        v2 = int(delta[v, label])
+        steps = []
+        if self.exploration.counterfactual and n > 1:
+            base = reward - float(paid[v2])
+            for u in range(n):
+                if u != v:
+                    u2 = int(delta[u, label])
+                    steps.append((s * n + u, base + float(paid[u2]), s2 * n + u2, False))
+        steps.append((s * n + v, reward, s2 * n + v2, True))
+        for x, r, x2, online in steps:
+            while True:
+                algorithm = self.algorithm
+                if algorithm.update(algorithm.tables, x, a, r, x2, *end, epsilon, online) >= 0:
+                    break
+                algorithm.grow()
 
-    def _view_step(self, v: int, info: dict[str, Any]) -> int:
+    def _label_index(self, info: dict[str, Any]) -> int:
+        """The step's label as a column of the view (0 for a one-state view, which reads none)."""
         if self.view.n_states == 1:
             return 0
         assert self.alphabet is not None
-        return int(self.view.delta[v, self.alphabet.index(info["label"])])
+        return self.alphabet.index(info["label"])
 
     def _run_python(self, total_steps: int) -> None:
         n_view = self.view.n_states
         v = int(self._episode_state[3])
         for _ in range(total_steps):
-            x = self.indexer.product(self._observation, v, n_q=n_view)
-            a = K.choose(self.algorithm.q, x, self.epsilon_now(), self.rng)
+            s = self.indexer(self._observation)
+            a = K.choose(self.algorithm.q, s * n_view + v, self.epsilon_now(), self.rng)
             observation, reward, terminated, truncated, info = self.env.step(a)
-            v2 = self._view_step(v, info)
-            x2 = self.indexer.product(observation, v2, n_q=n_view)
+            label = self._label_index(info)
+            s2 = self.indexer(observation)
             self.steps += 1
+            ends = (bool(terminated), bool(truncated))
             if terminated or truncated:
                 self.episodes += 1
                 self._observation, _ = self.env.reset()
-                v = self.view.initial
+                v_next = self.view.initial
             else:
-                self._observation, v = observation, v2
-            self._update(x, a, float(reward), x2, (bool(terminated), bool(truncated)))
+                self._observation, v_next = observation, int(self.view.delta[v, label])
+            self._update(s, v, a, label, float(reward), s2, ends)
+            v = v_next
         self._episode_state[3] = v
 
     def _segment(self, steps: int, target: tuple[int, ...] | None, greedy: bool) -> None:
@@ -527,9 +567,9 @@ class Agent:
         state = self._episode_state
         state[3] = self.view.initial
         before = int(state[4])
-        control = K.Control(
-            steps, self.steps, True, before + episodes if episodes else 0, watch, learns
-        )
+        until = before + episodes if episodes else 0
+        counterfactual = self.exploration.counterfactual
+        control = K.Control(steps, self.steps, True, until, watch, learns, counterfactual)
         done = self._call_kernel(control, follow, K.Log(rows, rewards), greedy)
         self.steps += done
         finished = int(state[4]) - before
@@ -603,7 +643,8 @@ class Agent:
             s2 = self.indexer(observation)
             x2 = s2 * n_q + v
             if learns:
-                self._update(x, action, float(reward), x2, (bool(terminated), bool(truncated)))
+                ends = (bool(terminated), bool(truncated))
+                self._update(s, int(x - s * n_q), action, label, float(reward), s2, ends)
             end = 2 if terminated else 1 if truncated else 0
             rows.append([s, action, label, s2, end, 0, v])
             rewards.append(float(reward))

@@ -136,6 +136,10 @@ class ExplorationOptions(Options):
     compiled : bool, optional
         Force the compiled fast path (True) or the Python path (False); by
         default compiled wherever the environment allows it.
+    counterfactual : bool
+        Learn from each step as if taken in every state of the agent's
+        automata, paid what they predict there (counterfactual experience;
+        needs automata and a reward spec that gives the reward values).
     """
 
     gamma: float | None = None
@@ -143,6 +147,7 @@ class ExplorationOptions(Options):
     epsilon_end: float = 0.1
     epsilon_decay: float = 1e-6
     compiled: bool | None = None
+    counterfactual: bool = False
 
     def validate(self) -> None:
         gamma = self.gamma

@@ -196,10 +196,10 @@ def rmax_run(
 
 @jit
 def rmax_replay(
-    tables: Any, log: K.Log, view_delta: IntArray, view_initial: int, epsilon: float
+    tables: Any, log: K.Log, view: K.Automaton, counterfactual: bool, epsilon: float
 ) -> int:
     """Replay logged steps (:func:`nmrl.agents._kernels.replay`) with this update."""
-    return K.replay(rmax_update, tables, log, view_delta, view_initial, epsilon)
+    return K.replay(rmax_update, tables, log, view, counterfactual, epsilon)
 
 
 class RMaxAlgorithm:

@@ -71,10 +71,10 @@ def expected_sarsa_run(
 
 @jit
 def expected_sarsa_replay(
-    tables: Any, log: K.Log, view_delta: IntArray, view_initial: int, epsilon: float
+    tables: Any, log: K.Log, view: K.Automaton, counterfactual: bool, epsilon: float
 ) -> int:
     """Replay logged steps (:func:`nmrl.agents._kernels.replay`) with this update."""
-    return K.replay(expected_sarsa_update, tables, log, view_delta, view_initial, epsilon)
+    return K.replay(expected_sarsa_update, tables, log, view, counterfactual, epsilon)
 
 
 class ExpectedSarsaAlgorithm(QLearningAlgorithm):

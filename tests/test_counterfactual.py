@@ -1,0 +1,60 @@
+"""Counterfactual experience: every step learned in every state of the agent's automata."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import nmrl  # noqa: F401
+from nmrl.agents import make
+from nmrl.errors import OptionError
+
+
+def _bandit():
+    return gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward3")
+
+
+@pytest.mark.parametrize(
+    "name", ["qlearning+oracle", "rmax+oracle", "sarsa+oracle", "rmax+edsm", "qlearning+lstar"]
+)
+def test_both_paths_learn_the_same_and_counterfactual_steps_change_what_is_learned(name):
+    kw = {"replan_interval": 500} if name.startswith("rmax") else {}
+    tables = {}
+    for compiled in (True, False):
+        for counterfactual in (True, False):
+            agent = make(name, _bandit(), seed=3, counterfactual=counterfactual,
+                         compiled=compiled, **kw).learn(3000)  # fmt: skip
+            tables[compiled, counterfactual] = (agent.q.copy(), agent.steps, agent.episodes)
+    for counterfactual in (True, False):
+        fast, python = tables[True, counterfactual], tables[False, counterfactual]
+        assert np.array_equal(fast[0], python[0]) and fast[1:] == python[1:]
+    assert not np.array_equal(tables[True, True][0], tables[True, False][0])
+
+
+def test_every_automaton_state_counts_each_step():
+    # R-max on the product with the true DFA: with counterfactual steps, each
+    # (state, action) of the environment is counted alike in every DFA state,
+    # and the pay of a counterfactual step is the DFA's there.
+    agent = make("rmax+oracle", _bandit(), seed=0, counterfactual=True, replan_interval=500)
+    agent.learn(2000)
+    n_view = agent.view.n_states
+    tables = agent.algorithm.tables
+    visits = tables.visits.reshape(-1, n_view, agent.n_actions)
+    assert n_view > 1 and visits.sum() == 2000 * n_view
+    assert (visits == visits[:, :1]).all()
+    # Bandit reward 3 pays 1 on a2 after a3 a3: only from the DFA state after a3 a3.
+    paid = agent.view.paid[agent.view.delta[:, 1]]  # a2 from each state
+    sums = tables.reward_sums.reshape(-1, n_view, agent.n_actions)[:, :, 1]
+    counts = visits[:, :, 1]
+    assert np.allclose(sums, counts * paid[None, :])
+    assert paid.max() == 1.0 and paid.min() == 0.0
+
+
+def test_counterfactual_needs_automata_and_their_values():
+    with pytest.raises(OptionError, match="needs automata"):
+        make("rmax", _bandit(), counterfactual=True)
+    env = gym.make("nmrl/NonMarkovianBandit-v0")
+    from nmrl.automata import Alphabet
+
+    alphabet = Alphabet.events(["a1", "a2", "a3", "a4"])
+    with pytest.raises(OptionError, match="reward values"):
+        make("qlearning+edsm", env, rewards=("r",), alphabet=alphabet, counterfactual=True)
