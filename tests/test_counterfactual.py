@@ -58,3 +58,20 @@ def test_counterfactual_needs_automata_and_their_values():
     alphabet = Alphabet.events(["a1", "a2", "a3", "a4"])
     with pytest.raises(OptionError, match="reward values"):
         make("qlearning+edsm", env, rewards=("r",), alphabet=alphabet, counterfactual=True)
+
+
+def test_a_new_automaton_knows_what_the_old_one_knew():
+    # What held R-max + EDSM back on Robot World reward 4 (benchmarks/collapse.py):
+    # after a change of automata the tables are rebuilt from the stored steps,
+    # and the product pairs no stored step reached stayed unknown. With
+    # counterfactual steps every state of the new automata knows each tried
+    # (state, action) pair, through replay as online.
+    agent = make("rmax+edsm", _bandit(), seed=1, counterfactual=True, replan_interval=500)
+    agent.learn(20_000)
+    assert agent.hypothesis_changes >= 2 and agent.view.n_states > 1
+    n_view = agent.view.n_states
+    visits = agent.algorithm.tables.visits.reshape(-1, n_view, agent.n_actions)
+    assert (visits == visits[:, :1]).all() and visits.sum() > 0
+    plain = make("rmax+edsm", _bandit(), seed=1, replan_interval=500).learn(20_000)
+    alone = plain.algorithm.tables.visits.reshape(-1, plain.view.n_states, plain.n_actions)
+    assert not (alone == alone[:, :1]).all()  # without them, states of the view know less
