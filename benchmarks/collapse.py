@@ -23,6 +23,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 
@@ -33,6 +34,12 @@ from nmrl.experiments import load_config
 from nmrl.solve import Evaluator
 
 CONFIG = Path(__file__).parent.parent / "specs" / "experiments" / "robot_world.toml"
+
+
+def measure(evaluator: Evaluator, agent: Any) -> tuple[float, float]:
+    """The greedy policy's normalised value, and its payments over the optimum's."""
+    e = evaluator.evaluate(agent.greedy_policy())
+    return evaluator.rescale(e.value), float(e.payments.sum() / evaluator.optimal_payments.sum())
 
 
 def main() -> None:
@@ -56,23 +63,21 @@ def main() -> None:
         while done < args.steps:
             done = min(done + args.every, args.steps)
             agent.learn(max(done - agent.steps, 0))
-            e = evaluator.evaluate(agent.greedy_policy())
-            paid = e.payments.sum() / evaluator.optimal_payments.sum()
+            normalised, paid = measure(evaluator, agent)
             out.write(
-                f"| {done / 1e6:.1f}M | {evaluator.rescale(e.value):.3f} | {paid:.2f} "
+                f"| {done / 1e6:.1f}M | {normalised:.3f} | {paid:.2f} "
                 f"| {[d.n_states for d in agent.automata]} | {agent.hypothesis_changes} "
                 f"| {time.perf_counter() - started:.0f} |\n"
             )
             out.flush()
         tables = agent.algorithm.tables
         plan(tables._replace(known=1, v_max=-float(evaluator.horizon or 60)))
-        e = evaluator.evaluate(agent.greedy_policy())
-        paid = e.payments.sum() / evaluator.optimal_payments.sum()
+        normalised, paid = measure(evaluator, agent)
         out.write(
-            f"\nPlanned again without optimism: normalised {evaluator.rescale(e.value):.3f}, "
+            f"\nPlanned again without optimism: normalised {normalised:.3f}, "
             f"payments {paid:.2f} of the optimum's; views {tables.visits.shape[0]:,}, "
             f"acted in {int((tables.visits.sum(axis=1) > 0).sum()):,}, pairs known "
-            f"{int((tables.visits >= 5).sum()):,}\n"
+            f"{int((tables.visits >= tables.known).sum()):,}\n"
         )
 
 

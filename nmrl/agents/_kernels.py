@@ -234,11 +234,8 @@ def run(
         x2 = s2 * n_view + v2
         if control.learn:
             epsilon = epsilon_at(control.step0 + k + 1, start, end, decay)
-            if control.counterfactual:
-                if learn_step(update, tables, view, True, s, v, a, label, r, s2, terminated,
-                              truncated, epsilon, True) < 0:  # fmt: skip
-                    return -1
-            elif update(tables, x, a, r, x2, terminated, truncated, epsilon, True) < 0:
+            if learn_step(update, tables, view, control.counterfactual, s, v, a, label, r, s2,
+                          terminated, truncated, epsilon, True) < 0:  # fmt: skip
                 return -1
         if logging:
             rows = log.rows

@@ -370,9 +370,8 @@ class Agent:
     def _build(self) -> None:
         """Fresh tables on the product with the current automata, then replay."""
         names = self.rewards if len(self.rewards) == len(self._automata) else None
-        # Counterfactual steps are paid what the view predicts: it needs the values.
-        values = self._values if self.exploration.counterfactual else None
-        self.view = JointAutomaton(self._view_alphabet(), self._automata, values, names=names)
+        # Counterfactual steps are paid what the view predicts: it has the values then.
+        self.view = JointAutomaton(self._view_alphabet(), self._automata, self._values, names=names)
         # The compiled path shows a ProductObservation's automata as the view.
         shown = self.fast.shown if self.fast is not None else None
         self._kernel_view = K.automaton(shown if shown is not None else self.view)
@@ -637,14 +636,14 @@ class Agent:
                 following = False
             if following and target is not None and len(labels) == len(target):
                 following = False
-            v = int(self.view.delta[v, label])
+            v_before, v = v, int(self.view.delta[v, label])
             if self._mask(paid[-1]) != self.view.fired[v]:
                 self._mismatched(len(labels))
             s2 = self.indexer(observation)
             x2 = s2 * n_q + v
             if learns:
                 ends = (bool(terminated), bool(truncated))
-                self._update(s, int(x - s * n_q), action, label, float(reward), s2, ends)
+                self._update(s, v_before, action, label, float(reward), s2, ends)
             end = 2 if terminated else 1 if truncated else 0
             rows.append([s, action, label, s2, end, 0, v])
             rewards.append(float(reward))

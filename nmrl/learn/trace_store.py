@@ -149,8 +149,8 @@ class TraceStore:
     visits it was not paid. Looking up a word's label costs O(len(word))
     steps down lists of children.
 
-    The tree is stored compactly, about 20 bytes per node plus 4 per reward
-    type: int32 arrays of each node's parent, first child and next sibling,
+    The tree is stored compactly, 17 bytes per node (up to 127 symbols) plus
+    4 per reward type: int32 arrays of each node's parent, first child and next sibling,
     its symbol in the smallest integer type that holds the alphabet, and
     int32 counts (int64 once more than 2**31 - 1 traces were added). Nodes
     are numbered in the order they were first stored.
