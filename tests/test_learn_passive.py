@@ -3,7 +3,7 @@
 import itertools
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nmrl.automata import DFA, Alphabet, random_dfa
@@ -200,3 +200,132 @@ def test_output_agrees_with_every_stored_prefix(learner, target, traces):
         for i in range(1, len(trace) + 1):
             label = store.membership(trace[:i], "r")
             assert label is None or dfa.accepts(trace[:i]) == label
+
+
+def reference_merging(sample, order, weighted, max_red, plan=()):
+    """Red/blue merging written plainly, over a dense child table: the
+    compiled kernel (sparse, preorder layout, evidence bound) must agree with
+    it decision for decision. The red states' transitions (red indices, -1
+    where none) and positive counts, in promotion order, or None."""
+    k, n = len(sample.alphabet), sample.n_nodes
+    trans = [[-1] * k for _ in range(n)]
+    for v in range(1, n):
+        trans[int(sample.parent[v])][int(sample.symbol[v])] = v
+    pos, neg = sample.positive.tolist(), sample.negative.tolist()
+
+    def fold(red, blue, keep):
+        undo, score, stack = [], 0, [(red, blue)]
+        while stack:
+            q, p = stack.pop()
+            if pos[q] + pos[p] > 0 and neg[q] + neg[p] > 0:
+                score = -1
+                break
+            for mine, theirs in ((pos[q], pos[p]), (neg[q], neg[p])):
+                if mine and theirs:
+                    score += min(mine, theirs) if weighted else 1
+            undo.append((q, pos[q], neg[q]))
+            pos[q], neg[q] = pos[q] + pos[p], neg[q] + neg[p]
+            for a in range(k):
+                if trans[p][a] >= 0:
+                    if trans[q][a] < 0:
+                        undo.append((q, a))
+                        trans[q][a] = trans[p][a]
+                    else:
+                        stack.append((trans[q][a], trans[p][a]))
+        if not keep:
+            for entry in reversed(undo):
+                if len(entry) == 3:
+                    pos[entry[0]], neg[entry[0]] = entry[1], entry[2]
+                else:
+                    trans[entry[0]][entry[1]] = -1
+        return score
+
+    red, decision = [0], 0
+    while True:
+        blue = sorted(
+            (trans[r][a], r, a)
+            for r in red
+            for a in range(k)
+            if trans[r][a] >= 0 and trans[r][a] not in red
+        )
+        if not blue:
+            break
+        best = second = (-1, None, None)
+        promote = None
+        for b, parent, a in blue:
+            mergeable = False
+            for r in red:
+                trans[parent][a] = r
+                score = fold(r, b, keep=False)
+                trans[parent][a] = b
+                if score >= 0:
+                    mergeable = True
+                    if score > best[0]:
+                        best, second = (score, (b, parent, a), r), best
+                    elif score > second[0]:
+                        second = (score, (b, parent, a), r)
+                    if order == "rpni":
+                        break
+            if not mergeable:
+                promote = b
+                break
+            if order == "rpni":
+                break
+        if promote is None:
+            move = plan[decision] if decision < len(plan) else 0
+            if move == 1 and second[1] is not None:
+                best = second
+            elif move == 2:
+                promote = best[1][0]
+            decision += 1
+        if promote is not None:
+            red.append(promote)
+            if len(red) > max_red:
+                return None
+        else:
+            (b, parent, a), r = best[1], best[2]
+            trans[parent][a] = r
+            fold(r, b, keep=True)
+    index = {v: i for i, v in enumerate(red)}
+    delta = [[index[trans[v][a]] if trans[v][a] >= 0 else -1 for a in range(k)] for v in red]
+    return delta, [pos[v] for v in red]
+
+
+@st.composite
+def weighted_samples(draw):
+    """Samples with repeated words (weights) and a few labelling errors."""
+    target, _ = draw(samples())
+    labelled = draw(
+        st.lists(st.tuples(words(target.alphabet, max_size=8), st.booleans()), max_size=40)
+    )
+    pairs = []
+    for word, flip in labelled:
+        pairs.extend(
+            [(word, target.accepts(word) != (flip and len(word) > 6))] * (1 + len(word) % 3)
+        )
+    sample = Sample.from_words(target.alphabet, pairs)
+    return sample if sample.conflicts() is None else Sample.from_words(target.alphabet, [])
+
+
+@settings(max_examples=400)
+@given(
+    sample=weighted_samples(),
+    mode=st.sampled_from([("edsm", True), ("edsm", False), ("rpni", False)]),
+    max_red=st.integers(1, 8),
+    plan=st.lists(st.integers(0, 2), max_size=3),
+)
+def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, plan):
+    import numpy as np
+
+    from nmrl.learn import _merging
+    from nmrl.learn.edsm import _run
+
+    order, weighted = mode
+    expected = reference_merging(sample, order, weighted, max_red, plan)
+    code = _merging.EDSM if order == "edsm" else _merging.RPNI
+    delta, positive = _run(sample, code, weighted, max_red, np.array(plan, dtype=np.int8))
+    if expected is None:
+        assert positive.size == 0
+    else:
+        assert delta.tolist() == expected[0]
+        assert positive.tolist() == expected[1]

@@ -1,183 +1,348 @@
-"""Compiled kernels of red/blue state merging (EDSM and RPNI)."""
+"""Compiled kernels of red/blue state merging (EDSM and RPNI), on a sparse prefix tree.
+
+The kernels number the prefix tree in preorder (depth first, siblings by
+symbol; :func:`preorder`): the tree under node ``v`` is the range ``v ..
+v + size[v] - 1``, its first child is ``v + 1`` and a child's next sibling
+``c + size[c]``, so a fold walks a tree about in the order it lies in
+memory. Ties are broken by the sample's own length-lexicographic numbering
+(``rank``), so the result is the same in any layout.
+
+Nothing is of size nodes × symbols: a red state keeps a dense row of its
+transitions (there are at most ``max_red + 1`` of them), and a transition
+that a merge hangs on a node that is not red goes on that node's list of
+extra children. A merge only ever adds transitions to nodes that are not
+red (the tree's own never change), so a node's children are its tree
+children and its extras.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
 
-from nmrl._jit import jit
+from nmrl._jit import inline_jit, jit
 
 IntArray = npt.NDArray[np.int64]
-#: A child table: ``trans[v, a]`` is a node, or -1.
-TransArray = npt.NDArray[np.int32]
+Int32Array = npt.NDArray[np.int32]
 LogKinds = npt.NDArray[np.int8]
 
-# What the undo log records: which array an entry changed.
-_TRANS, _POS, _NEG = 0, 1, 2
+# What the undo log records: counts added to a node from another, a
+# transition hung on a red state's row, or an extra child hung on a node.
+_COUNTS, _RED, _EXTRA = 0, 1, 2
 
 #: Merge orders.
 EDSM, RPNI = 0, 1
 
 
 @jit
+def preorder(parent: IntArray) -> tuple[IntArray, IntArray]:
+    """For a tree numbered level by level, siblings in order (a
+    :class:`~nmrl.learn.Sample`'s): each node's preorder number, and the size
+    of the tree under it (indexed by the old number)."""
+    n = parent.size
+    size = np.ones(n, dtype=np.int64)
+    for v in range(n - 1, 0, -1):
+        size[parent[v]] += size[v]
+    pre = np.empty(n, dtype=np.int64)
+    after = np.empty(n, dtype=np.int64)  # where a node's next child goes
+    pre[0], after[0] = 0, 1
+    for v in range(1, n):  # parents first, siblings in order
+        p = parent[v]
+        pre[v] = after[p]
+        after[p] += size[v]
+        after[v] = pre[v] + 1
+    return pre, size
+
+
+@inline_jit
+def _tree_child(
+    q: int, a: int, head: Int32Array, extra: Int32Array, size: IntArray, symbol: IntArray
+) -> int:
+    """The child by symbol ``a`` of ``q``, a node that is not red, or -1."""
+    e = head[q]
+    while e >= 0:
+        if extra[e, 0] == a:
+            return int(extra[e, 1])
+        e = extra[e, 2]
+    c, end = q + 1, q + size[q]
+    while c < end:  # tree children are in symbol order
+        s = symbol[c]
+        if s == a:
+            return int(c)
+        if s > a:
+            break
+        c += size[c]
+    return -1
+
+
+@inline_jit
+def _children(
+    p: int,
+    head: Int32Array,
+    extra: Int32Array,
+    size: IntArray,
+    symbol: IntArray,
+    gather: Int32Array,
+) -> int:
+    """Put ``p``'s children (symbol, node), tree and extra, in symbol order
+    into ``gather``; their number."""
+    n = 0
+    c, end = p + 1, p + size[p]
+    while c < end:
+        gather[n, 0], gather[n, 1] = symbol[c], c
+        n += 1
+        c += size[c]
+    e = head[p]
+    while e >= 0:
+        j = n
+        while j > 0 and gather[j - 1, 0] > extra[e, 0]:  # insertion sort
+            gather[j, 0], gather[j, 1] = gather[j - 1, 0], gather[j - 1, 1]
+            j -= 1
+        gather[j, 0], gather[j, 1] = extra[e, 0], extra[e, 1]
+        n += 1
+        e = extra[e, 2]
+    return n
+
+
+@jit
 def _undo(
-    trans: TransArray,
     pos: IntArray,
     neg: IntArray,
-    log_kind: LogKinds,
-    log_index: IntArray,
-    log_old: IntArray,
+    rows: Int32Array,
+    head: Int32Array,
+    extra: Int32Array,
+    log: Int32Array,
     n_log: int,
-    keep: int,
+    n_extra: int,
 ) -> int:
-    k = trans.shape[1]
-    for i in range(n_log - 1, keep - 1, -1):
-        kind, index, old = log_kind[i], log_index[i], log_old[i]
-        if kind == _TRANS:
-            trans[index // k, index % k] = old
-        elif kind == _POS:
-            pos[index] = old
-        else:
-            neg[index] = old
-    return keep
+    """Take back a fold's log, newest first; the number of extras left."""
+    for i in range(n_log - 1, -1, -1):
+        kind, x, y = log[i, 0], log[i, 1], log[i, 2]
+        if kind == _COUNTS:
+            pos[x] -= pos[y]
+            neg[x] -= neg[y]
+        elif kind == _RED:
+            rows[x, y] = -1
+        else:  # the newest extra is x's first
+            head[x] = extra[head[x], 2]
+            n_extra -= 1
+    return n_extra
 
 
 @jit
 def _fold(
-    trans: TransArray,
     pos: IntArray,
     neg: IntArray,
+    red_of: Int32Array,
+    rows: Int32Array,
+    head: Int32Array,
+    extra: Int32Array,
+    n_extra: int,
+    size: IntArray,
+    symbol: IntArray,
     red: int,
     blue: int,
-    stack: npt.NDArray[np.int32],
-    log_kind: LogKinds,
-    log_index: IntArray,
-    log_old: IntArray,
-    n_log: int,
+    stack: Int32Array,
+    log: Int32Array,
+    gather: Int32Array,
     weighted: bool,
-) -> tuple[int, int]:
+    weight: IntArray,
+    merge: bool,
+) -> tuple[int, int, int, int]:
     """Fold the tree hanging at ``blue`` into the automaton from ``red``.
 
-    Returns the evidence score (-1 on a conflict) and the new log length; the
-    caller undoes the log to try another merge. ``blue``'s part of the
-    automaton is a tree (the blue-fringe invariant), so each of its nodes is
-    folded at most once and no other merge is forced.
+    Returns the evidence score (-1 on a conflict), the log's length, the
+    number of extras and the number of nodes folded; :func:`_undo` takes the
+    fold back. ``blue``'s part is a tree (the blue-fringe invariant) that
+    nothing else reaches once it is detached, so each of its nodes is folded
+    at most once, its counts never change, and no other merge is forced.
+    With ``merge`` (a fold that stays), the blue nodes whose trees it
+    changes, and those it makes, lose their cached ``weight``.
     """
-    k = trans.shape[1]
     score = 0
+    n_log = 0
+    folded = 0
     stack[0, 0] = red
     stack[0, 1] = blue
     top = 1
     while top > 0:
         top -= 1
+        folded += 1
         q = stack[top, 0]
         p = stack[top, 1]
         pq, nq, pp, np_ = pos[q], neg[q], pos[p], neg[p]
         if (pq + pp) > 0 and (nq + np_) > 0:
-            return -1, n_log
+            return -1, n_log, n_extra, folded
         if pq > 0 and pp > 0:
             score += min(pq, pp) if weighted else 1
         if nq > 0 and np_ > 0:
             score += min(nq, np_) if weighted else 1
-        if pp > 0:
-            log_kind[n_log], log_index[n_log], log_old[n_log] = _POS, q, pq
-            n_log += 1
+        if pp > 0 or np_ > 0:
             pos[q] = pq + pp
-        if np_ > 0:
-            log_kind[n_log], log_index[n_log], log_old[n_log] = _NEG, q, nq
-            n_log += 1
             neg[q] = nq + np_
-        for a in range(k):
-            c = trans[p, a]
-            if c < 0:
-                continue
-            d = trans[q, a]
-            if d < 0:
-                log_kind[n_log], log_index[n_log], log_old[n_log] = _TRANS, q * k + a, -1
-                n_log += 1
-                trans[q, a] = c
-            else:
+            log[n_log, 0], log[n_log, 1], log[n_log, 2] = _COUNTS, q, p
+            n_log += 1
+        i = red_of[q]
+        for j in range(_children(p, head, extra, size, symbol, gather)):
+            a, c = gather[j, 0], gather[j, 1]
+            d = rows[i, a] if i >= 0 else _tree_child(q, a, head, extra, size, symbol)
+            if merge and i >= 0 and (d < 0 or red_of[d] < 0):
+                weight[d if d >= 0 else c] = -1  # a blue tree that changes, or a new one
+            if d >= 0:
                 stack[top, 0] = d
                 stack[top, 1] = c
                 top += 1
-    return score, n_log
+                continue
+            if i >= 0:
+                rows[i, a] = c
+                log[n_log, 0], log[n_log, 1], log[n_log, 2] = _RED, i, a
+            else:
+                extra[n_extra, 0], extra[n_extra, 1], extra[n_extra, 2] = a, c, head[q]
+                head[q] = n_extra
+                n_extra += 1
+                log[n_log, 0], log[n_log, 1], log[n_log, 2] = _EXTRA, q, 0
+            n_log += 1
+    return score, n_log, n_extra, folded
+
+
+@jit
+def _weight(
+    blue: int,
+    pos: IntArray,
+    neg: IntArray,
+    head: Int32Array,
+    extra: Int32Array,
+    size: IntArray,
+    stack: Int32Array,
+    weighted: bool,
+) -> int:
+    """The most evidence a merge of ``blue`` can score: over its tree, the
+    sum of the counts (weighted), or the number of labels."""
+    total = 0
+    stack[0, 0] = blue
+    top = 1
+    while top > 0:  # the tree ranges, and the trees hung on their nodes
+        top -= 1
+        v = stack[top, 0]
+        for x in range(v, v + size[v]):
+            if weighted:
+                total += pos[x] + neg[x]
+            else:
+                total += (pos[x] > 0) + (neg[x] > 0)
+            e = head[x]
+            while e >= 0:
+                stack[top, 0] = extra[e, 1]
+                top += 1
+                e = extra[e, 2]
+    return total
 
 
 @jit
 def blue_fringe(
-    trans: TransArray,
+    size: IntArray,
+    symbol: IntArray,
+    rank: IntArray,
     pos: IntArray,
     neg: IntArray,
+    k: int,
     order: int,
     weighted: bool,
     max_red: int,
     plan: LogKinds,
-) -> IntArray:
-    """Red/blue state merging on a prefix tree, in place.
+) -> tuple[IntArray, IntArray, IntArray]:
+    """Red/blue state merging on a prefix tree; ``pos`` and ``neg`` are modified.
 
-    ``trans`` (the child table), ``pos`` and ``neg`` are modified. With order
-    EDSM every blue node is scored against every red one; if some blue node
-    merges with none it is promoted (the first such, in node order), otherwise
-    the best-scoring merge is made (ties: first blue, then first red). With
-    order RPNI the first blue node merges with the first red it is compatible
-    with, or is promoted. Returns the red nodes in promotion order, or an
-    empty array if more than ``max_red`` were needed.
+    The tree is given in preorder by ``size`` and ``symbol`` (see the
+    module's docstring), over ``k`` symbols, the root first; ``rank`` is each
+    node's place in length-lexicographic order. With order EDSM every blue
+    node is scored against every red one; if some blue node merges with none
+    it is promoted (the first such, by rank), otherwise the best-scoring merge
+    is made (ties: first blue, then first red). A blue node whose tree holds
+    no more evidence than the best merge so far cannot be that merge: it is
+    only checked for some merge. With order RPNI the first blue node merges
+    with the first red it is compatible with, or is promoted. Returns the
+    red nodes in promotion order, their transitions (``delta[i, a]``: a red
+    index, or -1) and their positive counts, or empty arrays if more than
+    ``max_red`` red states were needed.
 
     ``plan[d]`` (for the merge decisions d < len(plan), counted from 0) can
     send a decision another way: 1 takes the second-best merge, 2 promotes
     the best merge's blue node instead; 0 is the greedy choice. These are the
     moves of the search in :func:`nmrl.learn.edsm`.
     """
-    n, k = trans.shape
-    is_red = np.zeros(n, dtype=np.bool_)
-    # Sized by what can be needed, not by n * k: red gets at most max_red + 1
-    # states (the one past the bound fails) and at least its root; the blue
-    # nodes are distinct children of red ones; a fold logs at most three
-    # entries per node it folds (its two counts and the transition that
-    # hangs it on), and folds each node at most once.
-    red = np.empty(min(n, max_red + 2), dtype=np.int64)
-    red[0] = 0
-    is_red[0] = True
-    n_red = 1
+    n = pos.size
+    # Sized by what can be needed: red gets at most max_red + 1 states (the
+    # one past the bound fails) and at least its root; the blue nodes are
+    # distinct children of red ones; a fold logs at most two entries per
+    # node (the counts it adds, the transition that hangs it on) and hangs
+    # at most one extra per node it reaches, which no earlier merge folded.
+    n_rows = min(n, max_red + 2)
+    red = np.empty(n_rows, dtype=np.int64)
+    rows = np.full((n_rows, k), -1, dtype=np.int32)
+    red_of = np.full(n, -1, dtype=np.int32)
+    head = np.full(n, -1, dtype=np.int32)
+    extra = np.empty((n + 1, 3), dtype=np.int32)
+    n_extra = 0
+    alive = n  # nodes not folded into others: a fold hangs at most this many
     stack = np.empty((n + 1, 2), dtype=np.int32)
-    size = 3 * n + 2
-    log_kind = np.empty(size, dtype=np.int8)
-    log_index = np.empty(size, dtype=np.int64)
-    log_old = np.empty(size, dtype=np.int64)
-    most_blue = min(n, (max_red + 1) * k) + 1
+    log = np.empty((2 * n + 2, 3), dtype=np.int32)
+    gather = np.empty((k, 2), dtype=np.int32)
+    weight = np.full(n, -1, dtype=np.int64)  # of blue trees, while they stay as they are
+    most_blue = min(n, n_rows * k) + 1
     blue = np.empty(most_blue, dtype=np.int64)
     blue_parent = np.empty(most_blue, dtype=np.int64)
     blue_symbol = np.empty(most_blue, dtype=np.int64)
+    promote = 0
+    n_red = 0
     decision = 0
     while True:
+        if promote >= 0:  # a dense row for the new red state
+            red[n_red] = promote
+            red_of[promote] = n_red
+            for j in range(_children(promote, head, extra, size, symbol, gather)):
+                rows[n_red, gather[j, 0]] = gather[j, 1]
+            n_red += 1
+            if n_red > max_red:
+                empty = np.empty(0, dtype=np.int64)
+                return empty, np.empty((0, k), dtype=np.int64), empty
         n_blue = 0
         for i in range(n_red):
-            r = red[i]
             for a in range(k):
-                c = trans[r, a]
-                if c >= 0 and not is_red[c]:
+                c = rows[i, a]
+                if c >= 0 and red_of[c] < 0:
                     blue[n_blue] = c
-                    blue_parent[n_blue] = r
+                    blue_parent[n_blue] = i
                     blue_symbol[n_blue] = a
                     n_blue += 1
         if n_blue == 0:
             break
-        by_node = np.argsort(blue[:n_blue], kind="mergesort")
+        if extra.shape[0] - n_extra < alive:  # room for one more fold's extras
+            grown = np.empty((max(2 * extra.shape[0], n_extra + alive), 3), dtype=np.int32)
+            grown[:n_extra] = extra[:n_extra]
+            extra = grown
+        by_rank = np.argsort(rank[blue[:n_blue]], kind="mergesort")
         best_score, best_blue, best_red = -1, -1, -1
         second_score, second_blue, second_red = -1, -1, -1
         promote = -1
         for j in range(n_blue):
-            bi = by_node[j]
-            b, p, a = blue[bi], blue_parent[bi], blue_symbol[bi]
+            bi = by_rank[j]
+            b, i_parent, a = blue[bi], blue_parent[bi], blue_symbol[bi]
             mergeable = False
+            # (A plan may take the second-best merge: then every score counts.)
+            bounded = order == EDSM and best_score >= 0 and decision >= plan.size
+            if bounded:
+                if weight[b] < 0:
+                    weight[b] = _weight(b, pos, neg, head, extra, size, stack, weighted)
+                bounded = weight[b] <= best_score
             for i in range(n_red):
                 r = red[i]
-                trans[p, a] = r
-                score, n_log = _fold(
-                    trans, pos, neg, r, b, stack, log_kind, log_index, log_old, 0, weighted
-                )
-                _undo(trans, pos, neg, log_kind, log_index, log_old, n_log, 0)
-                trans[p, a] = b
+                rows[i_parent, a] = r
+                score, n_log, n_extra, _ = _fold(
+                    pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
+                    r, b, stack, log, gather, weighted, weight, False,
+                )  # fmt: skip
+                n_extra = _undo(pos, neg, rows, head, extra, log, n_log, n_extra)
+                rows[i_parent, a] = b
                 if score >= 0:
                     mergeable = True
                     if score > best_score:
@@ -185,7 +350,7 @@ def blue_fringe(
                         best_score, best_blue, best_red = score, bi, r
                     elif score > second_score:
                         second_score, second_blue, second_red = score, bi, r
-                    if order == RPNI:
+                    if order == RPNI or bounded:
                         break
             if not mergeable:
                 promote = b
@@ -199,23 +364,31 @@ def blue_fringe(
             elif move == 2:
                 promote = blue[best_blue]
             decision += 1
-        if promote >= 0:
-            is_red[promote] = True
-            red[n_red] = promote
-            n_red += 1
-            if n_red > max_red:
-                return red[:0]
-        else:
-            b, p, a = blue[best_blue], blue_parent[best_blue], blue_symbol[best_blue]
-            trans[p, a] = best_red
-            _fold(trans, pos, neg, best_red, b, stack, log_kind, log_index, log_old, 0, weighted)
-    return red[:n_red].copy()
+        if promote < 0:
+            b, i_parent, a = blue[best_blue], blue_parent[best_blue], blue_symbol[best_blue]
+            rows[i_parent, a] = best_red
+            _, _, n_extra, folded = _fold(
+                pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
+                best_red, b, stack, log, gather, weighted, weight, True,
+            )  # fmt: skip
+            alive -= folded
+    delta = np.full((n_red, k), -1, dtype=np.int64)
+    for i in range(n_red):
+        for a in range(k):
+            c = rows[i, a]
+            if c >= 0:
+                delta[i, a] = red_of[c]
+    red = red[:n_red].copy()
+    return red, delta, pos[red]
 
 
 def warm_up() -> None:
     """Compile the kernels (or load them from numba's cache) on a tiny input."""
-    trans = np.array([[1, -1], [-1, -1]], dtype=np.int32)
-    blue_fringe(trans, np.array([0, 1]), np.array([1, 0]), EDSM, True, 10, GREEDY)
+    _, size = preorder(np.array([-1, 0]))
+    blue_fringe(
+        size, np.array([0, 0]), np.array([0, 1]), np.array([0, 1]), np.array([1, 0]),
+        2, EDSM, True, 10, GREEDY,
+    )  # fmt: skip
 
 
 #: The plan of a purely greedy run.

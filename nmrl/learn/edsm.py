@@ -155,11 +155,11 @@ def _learn(
     bound = sample.n_nodes if max_hypothesis_states is None else max_hypothesis_states
     negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
     for attempt in range(retries + 1):
-        red, trans, pos = _run(sample, order, weighted, bound, _merging.GREEDY)
-        if red.size:
+        delta, positive = _run(sample, order, weighted, bound, _merging.GREEDY)
+        if positive.size:
             if search:
-                red, trans, pos = _search(sample, weighted, search, red, trans, pos)
-            return _automaton(sample, trans, pos, red, unseen)
+                delta, positive = _search(sample, weighted, search, delta, positive)
+            return _automaton(sample, delta, positive, unseen)
         log.info(
             "state merging needed more than %d states (attempt %d of %d)",
             bound,
@@ -177,54 +177,62 @@ def _learn(
 
 def _run(
     sample: Sample, order: int, weighted: bool, bound: int, plan: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    n = sample.n_nodes
-    trans = np.full((n, len(sample.alphabet)), -1, dtype=np.int32)
-    trans[sample.parent[1:], sample.symbol[1:]] = np.arange(1, n, dtype=np.int32)
-    pos = sample.positive.copy()
-    neg = sample.negative.copy()
-    red = _merging.blue_fringe(trans, pos, neg, order, weighted, bound, plan)
-    return red, trans, pos
+) -> tuple[np.ndarray, np.ndarray]:
+    """The red states' transitions (red indices, -1 where none) and positive
+    counts, in promotion order; empty arrays if ``bound`` states do not do."""
+    pre, size = _merging.preorder(sample.parent)
+
+    def laid_out(values: np.ndarray) -> np.ndarray:
+        out = np.empty_like(values)
+        out[pre] = values
+        return out
+
+    _, delta, positive = _merging.blue_fringe(
+        laid_out(size),
+        laid_out(sample.symbol),
+        laid_out(np.arange(sample.n_nodes)),
+        laid_out(sample.positive),
+        laid_out(sample.negative),
+        len(sample.alphabet),
+        order,
+        weighted,
+        bound,
+        plan,
+    )
+    return delta, positive
 
 
 def _search(
     sample: Sample,
     weighted: bool,
     depth: int,
-    red: np.ndarray,
-    trans: np.ndarray,
-    pos: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    delta: np.ndarray,
+    positive: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """Hill climbing over plans that divert some of the first merge decisions."""
     plan = np.zeros(depth, dtype=np.int8)
-    best = (red, trans, pos)
+    best = (delta, positive)
     for _ in range(depth):
-        improved: tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
+        improved: tuple[np.ndarray, tuple[np.ndarray, np.ndarray]] | None = None
         for decision in np.flatnonzero(plan == 0):
             for move in (1, 2):
                 candidate = plan.copy()
                 candidate[decision] = move
-                bound = (improved[1] if improved else best)[0].size - 1
+                bound = (improved[1] if improved else best)[1].size - 1
                 result = _run(sample, _merging.EDSM, weighted, bound, candidate)
-                if result[0].size:
+                if result[1].size:
                     improved = (candidate, result)
         if improved is None:
             break
         plan, best = improved
-        log.info("EDSM search: %d states with plan %s", best[0].size, plan.tolist())
+        log.info("EDSM search: %d states with plan %s", best[1].size, plan.tolist())
     return best
 
 
-def _automaton(
-    sample: Sample, trans: np.ndarray, pos: np.ndarray, red: np.ndarray, unseen: Unseen
-) -> DFA:
-    n_red, k = red.size, trans.shape[1]
-    state = np.full(trans.shape[0], -1, dtype=np.int64)
-    state[red] = np.arange(n_red)
-    targets = trans[red]
-    delta = np.where(targets >= 0, state[np.maximum(targets, 0)], -1)
+def _automaton(sample: Sample, delta: np.ndarray, positive: np.ndarray, unseen: Unseen) -> DFA:
+    n_red, k = delta.shape
     missing = delta < 0
-    accepting = pos[red] > 0
+    accepting = positive > 0
     if missing.any():
         if unseen == "sink":
             delta = np.vstack([np.where(missing, n_red, delta), np.full((1, k), n_red)])

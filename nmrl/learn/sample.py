@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from nmrl._jit import jit
 from nmrl.automata import DFA, Alphabet, Symbol, Word
 from nmrl.errors import LearningError
 
@@ -25,8 +26,7 @@ class Sample:
     """A weighted, labelled sample: a prefix tree with positive and negative counts.
 
     The constructor takes the tree as arrays (``parent`` before child; node 0
-    the root with parent -1) and, optionally, each node's ``depth`` when the
-    caller already knows it.
+    the root with parent -1).
 
     Node 0 is the empty word; nodes are numbered in length-lexicographic order
     of the words they stand for (shorter first, then by symbol index), so the
@@ -68,7 +68,6 @@ class Sample:
         symbol: npt.ArrayLike,
         positive: npt.ArrayLike,
         negative: npt.ArrayLike,
-        depth: npt.ArrayLike | None = None,
     ) -> None:
         par = np.asarray(parent, dtype=np.int64)
         sym = np.asarray(symbol, dtype=np.int64)
@@ -78,12 +77,9 @@ class Sample:
             raise LearningError("a sample's node arrays must be one-dimensional, of one length")
         if par[0] != -1 or (par[1:] < 0).any() or (par[1:] >= np.arange(1, par.size)).any():
             raise LearningError("node 0 must be the root and every parent must precede its child")
-        depths = _depths(par) if depth is None else np.asarray(depth, dtype=np.int64)
-        if depths.shape != par.shape:
-            raise LearningError("depth must have one entry per node")
         self._alphabet = alphabet
         self._parent, self._symbol, self._depth, self._positive, self._negative = _compact(
-            par, sym, depths, pos, neg
+            par, sym, pos, neg
         )
         self._children: IntArray | None = None
 
@@ -290,48 +286,68 @@ def _node_label(pos: int, neg: int, sample: Sample, node: int) -> bool | None:
     return None
 
 
-def _depths(parent: IntArray) -> IntArray:
-    """Each node's depth, one vectorised pass per level (parents precede children)."""
-    depth = np.zeros(parent.size, dtype=np.int64)
-    if parent.size > 1:
-        while True:
-            nxt = depth[parent[1:]] + 1
-            if np.array_equal(nxt, depth[1:]):
-                break
-            depth[1:] = nxt
-    return depth
-
-
 def _compact(
-    parent: IntArray, symbol: IntArray, depth: IntArray, positive: IntArray, negative: IntArray
+    parent: IntArray, symbol: IntArray, positive: IntArray, negative: IntArray
 ) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray]:
     """Keep the nodes with a labelled node at or below them; renumber length-lex.
 
     The input needs only parents before children; the output is numbered level
     by level, siblings by symbol, so equal sets of words give equal arrays.
+    Returns parent, symbol, depth, positive and negative.
     """
-    n = parent.size
-    keep = (positive > 0) | (negative > 0)
-    keep[0] = True
-    order = np.argsort(depth, kind="stable")
-    bounds = np.searchsorted(depth[order], np.arange(int(depth.max(initial=0)) + 2))
-    for d in range(len(bounds) - 2, 0, -1):  # deepest first: a kept node keeps its parent
-        level = order[bounds[d] : bounds[d + 1]]
-        keep[parent[level[keep[level]]]] = True
-    new_id = np.full(n, -1, dtype=np.int64)
-    new_id[0] = 0
-    kept_by_depth = order[keep[order]]
-    levels = np.split(kept_by_depth, np.flatnonzero(np.diff(depth[kept_by_depth])) + 1)
-    out = [np.zeros(1, dtype=np.int64)]
-    count = 1
-    for level in levels[1:]:
-        level = level[np.lexsort((symbol[level], new_id[parent[level]]))]
-        new_id[level] = np.arange(count, count + level.size)
-        count += level.size
-        out.append(level)
-    old = np.concatenate(out)
-    new_parent = np.where(old == 0, -1, new_id[parent[old]])
-    new_parent[0] = -1
-    arrays = (new_parent, symbol[old].copy(), depth[old].copy(), positive[old], negative[old])
+    old, new_parent, depth = _breadth_first(parent, symbol, (positive > 0) | (negative > 0))
+    arrays = (new_parent, symbol[old], depth, positive[old], negative[old])
     arrays[1][0] = 0
     return tuple(_readonly(np.ascontiguousarray(a, dtype=np.int64)) for a in arrays)  # type: ignore[return-value]
+
+
+@jit
+def _breadth_first(
+    parent: IntArray, symbol: IntArray, keep: npt.NDArray[np.bool_]
+) -> tuple[IntArray, IntArray, IntArray]:
+    """The kept nodes (those with a ``keep`` node at or below them, and the
+    root) in breadth-first order, siblings by symbol: each one's old number,
+    new parent and depth."""
+    n = parent.size
+    keep[0] = True
+    for v in range(n - 1, 0, -1):  # children after parents: a kept node keeps its parent
+        if keep[v]:
+            keep[parent[v]] = True
+    start = np.zeros(n + 1, dtype=np.int64)
+    for v in range(1, n):
+        if keep[v]:
+            start[parent[v] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    child = np.empty(start[n], dtype=np.int64)
+    fill = start[:n].copy()
+    for v in range(1, n):
+        if keep[v]:
+            child[fill[parent[v]]] = v
+            fill[parent[v]] += 1
+    for v in range(n):
+        lo, hi = start[v], start[v + 1]
+        if hi - lo > 16:
+            child[lo:hi] = child[lo:hi][np.argsort(symbol[child[lo:hi]], kind="mergesort")]
+            continue
+        for i in range(lo + 1, hi):  # a few children: insertion sort
+            c = child[i]
+            j = i
+            while j > lo and symbol[child[j - 1]] > symbol[c]:
+                child[j] = child[j - 1]
+                j -= 1
+            child[j] = c
+    m = start[n] + 1
+    old = np.empty(m, dtype=np.int64)
+    new_parent = np.empty(m, dtype=np.int64)
+    depth = np.empty(m, dtype=np.int64)
+    old[0], new_parent[0], depth[0] = 0, -1, 0
+    tail = 1
+    for head in range(m):
+        v = old[head]
+        for i in range(start[v], start[v + 1]):
+            old[tail] = child[i]
+            new_parent[tail] = head
+            depth[tail] = depth[head] + 1
+            tail += 1
+    return old, new_parent, depth

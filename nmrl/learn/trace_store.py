@@ -570,13 +570,12 @@ class TraceStore:
         paid = self._paid.get(reward)
         positive = paid[:n].copy() if paid is not None else np.zeros_like(visits)
         negative = visits - positive
-        depth = _depths(self._parent, n)
         if max_length is not None:
-            deep = depth > max_length
+            deep = _depths(self._parent, n) > max_length
             positive[deep] = 0
             negative[deep] = 0
         parent, symbol = self._parent[:n], self._symbol[:n]
-        sample = Sample(self._alphabet, parent, symbol, positive, negative, depth)
+        sample = Sample(self._alphabet, parent, symbol, positive, negative)
         if max_negative_length is not None:
             sample = sample.restricted(max_negative_length=max_negative_length)
         return sample
