@@ -357,7 +357,7 @@ def test_probes_deviate_from_an_episode_of_the_greedy_policy():
     env = gym.make(BANDIT, reward_spec="bandit/reward1")
     agent = make(
         "qlearning+edsm", env, seed=0, epsilon_decay=1e-5, initial_value=20.0,
-        probe="deviation", probe_every=4,
+        probe="deviation", probe_every=4, max_probe_every=None,
     )  # fmt: skip
     seen: list[tuple[bool, tuple[int, ...] | None, tuple[int, ...]]] = []
     run = agent._segment
@@ -380,6 +380,37 @@ def test_probes_deviate_from_an_episode_of_the_greedy_policy():
     assert sum(greedy for greedy, _, _ in seen) <= agent.episodes // every + 1
     with pytest.raises(OptionError, match="probe_from"):
         make("qlearning+edsm", env, probe_from="random")
+
+
+def test_probes_come_less_often_while_they_find_the_automata_right():
+    """Each run of probe_every probes that find the automata right doubles the
+    interval, up to max_probe_every; new automata bring it back to probe_every."""
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    agent = make(
+        "qlearning+edsm", env, seed=0, epsilon_decay=1e-5, initial_value=20.0,
+        probe_every=4, max_probe_every=32,
+    )  # fmt: skip
+    seen: list[tuple[int, int]] = []  # (interval between probes, automata changes so far)
+    run = agent._segment
+
+    def segment(steps, target=None, greedy=False):
+        run(steps, target, greedy)
+        seen.append((agent.source._interval, agent.hypothesis_changes))
+
+    agent._segment = segment
+    agent.learn(60_000)
+    assert max(interval for interval, _ in seen) == 32
+    # Each change of automata brings the interval back to probe_every (or 2, at first).
+    changes = [i for i in range(1, len(seen)) if seen[i][1] != seen[i - 1][1]]
+    assert changes and all(seen[i][0] <= 4 for i in changes)
+    assert seen[-1][0] == 32
+    steady = make(
+        "qlearning+edsm", gym.make(BANDIT, reward_spec="bandit/reward3"), seed=0,
+        epsilon_decay=1e-5, initial_value=20.0, probe_every=4, max_probe_every=None,
+    ).learn(60_000)  # fmt: skip
+    assert steady.source.probes > 2 * agent.source.probes
+    with pytest.raises(OptionError, match="max_probe_every: must be at least probe_every"):
+        make("qlearning+edsm", env, probe_every=8, max_probe_every=4)
 
 
 def test_test_probes_find_an_error_two_labels_off_the_policys_path():
@@ -433,13 +464,13 @@ def test_q_learning_does_not_learn_from_the_greedy_episodes_before_probes(compil
             "qlearning+edsm", env, seed=0, epsilon_decay=1e-5, compiled=compiled,
             learn_from_greedy=learns if learns else None,
         ).learn(500)  # fmt: skip
-        q, chunks, traces = agent.q.copy(), len(agent._chunks), agent.store.n_traces
+        q, kept, traces = agent.q.copy(), agent._stored_episodes, agent.store.n_traces
         if compiled:
             agent._segment(1_000, None, True)
         else:
             agent._episode(None, True)
         assert agent.store.n_traces == traces + 1  # stored for the automaton learner
-        assert (len(agent._chunks) > chunks) == learns
+        assert (agent._stored_episodes > kept) == learns
         assert (not np.array_equal(agent.q, q)) == learns
     with pytest.raises(OptionError, match="learn_from_greedy: False is not for rmax"):
         make("rmax+edsm", env, learn_from_greedy=False)

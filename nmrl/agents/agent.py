@@ -46,6 +46,9 @@ log = logging.getLogger(__name__)
 IntArray = npt.NDArray[np.int64]
 #: The most steps one compiled segment runs (its log is 64 bytes a step).
 _SEGMENT_STEPS = 250_000
+#: Steps kept for replay are joined into chunks of at least this many
+#: (replaying each short episode on its own costs a kernel call each).
+_CHUNK_STEPS = 4096
 
 
 @dataclass
@@ -205,6 +208,8 @@ class Agent:
         source last cleared it) fired otherwise than they predict.
     mismatch_step : int or None
         The earliest step of an episode (1-based) at which that happened.
+    mismatched : int
+        Which automata were wrong then: bit ``i`` for the ``i``-th reward type.
     hypothesis_changes : int
         How often the automata changed.
     """
@@ -245,6 +250,7 @@ class Agent:
         self.hypothesis_changes = 0
         self.mismatch = False
         self.mismatch_step: int | None = None
+        self.mismatched = 0
         spec = _spec_of(env)
         learns = source.learns
         if rewards is None and learns:
@@ -277,6 +283,8 @@ class Agent:
         # The environment's state before each step of the last episode.
         self.last_states = np.zeros(0, dtype=np.int64)
         self._chunks: deque[_Chunk] = deque()
+        self._pending: list[_Chunk] = []  # kept, not yet joined into a chunk
+        self._pending_steps = 0
         self._stored_episodes = 0
         self._observation: Any = env.reset(seed=seed)[0]
         self.fast = _fast_structure(env) if exploration.compiled is not False else None
@@ -376,6 +384,7 @@ class Agent:
         shown = self.fast.shown if self.fast is not None else None
         self._kernel_view = K.automaton(shown if shown is not None else self.view)
         epsilon = self.epsilon_now()
+        self._join()
         while True:
             self.algorithm: RLAlgorithm = self.algorithm_class(
                 self.algorithm_options, self._context()
@@ -412,10 +421,13 @@ class Agent:
         """Forget the mismatches seen so far."""
         self.mismatch = False
         self.mismatch_step = None
+        self.mismatched = 0
 
-    def _mismatched(self, step: int) -> None:
-        """A step ``step`` steps into an episode fired otherwise than predicted."""
+    def _mismatched(self, step: int, wrong: int) -> None:
+        """A step ``step`` steps into an episode fired otherwise than predicted,
+        by the automata of the bits of ``wrong``."""
         self.mismatch = True
+        self.mismatched |= wrong
         if self.mismatch_step is None or step < self.mismatch_step:
             self.mismatch_step = step
 
@@ -424,11 +436,24 @@ class Agent:
 
     def _keep(self, chunk: _Chunk) -> None:
         """Store steps for replay, dropping the oldest beyond the source's ``replay_episodes``."""
-        self._chunks.append(chunk)
+        self._pending.append(chunk)
+        self._pending_steps += len(chunk.log)
         self._stored_episodes += chunk.episodes
+        if self._pending_steps >= _CHUNK_STEPS:
+            self._join()
         limit = self.source.replay_episodes
-        while self._stored_episodes - self._chunks[0].episodes >= limit:
+        while self._chunks and self._stored_episodes - self._chunks[0].episodes >= limit:
             self._stored_episodes -= self._chunks.popleft().episodes
+
+    def _join(self) -> None:
+        """Join the steps kept since the last chunk into one chunk."""
+        pending, self._pending, self._pending_steps = self._pending, [], 0
+        if len(pending) == 1:
+            self._chunks.append(pending[0])
+        elif pending:
+            log_ = np.concatenate([c.log for c in pending])
+            rewards = np.concatenate([c.rewards for c in pending])
+            self._chunks.append(_Chunk(log_, rewards, sum(c.episodes for c in pending)))
 
     # -- learning ---------------------------------------------------------------
 
@@ -577,11 +602,13 @@ class Agent:
         ends = np.flatnonzero(rows[:, 4] > 0) + 1
         if not ends.size:  # only without a step limit: an episode still running
             raise NmrlError("the compiled path needs an environment with a step limit")
-        wrong = np.flatnonzero(f.reward.fired[rows[:, 5]] != self.view.fired[rows[:, 6]])
+        differ = f.reward.fired[rows[:, 5]] ^ self.view.fired[rows[:, 6]]
+        wrong = np.flatnonzero(differ)
         if wrong.size:
             starts = np.concatenate(([0], ends[:-1]))
             episode_of = np.searchsorted(ends, wrong, side="right")
-            self._mismatched(int((wrong - starts[episode_of]).min()) + 1)
+            step = int((wrong - starts[episode_of]).min()) + 1
+            self._mismatched(step, int(np.bitwise_or.reduce(differ[wrong])))
         assert self.store is not None
         paid: list[frozenset[str]] = []
         for labels, reward_states in zip(
@@ -637,8 +664,9 @@ class Agent:
             if following and target is not None and len(labels) == len(target):
                 following = False
             v_before, v = v, int(self.view.delta[v, label])
-            if self._mask(paid[-1]) != self.view.fired[v]:
-                self._mismatched(len(labels))
+            differ = self._mask(paid[-1]) ^ int(self.view.fired[v])
+            if differ:
+                self._mismatched(len(labels), differ)
             s2 = self.indexer(observation)
             x2 = s2 * n_q + v
             if learns:

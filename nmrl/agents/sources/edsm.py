@@ -55,6 +55,11 @@ class EDSMOptions(LearningOptions):
     probe_every : int
         Once something was learned, every ``probe_every``-th episode is a
         probe that acts out a word chosen by ``probe`` (0: no probes).
+    max_probe_every : int, optional
+        Each time ``probe_every`` probes in a row find the automata right,
+        the interval between probes doubles, up to this many episodes; a
+        change of the automata, or a probe or greedy episode that shows
+        them wrong, sets it back to ``probe_every`` (None: no doubling).
     eager_probes : int
         After each change of the automata, up to this many probes come every
         other episode.
@@ -84,6 +89,7 @@ class EDSMOptions(LearningOptions):
     search: int = 0
     extend_length: bool = True
     probe_every: int = 4
+    max_probe_every: int | None = 256
     eager_probes: int = 16
     probe_from: Literal["greedy", "previous"] = "greedy"
     probe: Literal["tests", "deviation"] = "tests"
@@ -109,6 +115,12 @@ class EDSMOptions(LearningOptions):
         self.require(factor is None or factor > 0.0, "length_factor", "must be > 0")
         self.require(self.search >= 0, "search", "must be >= 0")
         self.require(self.probe_every >= 0, "probe_every", "must be >= 0")
+        most_probe = self.max_probe_every
+        self.require(
+            most_probe is None or most_probe >= self.probe_every,
+            "max_probe_every",
+            f"must be at least probe_every ({self.probe_every})",
+        )
         self.require(self.eager_probes >= 0, "eager_probes", "must be >= 0")
         self.require(self.max_test_states >= 1, "max_test_states", "must be at least 1")
 
@@ -171,7 +183,14 @@ class EDSMSource:
         self.replay_episodes = o.replay_episodes
         self.max_relearn_every = o.max_relearn_every or o.relearn_every
         self._gap = Backoff(o.relearn_every, least=o.relearn_every, most=self.max_relearn_every)
+        # How soon after a learning attempt a refutation is acted on at once.
+        self._refute_gap = Backoff(1, least=1, most=self.max_relearn_every)
         self._eager_left = o.eager_probes
+        self._probe_gap = Backoff(
+            o.probe_every, least=o.probe_every, most=o.max_probe_every or o.probe_every
+        )
+        self._confirmed = 0  # probes in a row that found the automata right
+        self._probe_running = False
         self._tests: TransitionTests | None = None
         self._greedy_probes = o.probe_from == "greedy" and o.probe_every >= 2
         self._running_greedy = False
@@ -214,6 +233,12 @@ class EDSMSource:
     def rebuilt(self) -> None:
         self._tests = None
         self._eager_left = self.options.eager_probes  # new automata: test them soon
+        self._probes_again()
+
+    def _probes_again(self) -> None:
+        """Probe every ``probe_every``-th episode again."""
+        self._probe_gap.episodes = self._probe_gap.least
+        self._confirmed = 0
 
     def failed(self, target: tuple[int, ...]) -> None:
         pass
@@ -225,16 +250,18 @@ class EDSMSource:
     @property
     def _interval(self) -> int:
         """Episodes from one probe to the next: 2 for the first test probes
-        after a change of the automata (``eager_probes``), else ``probe_every``."""
+        after a change of the automata (``eager_probes``), else ``probe_every``,
+        doubled while probes find the automata right (``max_probe_every``)."""
         probe_every = self.options.probe_every
         if self.options.probe == "tests" and self._eager_left > 0 and self._greedy_probes:
             return min(2, probe_every)
-        return probe_every
+        return self._probe_gap.episodes
 
     def target(self) -> tuple[int, ...] | None:
         """A probe, when one is due: tests of the automata along the greedy
         episode's word, or its shortest deviation that no stored trace shows."""
         self._running_greedy = False
+        self._probe_running = False
         self._refutes = False
         agent = self.agent
         if not self._probing or self._last_word is None or agent.episodes % self._interval:
@@ -258,6 +285,7 @@ class EDSMSource:
         if probe is not None:
             self.probes += 1
             self._refutes = not agent.mismatch
+            self._probe_running = True
         return probe
 
     def _improves(self) -> npt.NDArray[np.bool_]:
@@ -318,8 +346,17 @@ class EDSMSource:
             self._last_word = labels
             self._path_states = agent.last_states
         age = agent.episodes - self._learned_at
-        # A probe or greedy episode first to show the automata wrong: act at once.
+        # A probe or greedy episode first to show the automata wrong: act at
+        # once, unless automata learned so at once keep being refuted so soon.
         refuted = self._refutes and agent.mismatch
+        if refuted:
+            self._probes_again()
+            refuted = age >= self._refute_gap.episodes
+        elif self._probe_running and self._refutes:  # a probe found them right
+            self._confirmed += 1
+            if self._confirmed >= o.probe_every:
+                self._probe_gap.lengthen()
+                self._confirmed = 0
         if age < self._gap.episodes and not refuted:
             return
         if self.store.n_positive_traces < o.min_positive:
@@ -333,6 +370,11 @@ class EDSMSource:
                 self._gap.lengthen()
             elif not refuted and age > 2 * self._gap.episodes:
                 self._gap.shorten()
+        if refuted:  # refuted soon after the last: the next may wait twice as long
+            if age <= 2 * self._refute_gap.episodes:
+                self._refute_gap.lengthen()
+            else:
+                self._refute_gap.episodes = 1
         self._learned_at = agent.episodes
         first = self.store.shortest_positive_prefix
         if o.extend_length and agent.mismatch_step is not None:
@@ -340,9 +382,14 @@ class EDSMSource:
         if o.length_factor is not None and first is not None:
             cut = max(first, int(np.ceil(first * o.length_factor)), self._length_floor)
             self.store.max_length = cut
+        # Once learned, only the automata seen wrong are learned again: the
+        # others predicted every step since right.
+        wrong = agent.mismatched if self.learned and o.relearn == "on_mismatch" else -1
         self.learned = True
         automata = list(agent.automata)
         for i, reward in enumerate(agent.rewards):
+            if not wrong >> i & 1:
+                continue
             learned = self._learn(reward)
             if learned is None:
                 self.failures += 1
