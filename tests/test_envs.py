@@ -167,12 +167,28 @@ def test_layouts_come_from_the_seed():
 
 
 def test_paper_labelling():
+    """The paper's labels: the state reached and the action, noop without effect;
+    the reward specs read them through their classes, and pay as on the actions."""
     env = RobotWorld(layout_seed=0, labelling="paper")
+    effects = RobotWorld(layout_seed=0)
+    assert len(env.alphabet) == 900 * 7 + 1
     obs, _ = env.reset(seed=0)
-    _, _, _, _, info = env.step(ACTIONS.index("right"))
-    assert info["paper_label"] == f"s{env.encode(obs)}_right"
-    assert info["paper_label"] in env.paper_alphabet
-    assert len(env.paper_alphabet) == 900 * 7
+    obs, _, _, _, info = env.step(ACTIONS.index("up"))  # into the wall
+    assert info["label"] == "noop" and not info["effect"]
+    obs, _, _, _, info = env.step(ACTIONS.index("right"))
+    moved = info["effect"]
+    assert info["label"] == (f"s{env.encode(obs)}_right" if moved else "noop")
+    coarse, image = env.label_classes
+    assert coarse == effects.alphabet
+    model, plain = env.tabular_model(), effects.tabular_model()
+    assert np.array_equal(np.asarray(image)[model.labels], plain.labels)
+    assert np.array_equal(model.successors, plain.successors)
+    paper = NMRReward(env, "robot_world/reward3")
+    assert len(paper.nmr_spec.alphabet) == 900 * 7 + 1
+    word = ["s1_right", "s2_right", "noop", "s2_pick"]
+    assert paper.nmr_spec.paid(word) == [(4, "pick_after_two_rights", 10.0)]
+    with pytest.raises(NmrlError, match="standing for events"):
+        NMRReward(env, "bandit/reward1")
 
 
 def sampled_frequencies(env, state, action, n, rng_seed):

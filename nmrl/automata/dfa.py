@@ -458,6 +458,38 @@ class DFA:
         delta, accepting = _engine.canonical_tables(table, self._accepting, self._initial)
         return DFA._from_classes(self._alphabet, delta, accepting, class_of, minimize=False)
 
+    def preimage(self, alphabet: Alphabet, image: npt.ArrayLike) -> DFA:
+        """The same language read through a letter-to-letter map from a finer alphabet.
+
+        Symbol ``i`` of ``alphabet`` stands for symbol ``image[i]`` of this
+        DFA's: the result accepts a word over ``alphabet`` iff this DFA
+        accepts its image (the inverse homomorphic image of the language).
+        Its size is this DFA's, whatever the size of ``alphabet``.
+
+        Examples
+        --------
+        >>> coarse = DFA.symbols(Alphabet.events("ab"), [True, False])  # the word "a"
+        >>> fine = Alphabet.events(["a1", "a2", "b1"])
+        >>> lifted = coarse.preimage(fine, [0, 0, 1])
+        >>> lifted.accepts(("a2",)), lifted.accepts(("b1",)), lifted.n_states
+        (True, False, 3)
+        """
+        to = np.asarray(image, dtype=np.int64)
+        if to.shape != (len(alphabet),):
+            raise AutomatonError(f"image must have one entry per symbol: shape ({len(alphabet)},)")
+        if to.size and not 0 <= to.min() <= to.max() < len(self._alphabet):
+            raise AutomatonError(f"image entries must be symbols in 0..{len(self._alphabet) - 1}")
+        table, class_of = self._compressed()
+        classes = class_of[to]
+        # The columns the map uses, numbered in the order of their first symbol.
+        _, first = np.unique(classes, return_index=True)
+        used = classes[np.sort(first)]
+        number = np.zeros(table.shape[1], dtype=np.int64)
+        number[used] = np.arange(used.size)
+        return DFA._from_classes(
+            alphabet, table[:, used], self._accepting, number[classes], initial=self._initial
+        )
+
     def is_minimal(self) -> bool:
         """Whether this DFA is already minimal and canonically numbered.
 

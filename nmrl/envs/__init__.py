@@ -32,9 +32,11 @@ from nmrl.envs.bandit import NonMarkovianBandit
 from nmrl.envs.contract import (
     DEFAULT_DISCOUNT,
     ActingEnv,
+    ClassedLabelsEnv,
     DiscountedEnv,
     LabelledEnv,
     TabularEnv,
+    classes_of,
     discount_of,
     horizon_of,
 )
@@ -42,13 +44,21 @@ from nmrl.envs.labelling import Labelled, Labelling
 from nmrl.envs.robot_world import ACTIONS, RobotWorld
 from nmrl.envs.tabular import ModelEnv, TabularModel, sample_outcome
 from nmrl.envs.toy_text import ToyTextWorld, from_toy_text
-from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper, joint_of, spec_from
+from nmrl.envs.wrappers import (
+    NMRReward,
+    ProductObservation,
+    find_wrapper,
+    fit_spec,
+    joint_of,
+    spec_from,
+)
 
 __all__ = [
     "ACTIONS",
     "DEFAULT_DISCOUNT",
     "ENV_IDS",
     "ActingEnv",
+    "ClassedLabelsEnv",
     "DiscountedEnv",
     "Labelled",
     "LabelledEnv",
@@ -61,8 +71,10 @@ __all__ = [
     "TabularEnv",
     "TabularModel",
     "ToyTextWorld",
+    "classes_of",
     "discount_of",
     "find_wrapper",
+    "fit_spec",
     "from_toy_text",
     "horizon_of",
     "joint_of",

@@ -6,6 +6,10 @@ An environment gives nmrl at most these, each optional:
   ``alphabet`` in ``info["label"]``. The reward wrapper, the trace store and
   the learners read it. Any gymnasium environment gets labels from a
   function of the transition with :class:`~nmrl.envs.Labelled`.
+- **label classes** (:class:`ClassedLabelsEnv`): each label stands for a
+  symbol of a coarser alphabet, in which reward specs may be written; the
+  reward wrapper reads them through the map (the learners still see the
+  labels themselves).
 - **a tabular model** (:class:`TabularEnv`): its exact dynamics as a
   :class:`~nmrl.envs.TabularModel` whose state ``encode(obs)`` is the
   observation's. The solver needs it; the agents' compiled fast path needs
@@ -34,6 +38,7 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import gymnasium as gym
@@ -45,10 +50,12 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_DISCOUNT",
     "ActingEnv",
+    "ClassedLabelsEnv",
     "DiscountedEnv",
     "LabelledEnv",
     "TabularEnv",
     "alphabet_of",
+    "classes_of",
     "discount_of",
     "horizon_of",
 ]
@@ -64,6 +71,16 @@ class LabelledEnv(Protocol):
     @property
     def alphabet(self) -> Alphabet:
         """The symbols the environment emits."""
+        ...
+
+
+@runtime_checkable
+class ClassedLabelsEnv(Protocol):
+    """Each label stands for a symbol of a coarser alphabet."""
+
+    @property
+    def label_classes(self) -> tuple[Alphabet, Sequence[int]]:
+        """The coarser alphabet, and for each label (by index) the symbol it stands for."""
         ...
 
 
@@ -114,13 +131,33 @@ def alphabet_of(env: gym.Env[Any, Any]) -> Alphabet | None:
     >>> alphabet_of(gym.make("FrozenLake-v1")) is None
     True
     """
+    found = _outermost(env, LabelledEnv)
+    return found.alphabet if found is not None else None
+
+
+def classes_of(env: gym.Env[Any, Any]) -> tuple[Alphabet, Sequence[int]] | None:
+    """The label classes of ``env`` or of a wrapper of it (:class:`ClassedLabelsEnv`), if any.
+
+    Examples
+    --------
+    >>> coarse, image = classes_of(gym.make("nmrl/RobotWorld-v0", labelling="paper"))
+    >>> coarse.names[image[-1]]
+    'noop'
+    >>> classes_of(gym.make("FrozenLake-v1")) is None
+    True
+    """
+    found = _outermost(env, ClassedLabelsEnv)
+    return found.label_classes if found is not None else None
+
+
+def _outermost(env: gym.Env[Any, Any], kind: type[Any]) -> Any:
+    """The outermost of ``env`` and the environments it wraps that is a ``kind``, or None."""
     current: Any = env
-    while True:
-        if isinstance(current, LabelledEnv):
-            return current.alphabet
+    while not isinstance(current, kind):
         if not isinstance(current, gym.Wrapper):
             return None
         current = current.env
+    return current
 
 
 def discount_of(env: gym.Env[Any, Any], gamma: float | None = None) -> float:

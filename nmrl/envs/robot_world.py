@@ -63,10 +63,13 @@ class RobotWorld(ModelEnv):
     * The episode terminates when both stains are clean and both fruits are in
       the basket, and is truncated after 60 steps (the registration's
       ``max_episode_steps``).
-    * ``labelling="paper"`` adds the paper's own labels, the state and the
-      action (``s{state}_{action}``, state as in :meth:`encode`), as
-      ``info["paper_label"]`` over :attr:`paper_alphabet`, for learners that
-      reproduce the paper's setting; rewards still read ``info["label"]``.
+    * ``labelling="paper"`` labels each step as the paper's learners read it:
+      the state reached and the action that reached it, ``s{state}_{action}``
+      (state as in :meth:`encode`; "S_M also records the last applied
+      action"), and ``noop`` for a step with no effect (the paper ignores
+      them). Each label stands for the action (or ``noop``), so the reward
+      specs, written over the actions, read these labels unchanged
+      (:attr:`label_classes`); the learners see 6,301 symbols instead of 8.
 
     Parameters
     ----------
@@ -76,7 +79,7 @@ class RobotWorld(ModelEnv):
         Draw the layout again at every reset (the model is then made anew
         at every reset, and the agents' compiled path does not apply).
     labelling : {"effects", "paper"}
-        Whether to add the paper's state-action labels.
+        Label a step with its action, or with the state it reached and its action.
     render_mode : {"ansi"}, optional
 
     Examples
@@ -112,7 +115,12 @@ class RobotWorld(ModelEnv):
         self.render_mode = render_mode
         self.new_layout_each_episode = new_layout_each_episode
         self.fixed_model = not new_layout_each_episode
-        self.alphabet = Alphabet.events([*ACTIONS, "noop"])
+        self.effects = Alphabet.events([*ACTIONS, "noop"])
+        if labelling == "paper":
+            names = [f"s{s}_{a}" for s in range(self.n_states) for a in ACTIONS]
+            self.alphabet = Alphabet.events([*names, "noop"])
+        else:
+            self.alphabet = self.effects
         self.observation_space = spaces.MultiDiscrete([SIZE, SIZE, 2, 2, 3, 3])
         self.action_space: spaces.Space[Any] = spaces.Discrete(len(ACTIONS))
         self.stains: tuple[tuple[int, int], ...] = ()
@@ -157,17 +165,32 @@ class RobotWorld(ModelEnv):
         return (x, y, (bool(s1), bool(s2)), (f1, f2))
 
     def action_for_label(self, label: str) -> int | None:
-        """The action to try for ``label``: the action of that name (None for ``noop``).
+        """The action to try for ``label``: the action of that name, or in it
+        (``s7_pick``: ``pick``); None for ``noop``.
 
-        The action emits its label only when it has an effect, so a learner
-        acting out a word may fail and must try again.
+        The action emits its label only when it has an effect (and, with the
+        paper's labels, reaches that state), so a learner acting out a word
+        may fail and must try again.
         """
-        return ACTIONS.index(label) if label in ACTIONS else None
+        action = label.rpartition("_")[2]
+        return ACTIONS.index(action) if action in ACTIONS else None
 
     @property
-    def paper_alphabet(self) -> Alphabet:
-        """The paper's labels: every (state, action) pair, as ``s{state}_{action}``."""
-        return Alphabet.events([f"s{s}_{a}" for s in range(self.n_states) for a in ACTIONS])
+    def label_classes(self) -> tuple[Alphabet, list[int]]:
+        """The actions' alphabet (the reward specs'), and the action (or
+        ``noop``) each label stands for.
+
+        Examples
+        --------
+        >>> env = RobotWorld(layout_seed=0, labelling="paper")
+        >>> effects, image = env.label_classes
+        >>> effects.names[image[env.alphabet.index("s7_pick")]], len(env.alphabet)
+        ('pick', 6301)
+        """
+        if self.labelling == "effects":
+            return self.effects, list(range(len(self.effects)))
+        n_actions = len(ACTIONS)
+        return self.effects, [i % n_actions for i in range(len(self.alphabet) - 1)] + [n_actions]
 
     # -- dynamics ------------------------------------------------------------
 
@@ -244,10 +267,6 @@ class RobotWorld(ModelEnv):
     def observation_of(self, state: int) -> np.ndarray:
         return np.array(_OBSERVATIONS[state], dtype=np.int64)
 
-    def step_info(self, state: int, action: int, info: dict[str, Any]) -> None:
-        if self.labelling == "paper":
-            info["paper_label"] = f"s{state}_{ACTIONS[action]}"
-
     def render(self) -> str | None:  # type: ignore[override]
         if self.render_mode != "ansi" or self._state < 0:
             return None
@@ -279,6 +298,7 @@ class RobotWorld(ModelEnv):
         probabilities = np.zeros((n, a_count, 3))
         rewards = np.zeros((n, a_count, 3))
         labels = np.full((n, a_count, 3), self.alphabet.index("noop"), dtype=np.int64)
+        paper, k = self.labelling == "paper", len(ACTIONS)
         effects = np.zeros((n, a_count, 3), dtype=bool)
         terminal = np.zeros(n, dtype=bool)
         for s in range(n):
@@ -294,7 +314,7 @@ class RobotWorld(ModelEnv):
                     rewards[s, a, j] = cost
                     effects[s, a, j] = effect
                     if effect:
-                        labels[s, a, j] = a
+                        labels[s, a, j] = successors[s, a, j] * k + a if paper else a
                 for j in range(len(outcomes), 3):
                     successors[s, a, j] = s
         initial = np.zeros(n)

@@ -8,7 +8,7 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from nmrl.automata import DFA, JointAutomaton
-from nmrl.envs.contract import alphabet_of
+from nmrl.envs.contract import alphabet_of, classes_of
 from nmrl.envs.indexing import ObservationIndex
 from nmrl.errors import AlphabetError, NmrlError, NmrlTypeError
 from nmrl.spec import Spec, load_spec, parse_spec
@@ -16,8 +16,8 @@ from nmrl.spec import Spec, load_spec, parse_spec
 __all__ = [
     "NMRReward",
     "ProductObservation",
-    "check_alphabet",
     "find_wrapper",
+    "fit_spec",
     "joint_of",
     "spec_from",
 ]
@@ -69,28 +69,38 @@ def spec_from(reward_spec: str | Spec) -> Spec:
     return load_spec(reward_spec)
 
 
-def check_alphabet(env: gym.Env[Any, Any], spec: Spec) -> None:
-    """Refuse a spec whose alphabet is not the labels' alphabet of ``env`` (if it declares one).
+def fit_spec(env: gym.Env[Any, Any], spec: Spec) -> Spec:
+    """``spec`` as it reads the labels of ``env``: the spec itself if it is over
+    the labels' alphabet (or ``env`` declares none), read through the label
+    classes (:meth:`~nmrl.spec.Spec.preimage`) if it is over theirs.
 
     Raises
     ------
     AlphabetError
-        Naming both alphabets.
+        If it is over neither, naming the alphabets.
 
     Examples
     --------
-    >>> check_alphabet(gym.make("nmrl/RobotWorld-v0"), spec_from("bandit/reward1"))
+    >>> fit_spec(gym.make("nmrl/RobotWorld-v0"), spec_from("bandit/reward1"))
     Traceback (most recent call last):
         ...
     nmrl.errors.AlphabetError: the spec bandit/reward1 is over events {a1 a2 a3 a4}, but ...
+    >>> paper = gym.make("nmrl/RobotWorld-v0", labelling="paper")
+    >>> len(fit_spec(paper, spec_from("robot_world/reward3")).alphabet)
+    6301
     """
     labels = alphabet_of(env)
-    if labels is not None and labels != spec.alphabet:
-        name = "" if spec.filename == "<string>" else f" {spec.filename}"
-        raise AlphabetError(
-            f"the spec{name} is over {spec.alphabet.describe()}, but the "
-            f"environment's labels are {labels.describe()}"
-        )
+    if labels is None or labels == spec.alphabet:
+        return spec
+    classes = classes_of(env)
+    if classes is not None and classes[0] == spec.alphabet:
+        return spec.preimage(labels, classes[1])
+    name = "" if spec.filename == "<string>" else f" {spec.filename}"
+    also = f" (standing for {classes[0].describe()})" if classes is not None else ""
+    raise AlphabetError(
+        f"the spec{name} is over {spec.alphabet.describe()}, but the "
+        f"environment's labels are {labels.describe()}{also}"
+    )
 
 
 def joint_of(spec: Spec) -> JointAutomaton:
@@ -170,8 +180,7 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         gym.utils.RecordConstructorArgs.__init__(self, reward_spec=reward_spec)
         gym.Wrapper.__init__(self, env)
         self.reward_spec = reward_spec
-        self.nmr_spec = spec_from(reward_spec)
-        check_alphabet(env, self.nmr_spec)
+        self.nmr_spec = fit_spec(env, spec_from(reward_spec))
         self.joint = joint_of(self.nmr_spec)
         self._tracker = _Tracker(self.joint)
         self._fired = [self.joint.fired_names(q) for q in range(self.joint.n_states)]
@@ -246,8 +255,7 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                     "ProductObservation needs a reward_spec, or an NMRReward wrapper below it"
                 ) from None
         self.reward_spec = reward_spec
-        spec = spec_from(reward_spec)
-        check_alphabet(env, spec)
+        spec = fit_spec(env, spec_from(reward_spec))
         self.joint = joint_of(spec)
         self._tracker = _Tracker(self.joint)
         self.flatten = flatten

@@ -7,7 +7,7 @@ import json
 import warnings
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -128,6 +128,27 @@ class Spec:
                 }
             )
         return {"alphabet": self.alphabet.to_json(), "rewards": rewards}
+
+    def preimage(self, alphabet: Alphabet, image: Sequence[int]) -> Spec:
+        """The same rewards read through a letter-to-letter map from a finer alphabet.
+
+        Symbol ``i`` of ``alphabet`` stands for symbol ``image[i]`` of this
+        spec's (see :meth:`nmrl.automata.DFA.preimage`): the rewards are paid
+        on a word iff they are on its image. Source and file stay this
+        spec's.
+
+        Examples
+        --------
+        >>> spec = parse_spec("alphabet events { a b } reward r = 1 regex { a b }")
+        >>> fine = spec.preimage(Alphabet.events(["a1", "a2", "b1"]), [0, 0, 1])
+        >>> fine.paid(("a2", "b1")), fine.alphabet.names
+        ([(2, 'r', 1.0)], ('a1', 'a2', 'b1'))
+        """
+        rewards = {
+            name: replace(reward, dfa=reward.dfa.preimage(alphabet, image))
+            for name, reward in self.rewards.items()
+        }
+        return replace(self, alphabet=alphabet, rewards=MappingProxyType(rewards))
 
     def to_json_text(self) -> str:
         """:meth:`to_json` as indented JSON text."""
