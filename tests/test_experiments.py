@@ -79,7 +79,9 @@ def rows_without_time(path):
 # --- configs -----------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["experiments/bandit", "experiments/robot_world"])
+@pytest.mark.parametrize(
+    "name", ["experiments/bandit", "experiments/robot_world", "experiments/robot_world_paper"]
+)
 @pytest.mark.parametrize("quick", [False, True])
 def test_shipped_configs_load(name, quick):
     config = load_config(name, quick=quick)
@@ -97,6 +99,13 @@ def test_the_shipped_configs_follow_the_paper():
     world = load_config("experiments/robot_world")
     assert (world.steps, world.eval_every, world.eval_episodes, world.gamma, world.runs) == (
         25_000_000, 1_000_000, 20, 0.999999, 11)  # fmt: skip
+    # The paper's setting differs only in its labels: the same runs, layouts and optimum.
+    paper = load_config("experiments/robot_world_paper")
+    assert paper.env_options == {"labelling": "paper"}
+    assert (paper.steps, paper.eval_every, paper.runs, paper.seeds, paper.agents) == (
+        world.steps, world.eval_every, world.runs, world.seeds, world.agents)  # fmt: skip
+    assert [t.text for t in paper.tasks] == [t.text for t in world.tasks]
+    assert paper.options_for("rmax+edsm") == world.options_for("rmax+edsm")
 
 
 def test_options_merge_from_common_to_agent(tiny):
