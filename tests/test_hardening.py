@@ -160,6 +160,15 @@ def test_env_options_the_env_does_not_take(capsys, files):
     assert "c.toml: env_options: the environment does not take them" in err and "'foo'" in err
 
 
+def test_env_options_the_env_refuses_are_named(capsys, files):
+    (files / "c.toml").write_text(
+        'env = "nmrl/RobotWorld-v0"\nagents = ["rmax"]\nsteps = 100\neval_every = 100\n'
+        'env_options = { labelling = "papr" }\n[tasks]\nr = "robot_world/reward1"\n'
+    )
+    err = fails(capsys, "run", files / "c.toml", "--out", files / "out")
+    assert "c.toml: env_options: labelling must be 'effects' or 'paper', not 'papr'" in err
+
+
 def test_a_config_that_is_not_utf8_is_located(capsys, files):
     (files / "c.toml").write_bytes(OK_CONFIG.encode() + b"# caf\xe9\n")
     err = fails(capsys, "run", files / "c.toml", "--out", files / "out")

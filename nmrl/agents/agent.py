@@ -389,7 +389,8 @@ class Agent:
             self.algorithm: RLAlgorithm = self.algorithm_class(
                 self.algorithm_options, self._context()
             )
-            if all(self._replay(chunk, epsilon) for chunk in self._chunks):
+            view = K.automaton(self.view)
+            if all(self._replay(chunk, view, epsilon) for chunk in self._chunks):
                 break
             self._width *= 2
         self.algorithm.after_replay()
@@ -402,11 +403,10 @@ class Agent:
             return self.alphabet
         return Alphabet.events(["-"])  # no labels are read: one state, one column
 
-    def _replay(self, chunk: _Chunk, epsilon: float) -> bool:
+    def _replay(self, chunk: _Chunk, view: K.Automaton, epsilon: float) -> bool:
         a = self.algorithm
         log_ = K.Log(chunk.log, chunk.rewards)
-        view, counterfactual = K.automaton(self.view), self.exploration.counterfactual
-        return bool(a.replay(a.tables, log_, view, counterfactual, epsilon) == 0)
+        return bool(a.replay(a.tables, log_, view, self.exploration.counterfactual, epsilon) == 0)
 
     def switch(self, automata: tuple[DFA, ...]) -> None:
         """Move to the product with new automata (if any changed)."""

@@ -425,6 +425,13 @@ def _try_agents(check: _Checker, config: ExperimentConfig) -> None:
 
     from nmrl.agents import make
 
+    if config.env_options:  # the options alone first, so that their error names them
+        try:
+            gym.make(config.env, **config.env_options)
+        except NmrlError as err:
+            raise check.fail("env_options", str(err)) from None
+        except TypeError:
+            pass  # named below, with the reason
     envs = []
     for task in config.tasks:
         try:

@@ -53,8 +53,8 @@ class Sample:
 
     __slots__ = (
         "_alphabet",
-        "_children",
         "_depth",
+        "_first",
         "_negative",
         "_parent",
         "_positive",
@@ -81,7 +81,7 @@ class Sample:
         self._parent, self._symbol, self._depth, self._positive, self._negative = _compact(
             par, sym, pos, neg
         )
-        self._children: IntArray | None = None
+        self._first: IntArray | None = None  # the first child of each node (and one past)
 
     @classmethod
     def from_words(
@@ -165,14 +165,20 @@ class Sample:
         """How often each node's word was labelled negative (not paid)."""
         return self._negative
 
-    @property
-    def children(self) -> IntArray:
-        """The dense child table: ``children[v, a]`` is a node, or -1."""
-        if self._children is None:
-            table = np.full((self.n_nodes, len(self._alphabet)), -1, dtype=np.int64)
-            table[self._parent[1:], self._symbol[1:]] = np.arange(1, self.n_nodes)
-            self._children = _readonly(table)
-        return self._children
+    def child(self, node: int, symbol: int) -> int:
+        """The child of ``node`` by the symbol of index ``symbol``, or -1.
+
+        A node's children are consecutive nodes in symbol order (the
+        numbering is length-lexicographic), so this is two binary searches;
+        nothing of size nodes × symbols is built.
+        """
+        if self._first is None:
+            self._first = _readonly(
+                np.searchsorted(self._parent[1:], np.arange(self.n_nodes + 1)) + 1
+            )
+        lo, hi = int(self._first[node]), int(self._first[node + 1])
+        at = lo + int(np.searchsorted(self._symbol[lo:hi], symbol))
+        return at if at < hi and int(self._symbol[at]) == symbol else -1
 
     def __len__(self) -> int:
         """The number of labelled words (distinct)."""
@@ -181,9 +187,8 @@ class Sample:
     def find(self, word: Iterable[Symbol | Iterable[str]]) -> int:
         """The node of ``word``, or -1 if the sample has no such prefix."""
         node = 0
-        children = self.children
-        for a in self._alphabet.encode(word):
-            node = int(children[node, a])
+        for a in self._alphabet.encode(word).tolist():
+            node = self.child(node, a)
             if node < 0:
                 return -1
         return node
