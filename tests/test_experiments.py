@@ -85,7 +85,9 @@ def rows_without_time(path):
 @pytest.mark.parametrize("quick", [False, True])
 def test_shipped_configs_load(name, quick):
     config = load_config(name, quick=quick)
-    assert len(config.tasks) == 4 and len(config.agents) == 8
+    # the paper's four rewards (the bandit's reward 4 also with both automata mattering)
+    assert len(config.tasks) == (5 if name == "experiments/bandit" else 4)
+    assert len(config.agents) == 8
     assert (config.runs == 11) != quick
     seeds = config.seeds
     assert len(set(seeds)) == config.runs  # distinct per run

@@ -323,9 +323,45 @@ def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, pl
     order, weighted = mode
     expected = reference_merging(sample, order, weighted, max_red, plan)
     code = _merging.EDSM if order == "edsm" else _merging.RPNI
-    delta, positive = _run(sample, code, weighted, max_red, np.array(plan, dtype=np.int8))
+    delta, positive = _run(
+        sample, code, weighted, max_red, np.array(plan, dtype=np.int8), check=True
+    )  # every score the kernel keeps from round to round is folded again and compared
     if expected is None:
         assert positive.size == 0
     else:
         assert delta.tolist() == expected[0]
         assert positive.tolist() == expected[1]
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    target=dfas(max_states=6),
+    seed=st.integers(0, 2**32 - 1),
+    n_words=st.integers(20, 300),
+    traces=st.booleans(),
+    weighted=st.booleans(),
+    noise=st.sampled_from([0.0, 0.05]),
+)
+def test_the_scores_the_merging_kernel_keeps_are_those_a_fold_gives(
+    target, seed, n_words, traces, weighted, noise
+):
+    """Larger samples than the reference can check: words alone (their
+    prefixes unlabelled), or an agent's traces (every prefix labelled, long),
+    with some labelling errors. Every score kept from an earlier round is
+    folded again and compared."""
+    import numpy as np
+
+    from nmrl.learn import _merging
+    from nmrl.learn.edsm import _run
+
+    rng = np.random.default_rng(seed)
+    symbols = target.alphabet.symbols
+    pairs = []
+    for _ in range(n_words // 5 if traces else n_words):
+        length = rng.integers(0, 40 if traces else 12)
+        word = tuple(symbols[i] for i in rng.integers(len(symbols), size=length))
+        for end in range(len(word) + 1) if traces else [len(word)]:
+            pairs.append((word[:end], target.accepts(word[:end]) != (rng.random() < noise)))
+    sample = Sample.from_words(target.alphabet, pairs)
+    if sample.conflicts() is None:
+        _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, check=True)

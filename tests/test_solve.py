@@ -223,3 +223,30 @@ def test_optimal_payments_and_regret():
     )
     no_limit = NMRReward(NonMarkovianBandit(), "bandit/reward3")  # episodes never end
     assert np.isnan(Evaluator(no_limit, gamma=0.9).optimal_payments).all()
+
+
+def test_bandit_reward4_both_needs_both_automata_and_reward4_does_not():
+    def stationary(env):
+        """The policy over the arm's state and the DFAs' states that is best without a horizon."""
+        spec = env.get_wrapper_attr("nmr_spec")
+        dfas = [r.dfa for r in spec.rewards.values()]
+        values = [r.value for r in spec.rewards.values()]
+        _, q = value_iteration(product(env.unwrapped.tabular_model(), dfas, values), GAMMA)
+        return GreedyPolicy(q.argmax(axis=1), automata=tuple(dfas))
+
+    env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward4_both")
+    evaluator = Evaluator(env)
+    assert evaluator.optimal_payments.tolist() == [2.0, 4.0]
+    best_cycle = evaluator.evaluate(stationary(env))
+    assert best_cycle.payments.tolist() == [3.0, 2.0]  # a1 a1 a1 a1 a3 a3 a2, again
+    assert 0.95 < evaluator.normalised(stationary(env)) < 0.97
+    arms = "alphabet events { a1 a2 a3 a4 }\n"
+    for alone in (
+        "reward r = 1.75 regex { any* a1{4} a3 }",
+        "reward r = 1.0 regex { any* a3 a3 a2 }",
+    ):
+        one = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec=arms + alone)
+        value = policy_value(env, stationary(one))  # what ignoring the other automaton earns
+        assert (value - evaluator.random) / (evaluator.optimal - evaluator.random) < 0.93
+    equal = Evaluator(gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward4"))
+    assert equal.optimal_payments.tolist() == [0.0, 6.0]  # reward 1 never pays at the optimum

@@ -88,6 +88,13 @@ def test_robot_reward3_two_effective_rights():
     assert paid("robot_world/reward3", "right up right pick") == []
 
 
+def test_robot_reward3_strict_lets_nothing_between_the_rights_and_the_pick():
+    spec = "robot_world/reward3_strict"
+    assert paid(spec, "right right pick") == [(3, "pick_right_after_two_rights")]
+    assert paid(spec, "right noop right pick") == []
+    assert paid(spec, "right right noop pick") == []
+
+
 def test_load_spec_by_path_and_name():
     by_name = nmrl.load_spec("bandit/reward1")
     by_path = nmrl.load_spec(resolve_spec("bandit/reward1"))

@@ -104,6 +104,24 @@ def _children(
     return n
 
 
+@inline_jit
+def _sensitive(mine: int, theirs: int, mine_other: int, theirs_other: int, weighted: bool) -> bool:
+    """Whether more of one kind of count at a red-side node (``mine``, against
+    the blue side's ``theirs``) could change a fold there: add a score term,
+    make a conflict with the blue side's other kind, or (weighted) raise
+    ``min(mine, theirs)``. A node with the other kind never gets this one (a
+    merge makes no conflict)."""
+    if mine == 0:
+        return mine_other == 0 and (theirs > 0 or theirs_other > 0)
+    return weighted and mine < theirs
+
+
+@inline_jit
+def _key(q: int, a: int, k: int) -> int:
+    """A dependency's key: node ``q`` (``a`` < 0), or symbol ``a`` of red state ``q``."""
+    return -1 - (q * k + a) if a >= 0 else q
+
+
 @jit
 def _undo(
     pos: IntArray,
@@ -147,21 +165,29 @@ def _fold(
     gather: Int32Array,
     weighted: bool,
     weight: IntArray,
+    version: Int32Array,
     merge: bool,
-) -> tuple[int, int, int, int]:
+    deps: IntArray,
+) -> tuple[int, int, int, int, int]:
     """Fold the tree hanging at ``blue`` into the automaton from ``red``.
 
     Returns the evidence score (-1 on a conflict), the log's length, the
-    number of extras and the number of nodes folded; :func:`_undo` takes the
-    fold back. ``blue``'s part is a tree (the blue-fringe invariant) that
-    nothing else reaches once it is detached, so each of its nodes is folded
-    at most once, its counts never change, and no other merge is forced.
-    With ``merge`` (a fold that stays), the blue nodes whose trees it
-    changes, and those it makes, lose their cached ``weight``.
+    number of extras, the number of nodes folded and the number of
+    dependencies; :func:`_undo` takes the fold back. ``blue``'s part is a
+    tree (the blue-fringe invariant) that nothing else reaches once it is
+    detached, so each of its nodes is folded at most once, its counts never
+    change, and no other merge is forced. With ``merge`` (a fold that stays),
+    the blue nodes whose trees it changes, and those it makes, lose their
+    cached ``weight`` and their ``version`` moves on. Without it, ``deps``
+    gets the keys (:func:`_key`) of what a later merge could change that
+    would change this fold's result: a node whose counts matter, a
+    transition that is missing, a blue node the fold walked into.
     """
+    k = rows.shape[1]
     score = 0
     n_log = 0
     folded = 0
+    n_deps = 0
     stack[0, 0] = red
     stack[0, 1] = blue
     top = 1
@@ -172,7 +198,12 @@ def _fold(
         p = stack[top, 1]
         pq, nq, pp, np_ = pos[q], neg[q], pos[p], neg[p]
         if (pq + pp) > 0 and (nq + np_) > 0:
-            return -1, n_log, n_extra, folded
+            return -1, n_log, n_extra, folded, n_deps
+        if not merge and (
+            _sensitive(pq, pp, nq, np_, weighted) or _sensitive(nq, np_, pq, pp, weighted)
+        ):  # more counts at q would change the score here, or make a conflict
+            deps[n_deps] = _key(q, -1, k)
+            n_deps += 1
         if pq > 0 and pp > 0:
             score += min(pq, pp) if weighted else 1
         if nq > 0 and np_ > 0:
@@ -188,6 +219,13 @@ def _fold(
             d = rows[i, a] if i >= 0 else _tree_child(q, a, head, extra, size, symbol)
             if merge and i >= 0 and (d < 0 or red_of[d] < 0):
                 weight[d if d >= 0 else c] = -1  # a blue tree that changes, or a new one
+                version[d if d >= 0 else c] += 1
+            if not merge and (d < 0 or red_of[d] < 0):
+                # a missing transition (of a red state, or any of a node's), or a
+                # node that is not red: it is blue, or may be once its parent is,
+                # and a merge may then fold it away from this transition
+                deps[n_deps] = _key(i, a, k) if d < 0 and i >= 0 else _key(q if d < 0 else d, -1, k)
+                n_deps += 1
             if d >= 0:
                 stack[top, 0] = d
                 stack[top, 1] = c
@@ -202,7 +240,7 @@ def _fold(
                 n_extra += 1
                 log[n_log, 0], log[n_log, 1], log[n_log, 2] = _EXTRA, q, 0
             n_log += 1
-    return score, n_log, n_extra, folded
+    return score, n_log, n_extra, folded, n_deps
 
 
 @jit
@@ -237,6 +275,21 @@ def _weight(
     return total
 
 
+#: A score not folded yet (a conflict is -1).
+_UNKNOWN = -2
+
+
+@inline_jit
+def _outdate(e: int, dep: Int32Array, version: Int32Array) -> int:
+    """Move on the version of the blue nodes on the dependency list from
+    ``e`` whose scores still depend on it; the list's new head (empty)."""
+    while e >= 0:
+        if version[dep[e, 0]] == dep[e, 1]:
+            version[dep[e, 0]] += 1
+        e = dep[e, 2]
+    return -1
+
+
 @jit
 def blue_fringe(
     size: IntArray,
@@ -249,6 +302,7 @@ def blue_fringe(
     weighted: bool,
     max_red: int,
     plan: LogKinds,
+    check: bool = False,
 ) -> tuple[IntArray, IntArray, IntArray]:
     """Red/blue state merging on a prefix tree; ``pos`` and ``neg`` are modified.
 
@@ -268,7 +322,9 @@ def blue_fringe(
     ``plan[d]`` (for the merge decisions d < len(plan), counted from 0) can
     send a decision another way: 1 takes the second-best merge, 2 promotes
     the best merge's blue node instead; 0 is the greedy choice. These are the
-    moves of the search in :func:`nmrl.learn.edsm`.
+    moves of the search in :func:`nmrl.learn.edsm`. With ``check`` (for
+    tests) every score kept from an earlier round is folded again, and a
+    difference raises AssertionError.
     """
     n = pos.size
     # Sized by what can be needed: red gets at most max_red + 1 states (the
@@ -292,28 +348,40 @@ def blue_fringe(
     blue = np.empty(most_blue, dtype=np.int64)
     blue_parent = np.empty(most_blue, dtype=np.int64)
     blue_symbol = np.empty(most_blue, dtype=np.int64)
+    # The scores of blue nodes against red ones are kept from round to round
+    # (``cache[slot_of[b], i]``; _UNKNOWN until folded): a merge only adds
+    # counts and transitions, so a conflict stays one, and a score changes
+    # only if the merge changes something the fold depended on. Each fold's
+    # dependencies go on lists by key (:func:`_key`); a merge that changes a
+    # key moves the version of the blue nodes on its list, and a blue node's
+    # scores are folded again when its version moves (its conflicts stay).
+    version = np.zeros(n, dtype=np.int32)
+    slot_of = np.full(n, -1, dtype=np.int32)
+    cache = np.full((64, n_rows), _UNKNOWN, dtype=np.int64)
+    cached_version = np.zeros(64, dtype=np.int32)
+    n_slots = 0
+    deps = np.empty(2 * n + 2, dtype=np.int64)
+    node_deps = np.full(n, -1, dtype=np.int32)  # list heads by key
+    symbol_deps = np.full(n_rows * k, -1, dtype=np.int32)
+    dep = np.empty((1024, 3), dtype=np.int32)  # blue node, its version, next
+    n_dep = 0
     promote = 0
     n_red = 0
+    n_blue = 0  # kept up to date as states are promoted and merged, never rescanned
     decision = 0
     while True:
-        if promote >= 0:  # a dense row for the new red state
+        if promote >= 0:  # a dense row for the new red state; its children are blue
             red[n_red] = promote
             red_of[promote] = n_red
             for j in range(_children(promote, head, extra, size, symbol, gather)):
-                rows[n_red, gather[j, 0]] = gather[j, 1]
+                a, c = gather[j, 0], gather[j, 1]
+                rows[n_red, a] = c
+                blue[n_blue], blue_parent[n_blue], blue_symbol[n_blue] = c, n_red, a
+                n_blue += 1
             n_red += 1
             if n_red > max_red:
                 empty = np.empty(0, dtype=np.int64)
                 return empty, np.empty((0, k), dtype=np.int64), empty
-        n_blue = 0
-        for i in range(n_red):
-            for a in range(k):
-                c = rows[i, a]
-                if c >= 0 and red_of[c] < 0:
-                    blue[n_blue] = c
-                    blue_parent[n_blue] = i
-                    blue_symbol[n_blue] = a
-                    n_blue += 1
         if n_blue == 0:
             break
         if extra.shape[0] - n_extra < alive:  # room for one more fold's extras
@@ -324,6 +392,7 @@ def blue_fringe(
         best_score, best_blue, best_red = -1, -1, -1
         second_score, second_blue, second_red = -1, -1, -1
         promote = -1
+        gone = -1
         for j in range(n_blue):
             bi = by_rank[j]
             b, i_parent, a = blue[bi], blue_parent[bi], blue_symbol[bi]
@@ -334,15 +403,54 @@ def blue_fringe(
                 if weight[b] < 0:
                     weight[b] = _weight(b, pos, neg, head, extra, size, stack, weighted)
                 bounded = weight[b] <= best_score
+            slot = slot_of[b]
+            if slot < 0:
+                if n_slots == cache.shape[0]:
+                    grown_cache = np.full((2 * n_slots, n_rows), _UNKNOWN, dtype=np.int64)
+                    grown_cache[:n_slots] = cache
+                    cache = grown_cache
+                    grown_version = np.zeros(2 * n_slots, dtype=np.int32)
+                    grown_version[:n_slots] = cached_version
+                    cached_version = grown_version
+                slot = slot_of[b] = n_slots
+                n_slots += 1
+                cached_version[slot] = version[b]
+            elif cached_version[slot] != version[b]:
+                for i in range(n_red):
+                    if cache[slot, i] >= 0:
+                        cache[slot, i] = _UNKNOWN
+                cached_version[slot] = version[b]
             for i in range(n_red):
                 r = red[i]
-                rows[i_parent, a] = r
-                score, n_log, n_extra, _ = _fold(
-                    pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
-                    r, b, stack, log, gather, weighted, weight, False,
-                )  # fmt: skip
-                n_extra = _undo(pos, neg, rows, head, extra, log, n_log, n_extra)
-                rows[i_parent, a] = b
+                score = cache[slot, i]
+                if score == _UNKNOWN or check:
+                    rows[i_parent, a] = r  # try the merge, then take it back
+                    fresh, n_log, n_extra, _, n_deps = _fold(
+                        pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
+                        r, b, stack, log, gather, weighted, weight, version, False, deps,
+                    )  # fmt: skip
+                    n_extra = _undo(pos, neg, rows, head, extra, log, n_log, n_extra)
+                    rows[i_parent, a] = b
+                    if score != _UNKNOWN:  # checking
+                        if fresh != score:
+                            raise AssertionError("a kept score is not what the fold gives now")
+                        n_deps = 0
+                    score = cache[slot, i] = fresh
+                    if n_deps > 0 and score >= 0:
+                        if n_dep + n_deps > dep.shape[0]:
+                            grown_dep = np.empty((2 * (n_dep + n_deps), 3), dtype=np.int32)
+                            grown_dep[:n_dep] = dep[:n_dep]
+                            dep = grown_dep
+                        for e in range(n_deps):
+                            key = deps[e]
+                            dep[n_dep, 0], dep[n_dep, 1] = b, version[b]
+                            if key >= 0:
+                                dep[n_dep, 2] = node_deps[key]
+                                node_deps[key] = n_dep
+                            else:
+                                dep[n_dep, 2] = symbol_deps[-1 - key]
+                                symbol_deps[-1 - key] = n_dep
+                            n_dep += 1
                 if score >= 0:
                     mergeable = True
                     if score > best_score:
@@ -354,6 +462,7 @@ def blue_fringe(
                         break
             if not mergeable:
                 promote = b
+                gone = bi
                 break
             if order == RPNI:
                 break
@@ -364,14 +473,30 @@ def blue_fringe(
             elif move == 2:
                 promote = blue[best_blue]
             decision += 1
+            gone = best_blue
+        b, i_parent, a = blue[gone], blue_parent[gone], blue_symbol[gone]
+        n_blue -= 1  # the blue state promoted or merged leaves the fringe
+        blue[gone], blue_parent[gone], blue_symbol[gone] = (
+            blue[n_blue],
+            blue_parent[n_blue],
+            blue_symbol[n_blue],
+        )
         if promote < 0:
-            b, i_parent, a = blue[best_blue], blue_parent[best_blue], blue_symbol[best_blue]
             rows[i_parent, a] = best_red
-            _, _, n_extra, folded = _fold(
+            _, n_log, n_extra, folded, _ = _fold(
                 pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
-                best_red, b, stack, log, gather, weighted, weight, True,
+                best_red, b, stack, log, gather, weighted, weight, version, True, deps,
             )  # fmt: skip
             alive -= folded
+            node_deps[b] = _outdate(node_deps[b], dep, version)  # b is folded away
+            for e in range(n_log):  # what the merge changed
+                kind, x, y = log[e, 0], log[e, 1], log[e, 2]
+                if kind == _RED:  # a transition hung on a red state: a new blue node
+                    blue[n_blue], blue_parent[n_blue], blue_symbol[n_blue] = rows[x, y], x, y
+                    n_blue += 1
+                    symbol_deps[x * k + y] = _outdate(symbol_deps[x * k + y], dep, version)
+                    x = red[x]  # (its dependencies from before it was red)
+                node_deps[x] = _outdate(node_deps[x], dep, version)
     delta = np.full((n_red, k), -1, dtype=np.int64)
     for i in range(n_red):
         for a in range(k):

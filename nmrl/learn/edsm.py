@@ -176,10 +176,16 @@ def _learn(
 
 
 def _run(
-    sample: Sample, order: int, weighted: bool, bound: int, plan: np.ndarray
+    sample: Sample,
+    order: int,
+    weighted: bool,
+    bound: int,
+    plan: np.ndarray,
+    check: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The red states' transitions (red indices, -1 where none) and positive
-    counts, in promotion order; empty arrays if ``bound`` states do not do."""
+    counts, in promotion order; empty arrays if ``bound`` states do not do.
+    ``check``: see :func:`~nmrl.learn._merging.blue_fringe`."""
     pre, size = _merging.preorder(sample.parent)
 
     def laid_out(values: np.ndarray) -> np.ndarray:
@@ -198,6 +204,7 @@ def _run(
         weighted,
         bound,
         plan,
+        check,
     )
     return delta, positive
 
