@@ -48,7 +48,9 @@ def test_compile_dot_reads_back(capsys):
 def test_compile_folder_with_tables(capsys):
     status, out, _ = run(capsys, "compile", "specs", "--format", "table")
     assert status == 0
-    assert out.count("alphabet events") == 8
+    from pathlib import Path
+
+    assert out.count("alphabet events") == len(list(Path("specs").rglob("*.nmr"))) == 10
     assert "->" in out and "*" in out
 
 

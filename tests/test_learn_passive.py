@@ -365,3 +365,24 @@ def test_the_scores_the_merging_kernel_keeps_are_those_a_fold_gives(
     sample = Sample.from_words(target.alphabet, pairs)
     if sample.conflicts() is None:
         _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, check=True)
+
+
+def test_the_kept_scores_hold_on_an_agents_own_samples(monkeypatch):
+    """An EDSM agent's samples (every prefix of its traces labelled, one tree
+    branching where the policy does) reach merges the small samples above
+    rarely do: a node walked through before its parent was red, whose merge
+    later moves a transition a kept score relied on. Every EDSM run of the
+    agent folds its kept scores again and compares them."""
+    import functools
+    import sys
+
+    import gymnasium as gym
+
+    from nmrl.agents import make
+
+    module = sys.modules["nmrl.learn.edsm"]
+    monkeypatch.setattr(module, "_run", functools.partial(module._run, check=True))
+    env = gym.make("nmrl/RobotWorld-v0", reward_spec="robot_world/reward4")
+    agent = make("rmax+edsm", env, seed=0, epsilon_decay=1e-5, replan_interval=5_000)
+    agent.learn(200_000)
+    assert len(agent.automata) == 2  # it learned both, and no kept score was stale
