@@ -36,7 +36,7 @@ Examples
 --------
 >>> config = load_config("experiments/bandit", quick=True)
 >>> config.name, len(config.tasks), config.runs
-('bandit', 4, 5)
+('bandit', 5, 5)
 >>> config.options_for("qlearning+edsm")["initial_value"]
 20.0
 """

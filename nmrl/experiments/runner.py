@@ -80,7 +80,7 @@ def plans(config: ExperimentConfig) -> list[RunPlan]:
     >>> from nmrl.experiments import load_config
     >>> grid = plans(load_config("experiments/bandit", quick=True))
     >>> len(grid), grid[0].name
-    (160, 'reward1/qlearning/run-0')
+    (200, 'reward1/qlearning/run-0')
     """
     seeds = config.seeds
     return [
