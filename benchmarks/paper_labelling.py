@@ -9,7 +9,8 @@ layout and options; the learners read 6,301 labels, a step's state and
 action) for the given steps, and prints, every 200k steps, the wall time so
 far, how many times EDSM ran (the EDSM agents' learner, and the L* agents'
 model of the traces) and how long it took in all and at most, the largest
-sample it ran on, and the sizes of the agent's automata.
+sample it ran on, and the sizes of the agent's automata. The merging
+kernel is compiled (or loaded from numba's cache) before the clock starts.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import nmrl.agents.sources.edsm
 from nmrl.agents import make
 from nmrl.experiments.config import load_config
 from nmrl.experiments.runner import _with_gamma, plans
+from nmrl.learn import _merging
 
 CHUNK = 200_000
 
@@ -59,6 +61,7 @@ def main() -> None:
         "| steps | s | EDSM calls | EDSM s | longest call s | largest sample (nodes) | automata |"
     )
     print("|---:|---:|---:|---:|---:|---:|---|")
+    _merging.warm_up()  # numba compiles (or loads) the kernel before the clock starts
     start = time.perf_counter()
     done = 0
     while done < args.steps:

@@ -165,9 +165,10 @@ def _fold(
     gather: Int32Array,
     weighted: bool,
     weight: IntArray,
+    slot_at: Int32Array,
     version: Int32Array,
     merge: bool,
-    deps: IntArray,
+    deps: Int32Array,
 ) -> tuple[int, int, int, int, int]:
     """Fold the tree hanging at ``blue`` into the automaton from ``red``.
 
@@ -178,7 +179,9 @@ def _fold(
     detached, so each of its nodes is folded at most once, its counts never
     change, and no other merge is forced. With ``merge`` (a fold that stays),
     the blue nodes whose trees it changes, and those it makes, lose their
-    cached ``weight`` and their ``version`` moves on. Without it, ``deps``
+    cached ``weight``, and the version of the scores kept for the blue nodes
+    it changes (``version[slot_at[i * k + a]]``, the blue node at symbol
+    ``a`` of red state ``i``) moves on. Without it, ``deps``
     gets the keys (:func:`_key`) of what a later merge could change that
     would change this fold's result: a node whose counts matter, a
     transition that is missing, a blue node the fold walked into.
@@ -219,7 +222,8 @@ def _fold(
             d = rows[i, a] if i >= 0 else _tree_child(q, a, head, extra, size, symbol)
             if merge and i >= 0 and (d < 0 or red_of[d] < 0):
                 weight[d if d >= 0 else c] = -1  # a blue tree that changes, or a new one
-                version[d if d >= 0 else c] += 1
+                if slot_at[i * k + a] >= 0:
+                    version[slot_at[i * k + a]] += 1
             if not merge and (d < 0 or red_of[d] < 0):
                 # a missing transition (of a red state, or any of a node's), or a
                 # node that is not red: it is blue, or may be once its parent is,
@@ -281,8 +285,8 @@ _UNKNOWN = -2
 
 @inline_jit
 def _outdate(e: int, dep: Int32Array, version: Int32Array) -> int:
-    """Move on the version of the blue nodes on the dependency list from
-    ``e`` whose scores still depend on it; the list's new head (empty)."""
+    """Move on the version of the slots on the dependency list from ``e``
+    whose scores still depend on it; the list's new head (empty)."""
     while e >= 0:
         if version[dep[e, 0]] == dep[e, 1]:
             version[dep[e, 0]] += 1
@@ -349,21 +353,24 @@ def blue_fringe(
     blue_parent = np.empty(most_blue, dtype=np.int64)
     blue_symbol = np.empty(most_blue, dtype=np.int64)
     # The scores of blue nodes against red ones are kept from round to round
-    # (``cache[slot_of[b], i]``; _UNKNOWN until folded): a merge only adds
-    # counts and transitions, so a conflict stays one, and a score changes
-    # only if the merge changes something the fold depended on. Each fold's
-    # dependencies go on lists by key (:func:`_key`); a merge that changes a
-    # key moves the version of the blue nodes on its list, and a blue node's
-    # scores are folded again when its version moves (its conflicts stay).
-    version = np.zeros(n, dtype=np.int32)
-    slot_of = np.full(n, -1, dtype=np.int32)
+    # (``cache[slot, i]``; _UNKNOWN until folded): a merge only adds counts
+    # and transitions, so a conflict stays one, and a score changes only if
+    # the merge changes something the fold depended on. A blue node's slot is
+    # that of its place, symbol a of red state i (``slot_at[i * k + a]``):
+    # a place holds one blue node ever, as a merge or a promotion leaves a red
+    # state there. Each fold's dependencies go on lists by key (:func:`_key`);
+    # a merge that changes a key moves on the version of the slots on its
+    # list, and a slot's scores are folded again when its version has moved
+    # since they were kept (its conflicts stay).
+    slot_at = np.full(n_rows * k, -1, dtype=np.int32)
     cache = np.full((64, n_rows), _UNKNOWN, dtype=np.int64)
+    version = np.zeros(64, dtype=np.int32)
     cached_version = np.zeros(64, dtype=np.int32)
     n_slots = 0
-    deps = np.empty(2 * n + 2, dtype=np.int64)
+    deps = np.empty(2 * n + 2, dtype=np.int32)  # a fold's: at most two per node
     node_deps = np.full(n, -1, dtype=np.int32)  # list heads by key
     symbol_deps = np.full(n_rows * k, -1, dtype=np.int32)
-    dep = np.empty((1024, 3), dtype=np.int32)  # blue node, its version, next
+    dep = np.empty((1024, 3), dtype=np.int32)  # slot, its version, next
     n_dep = 0
     promote = 0
     n_red = 0
@@ -403,23 +410,21 @@ def blue_fringe(
                 if weight[b] < 0:
                     weight[b] = _weight(b, pos, neg, head, extra, size, stack, weighted)
                 bounded = weight[b] <= best_score
-            slot = slot_of[b]
+            slot = slot_at[i_parent * k + a]
             if slot < 0:
                 if n_slots == cache.shape[0]:
                     grown_cache = np.full((2 * n_slots, n_rows), _UNKNOWN, dtype=np.int64)
                     grown_cache[:n_slots] = cache
                     cache = grown_cache
-                    grown_version = np.zeros(2 * n_slots, dtype=np.int32)
-                    grown_version[:n_slots] = cached_version
-                    cached_version = grown_version
-                slot = slot_of[b] = n_slots
+                    version = np.concatenate((version, np.zeros_like(version)))
+                    cached_version = np.concatenate((cached_version, np.zeros_like(cached_version)))
+                slot = slot_at[i_parent * k + a] = n_slots
                 n_slots += 1
-                cached_version[slot] = version[b]
-            elif cached_version[slot] != version[b]:
+            elif cached_version[slot] != version[slot]:
                 for i in range(n_red):
                     if cache[slot, i] >= 0:
                         cache[slot, i] = _UNKNOWN
-                cached_version[slot] = version[b]
+                cached_version[slot] = version[slot]
             for i in range(n_red):
                 r = red[i]
                 score = cache[slot, i]
@@ -427,7 +432,7 @@ def blue_fringe(
                     rows[i_parent, a] = r  # try the merge, then take it back
                     fresh, n_log, n_extra, _, n_deps = _fold(
                         pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
-                        r, b, stack, log, gather, weighted, weight, version, False, deps,
+                        r, b, stack, log, gather, weighted, weight, slot_at, version, False, deps,
                     )  # fmt: skip
                     n_extra = _undo(pos, neg, rows, head, extra, log, n_log, n_extra)
                     rows[i_parent, a] = b
@@ -443,7 +448,7 @@ def blue_fringe(
                             dep = grown_dep
                         for e in range(n_deps):
                             key = deps[e]
-                            dep[n_dep, 0], dep[n_dep, 1] = b, version[b]
+                            dep[n_dep, 0], dep[n_dep, 1] = slot, version[slot]
                             if key >= 0:
                                 dep[n_dep, 2] = node_deps[key]
                                 node_deps[key] = n_dep
@@ -485,7 +490,7 @@ def blue_fringe(
             rows[i_parent, a] = best_red
             _, n_log, n_extra, folded, _ = _fold(
                 pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
-                best_red, b, stack, log, gather, weighted, weight, version, True, deps,
+                best_red, b, stack, log, gather, weighted, weight, slot_at, version, True, deps,
             )  # fmt: skip
             alive -= folded
             node_deps[b] = _outdate(node_deps[b], dep, version)  # b is folded away
@@ -512,7 +517,7 @@ def warm_up() -> None:
     _, size = preorder(np.array([-1, 0]))
     blue_fringe(
         size, np.array([0, 0]), np.array([0, 1]), np.array([0, 1]), np.array([1, 0]),
-        2, EDSM, True, 10, GREEDY,
+        2, EDSM, True, 10, GREEDY, False,
     )  # fmt: skip
 
 
