@@ -341,14 +341,16 @@ def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, pl
     traces=st.booleans(),
     weighted=st.booleans(),
     noise=st.sampled_from([0.0, 0.05]),
+    most_deps=st.sampled_from([4, 1 << 16]),
 )
 def test_the_scores_the_merging_kernel_keeps_are_those_a_fold_gives(
-    target, seed, n_words, traces, weighted, noise
+    target, seed, n_words, traces, weighted, noise, most_deps
 ):
     """Larger samples than the reference can check: words alone (their
     prefixes unlabelled), or an agent's traces (every prefix labelled, long),
-    with some labelling errors. Every score kept from an earlier round is
-    folded again and compared."""
+    with some labelling errors, and folds with more than a few dependencies
+    kept or not. Every score kept from an earlier round is folded again and
+    compared, and the merges are those of folding every score afresh."""
     import numpy as np
 
     from nmrl.learn import _merging
@@ -364,7 +366,9 @@ def test_the_scores_the_merging_kernel_keeps_are_those_a_fold_gives(
             pairs.append((word[:end], target.accepts(word[:end]) != (rng.random() < noise)))
     sample = Sample.from_words(target.alphabet, pairs)
     if sample.conflicts() is None:
-        _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, check=True)
+        kept = _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, True, most_deps)
+        afresh = _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, True, 0)
+        assert [x.tolist() for x in kept] == [x.tolist() for x in afresh]
 
 
 def test_the_kept_scores_hold_on_an_agents_own_samples(monkeypatch):

@@ -122,6 +122,15 @@ def _key(q: int, a: int, k: int) -> int:
     return -1 - (q * k + a) if a >= 0 else q
 
 
+@inline_jit
+def _record(deps: Int32Array, n_deps: int, key: int) -> int:
+    """Add a dependency to a fold's, if there is room (a fold that has more
+    than ``deps`` holds is not kept); their number."""
+    if n_deps < deps.size:
+        deps[n_deps] = key
+    return n_deps + 1
+
+
 @jit
 def _undo(
     pos: IntArray,
@@ -205,8 +214,7 @@ def _fold(
         if not merge and (
             _sensitive(pq, pp, nq, np_, weighted) or _sensitive(nq, np_, pq, pp, weighted)
         ):  # more counts at q would change the score here, or make a conflict
-            deps[n_deps] = _key(q, -1, k)
-            n_deps += 1
+            n_deps = _record(deps, n_deps, _key(q, -1, k))
         if pq > 0 and pp > 0:
             score += min(pq, pp) if weighted else 1
         if nq > 0 and np_ > 0:
@@ -228,8 +236,8 @@ def _fold(
                 # a missing transition (of a red state, or any of a node's), or a
                 # node that is not red: it is blue, or may be once its parent is,
                 # and a merge may then fold it away from this transition
-                deps[n_deps] = _key(i, a, k) if d < 0 and i >= 0 else _key(q if d < 0 else d, -1, k)
-                n_deps += 1
+                key = _key(i, a, k) if d < 0 and i >= 0 else _key(q if d < 0 else d, -1, k)
+                n_deps = _record(deps, n_deps, key)
             if d >= 0:
                 stack[top, 0] = d
                 stack[top, 1] = c
@@ -281,6 +289,10 @@ def _weight(
 
 #: A score not folded yet (a conflict is -1).
 _UNKNOWN = -2
+#: The most dependencies a kept fold has: one that reads more (a blue tree of
+#: tens of thousands of nodes) is folded again each round, as tracking it
+#: would cost about as much, and its buffer would be of size nodes.
+MOST_DEPS = 1 << 16
 
 
 @inline_jit
@@ -307,6 +319,7 @@ def blue_fringe(
     max_red: int,
     plan: LogKinds,
     check: bool = False,
+    most_deps: int = MOST_DEPS,
 ) -> tuple[IntArray, IntArray, IntArray]:
     """Red/blue state merging on a prefix tree; ``pos`` and ``neg`` are modified.
 
@@ -328,7 +341,8 @@ def blue_fringe(
     the best merge's blue node instead; 0 is the greedy choice. These are the
     moves of the search in :func:`nmrl.learn.edsm`. With ``check`` (for
     tests) every score kept from an earlier round is folded again, and a
-    difference raises AssertionError.
+    difference raises AssertionError; a fold that reads more than
+    ``most_deps`` things a merge could change is not kept.
     """
     n = pos.size
     # Sized by what can be needed: red gets at most max_red + 1 states (the
@@ -367,7 +381,7 @@ def blue_fringe(
     version = np.zeros(64, dtype=np.int32)
     cached_version = np.zeros(64, dtype=np.int32)
     n_slots = 0
-    deps = np.empty(2 * n + 2, dtype=np.int32)  # a fold's: at most two per node
+    deps = np.empty(min(2 * n + 2, most_deps), dtype=np.int32)  # a fold's: two a node at most
     node_deps = np.full(n, -1, dtype=np.int32)  # list heads by key
     symbol_deps = np.full(n_rows * k, -1, dtype=np.int32)
     dep = np.empty((1024, 3), dtype=np.int32)  # slot, its version, next
@@ -440,8 +454,10 @@ def blue_fringe(
                         if fresh != score:
                             raise AssertionError("a kept score is not what the fold gives now")
                         n_deps = 0
-                    score = cache[slot, i] = fresh
-                    if n_deps > 0 and score >= 0:
+                    score = fresh
+                    if n_deps <= deps.size or score < 0:  # kept (a conflict always is)
+                        cache[slot, i] = score
+                    if 0 < n_deps <= deps.size and score >= 0:
                         if n_dep + n_deps > dep.shape[0]:
                             grown_dep = np.empty((2 * (n_dep + n_deps), 3), dtype=np.int32)
                             grown_dep[:n_dep] = dep[:n_dep]
@@ -517,7 +533,7 @@ def warm_up() -> None:
     _, size = preorder(np.array([-1, 0]))
     blue_fringe(
         size, np.array([0, 0]), np.array([0, 1]), np.array([0, 1]), np.array([1, 0]),
-        2, EDSM, True, 10, GREEDY, False,
+        2, EDSM, True, 10, GREEDY, False, MOST_DEPS,
     )  # fmt: skip
 
 

@@ -182,10 +182,11 @@ def _run(
     bound: int,
     plan: np.ndarray,
     check: bool = False,
+    most_deps: int = _merging.MOST_DEPS,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The red states' transitions (red indices, -1 where none) and positive
     counts, in promotion order; empty arrays if ``bound`` states do not do.
-    ``check``: see :func:`~nmrl.learn._merging.blue_fringe`."""
+    ``check`` and ``most_deps``: see :func:`~nmrl.learn._merging.blue_fringe`."""
     pre, size = _merging.preorder(sample.parent)
 
     def laid_out(values: np.ndarray) -> np.ndarray:
@@ -205,6 +206,7 @@ def _run(
         bound,
         plan,
         check,
+        most_deps,
     )
     return delta, positive
 
