@@ -52,7 +52,10 @@ def main() -> None:
 
     source.edsm = timed  # what both the EDSM agents and the L* agents' model call
     config = load_config("specs/experiments/robot_world_paper.toml", quick=True)
-    plan = next(p for p in plans(config) if (p.task, p.agent, p.run) == (args.task, args.agent, 0))
+    chosen = [p for p in plans(config) if (p.task, p.agent, p.run) == (args.task, args.agent, 0)]
+    if not chosen:
+        parser.error(f"no run of {args.agent} on {args.task} in {config.name}")
+    plan = chosen[0]
     env = gym.make(plan.env, reward_spec=plan.spec_text, **plan.env_options)
     agent = make(plan.agent, env, seed=plan.agent_seed, **_with_gamma(plan.options, plan.gamma))
     print(f"nmrl {nmrl.__version__}, Python {platform.python_version()}, {platform.machine()}")
