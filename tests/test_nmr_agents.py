@@ -3,7 +3,7 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 
 from nmrl.agents import AGENTS, Agent, make
 from nmrl.agents.sources.active import LStarSource
@@ -46,23 +46,32 @@ BANDIT_ALPHABET = gym.make(BANDIT).unwrapped.alphabet
 
 @settings(max_examples=30)
 @given(text=spec_texts(BANDIT_ALPHABET, max_rewards=2, max_leaves=6))
+@example(text="alphabet events { a1 a2 a3 a4 }\nreward A = -1.0 regex { (a1{0,2}){1,3} }\n")
 def test_lstar_agents_learn_any_drawn_reward_in_the_rl_loop(text):
     """The environment pays a drawn spec's rewards; an L* agent that ran long
-    enough holds the spec's DFAs, on every word an episode can show (an
-    episode is 20 steps: longer words are never paid, and never seen), for
-    every reward it was ever paid. (A reward never paid cannot be learned:
-    with ``(a2{2,}){2,}``, which only four a2 at the start of an episode pay,
-    random play may never show it.)"""
+    enough holds, for every reward it was ever paid, DFAs that fit every
+    trace it saw, and, for a reward worth having, the spec's DFA on every
+    word an episode can show (an episode is 20 steps: longer words are never
+    paid, and never seen). (A reward never paid cannot be learned: with
+    ``(a2{2,}){2,}``, which only four a2 at the start of an episode pay,
+    random play may never show it. A costly one is avoided where the agent
+    believes it is paid, so a belief that it is paid on words the agent has
+    not tried may never be refuted: with ``(a1{0,2}){1,3}`` worth -1, an
+    agent that takes it for "a1 any number of times" never plays a1 six
+    times in a row to find out.)"""
     env = gym.make(BANDIT, reward_spec=text)
     agent = make("rmax+lstar", env, seed=0, epsilon_decay=2e-5, replan_interval=2_000)
     agent.learn(60_000)
     spec = env.get_wrapper_attr("nmr_spec")
     seen = up_to(BANDIT_ALPHABET, horizon_of(env))
     for learned, reward in zip(agent.automata, spec.rewards.values(), strict=True):
-        if not agent.store.sample(reward.name).positive.any():
+        sample = agent.store.sample(reward.name)
+        if not sample.positive.any():
             continue
-        wrong = ((learned ^ reward.dfa) & seen).shortest_word()
-        assert wrong is None, f"{reward.name}: the learned DFA is wrong on {wrong}"
+        assert sample.inconsistency(learned) is None
+        if reward.value > 0:
+            wrong = ((learned ^ reward.dfa) & seen).shortest_word()
+            assert wrong is None, f"{reward.name}: the learned DFA is wrong on {wrong}"
 
 
 @settings(max_examples=12)
