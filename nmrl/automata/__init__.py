@@ -25,6 +25,7 @@ from nmrl.automata.io import (
 )
 from nmrl.automata.joint import JointAutomaton
 from nmrl.automata.limits import DEFAULT_MAX_STATES, max_states, state_limit
+from nmrl.automata.machine import MAX_REWARD_TYPES, RewardMachine
 from nmrl.automata.operations import (
     complement,
     concatenate,
@@ -48,8 +49,10 @@ __all__ = [
     "DEFAULT_MAX_STATES",
     "DFA",
     "MAX_PROPOSITIONS",
+    "MAX_REWARD_TYPES",
     "Alphabet",
     "JointAutomaton",
+    "RewardMachine",
     "Seed",
     "Symbol",
     "Word",

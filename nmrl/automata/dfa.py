@@ -23,6 +23,35 @@ def _readonly(array: npt.NDArray[Any]) -> npt.NDArray[Any]:
     return array
 
 
+def state_mask(states: Iterable[int] | npt.ArrayLike, n: int, what: str) -> npt.NDArray[np.bool_]:
+    """A boolean mask over ``n`` states from state indices or a mask (``what`` names them).
+
+    Raises
+    ------
+    AutomatonError
+        If a mask has the wrong shape or an index is out of range.
+
+    Examples
+    --------
+    >>> state_mask([2], 3, "accepting").tolist()
+    [False, False, True]
+    """
+    array = np.asarray(states if isinstance(states, np.ndarray) else list(states))  # type: ignore[arg-type]
+    if array.dtype == np.bool_:
+        if array.shape != (n,):
+            raise AutomatonError(f"the {what} mask must have shape ({n},), not {array.shape}")
+        return array.copy()
+    mask = np.zeros(n, dtype=bool)
+    if array.size == 0:
+        return mask
+    if array.ndim != 1 or not np.issubdtype(array.dtype, np.integer):
+        raise AutomatonError(f"{what} must be state indices or a boolean mask")
+    if array.min() < 0 or array.max() >= n:
+        raise AutomatonError(f"{what} states must be in 0..{n - 1}")
+    mask[array] = True
+    return mask
+
+
 class DFA:
     """A complete deterministic finite automaton over an :class:`Alphabet`.
 
@@ -109,7 +138,7 @@ class DFA:
             raise AutomatonError(f"initial must be a state index, not {initial!r}")
         if not 0 <= int(initial) < n:
             raise AutomatonError(f"initial state {initial} is not in 0..{n - 1}")
-        mask = self._accepting_mask(accepting, n)
+        mask = state_mask(accepting, n, "accepting")
         self._alphabet = alphabet
         self._delta: npt.NDArray[np.int32] | None = _readonly(table.astype(np.int32))
         self._table: npt.NDArray[np.int32] | None = None
@@ -118,23 +147,6 @@ class DFA:
         self._accepting = _readonly(mask)
         self._hash: int | None = None
         self._minimal = False
-
-    @staticmethod
-    def _accepting_mask(accepting: Iterable[int] | npt.ArrayLike, n: int) -> npt.NDArray[np.bool_]:
-        array = np.asarray(accepting if isinstance(accepting, np.ndarray) else list(accepting))  # type: ignore[arg-type]
-        if array.dtype == np.bool_:
-            if array.shape != (n,):
-                raise AutomatonError(f"an accepting mask must have shape ({n},), not {array.shape}")
-            return array.copy()
-        if array.size == 0:
-            return np.zeros(n, dtype=bool)
-        if array.ndim != 1 or not np.issubdtype(array.dtype, np.integer):
-            raise AutomatonError("accepting must be state indices or a boolean mask")
-        if array.min() < 0 or array.max() >= n:
-            raise AutomatonError(f"accepting states must be in 0..{n - 1}")
-        mask = np.zeros(n, dtype=bool)
-        mask[array] = True
-        return mask
 
     @classmethod
     def _make(

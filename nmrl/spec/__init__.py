@@ -16,6 +16,7 @@ False
 
 from nmrl.spec import ast
 from nmrl.spec.compile import compile_body, compile_ltlf, compile_ppltl, compile_regex
+from nmrl.spec.machine_file import load_machine, machine_text, parse_machine
 from nmrl.spec.parser import KEYWORDS, parse_body
 from nmrl.spec.semantics import in_language, ltlf_holds, paid_steps, ppltl_holds, regex_matches
 from nmrl.spec.specfile import Reward, Spec, builtin_specs, load_spec, parse_spec, resolve_spec
@@ -31,10 +32,13 @@ __all__ = [
     "compile_ppltl",
     "compile_regex",
     "in_language",
+    "load_machine",
     "load_spec",
     "ltlf_holds",
+    "machine_text",
     "paid_steps",
     "parse_body",
+    "parse_machine",
     "parse_spec",
     "ppltl_holds",
     "regex_matches",

@@ -427,9 +427,14 @@ def _describe_expected(parser: lark.Lark, expected: set[str]) -> str:
     return ", ".join(unique)
 
 
-def _syntax_error(
+def syntax_error(
     exc: lark.exceptions.UnexpectedInput, parser: lark.Lark, start: str, source: str, filename: str
 ) -> SpecSyntaxError:
+    """The located error for lark's ``exc`` while ``parser`` read ``source`` from ``start``.
+
+    It says what was found and what the grammar expected there; spec files
+    also name a common mistake when the parser state matches one.
+    """
     line, column = exc.line, exc.column
     if isinstance(exc, lark.exceptions.UnexpectedCharacters):
         offset = exc.pos_in_stream or 0
@@ -479,7 +484,7 @@ def _parse(text: str, start: str, filename: str) -> Any:
     try:
         return parser.parse(text)
     except lark.exceptions.UnexpectedInput as exc:
-        raise _syntax_error(exc, parser, start, text, filename) from None
+        raise syntax_error(exc, parser, start, text, filename) from None
     except SpecSemanticError as exc:
         raise exc.located(text, filename) from None
 

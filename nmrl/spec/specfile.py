@@ -266,23 +266,29 @@ def _parse_spec(text: str, filename: str, max_states: int | None) -> Spec:
     return Spec(alphabet, MappingProxyType(rewards), text, filename)
 
 
-def builtin_specs() -> list[str]:
+def builtin_specs(suffix: str = ".nmr") -> list[str]:
     """The names of the specs shipped with nmrl (``"bandit/reward1"``...).
+
+    ``suffix=".txt"`` lists the shipped reward machines instead (the
+    benchmarks' task files, ``"office/t1"``...).
 
     Examples
     --------
     >>> "bandit/reward1" in builtin_specs()
     True
+    >>> builtin_specs(".txt")[:2]
+    ['craft/t1', 'craft/t10']
     """
     root = data_dir("specs")
-    return sorted(p.relative_to(root).with_suffix("").as_posix() for p in root.rglob("*.nmr"))
+    return sorted(p.relative_to(root).with_suffix("").as_posix() for p in root.rglob(f"*{suffix}"))
 
 
-def resolve_spec(name_or_path: str | Path) -> Path:
+def resolve_spec(name_or_path: str | Path, *, suffix: str = ".nmr") -> Path:
     """The file of a spec given by path, or by the name of a shipped spec.
 
     A path that exists is used as it is; otherwise ``bandit/reward1`` (with or
-    without ``.nmr``, with or without a leading ``specs/``) names a shipped spec.
+    without the ``suffix``, with or without a leading ``specs/``) names a
+    shipped spec.
 
     Raises
     ------
@@ -300,11 +306,11 @@ def resolve_spec(name_or_path: str | Path) -> Path:
         return path
     name = path.as_posix().removeprefix("specs/")
     candidate = data_dir("specs") / name
-    for option in (candidate, candidate.with_name(candidate.name + ".nmr")):
+    for option in (candidate, candidate.with_name(candidate.name + suffix)):
         if option.is_file():
             return option
     raise SpecFileError(
-        f"no such spec file or shipped spec (shipped: {', '.join(builtin_specs())})",
+        f"no such spec file or shipped spec (shipped: {', '.join(builtin_specs(suffix))})",
         filename=str(name_or_path),
     )
 

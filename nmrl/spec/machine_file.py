@@ -1,0 +1,377 @@
+"""Reward machines as the reward-machine benchmarks write them (their ``t*.txt`` task files).
+
+The format::
+
+    0 # initial state
+    [2] # terminal states
+    (0,0,'!f&!n',ConstantRewardFunction(0))
+    (0,1,'f&!n',ConstantRewardFunction(0))
+    (1,1,'!g&!n',ConstantRewardFunction(0))
+    (1,2,'g&!n',ConstantRewardFunction(1))
+
+The initial state, the list of terminal states, then one edge per line: from,
+to, a propositional formula over the world's propositions (``!``, ``&``,
+``|``, ``True``, ``False``, parentheses) and the constant reward paid on the
+edge. A symbol that no edge of a state matches leads to a terminal state and
+pays 0. ``#`` starts a comment. The file is read with a lark grammar
+(``grammars/reward_machine.lark``); errors give the file, line and column.
+
+Over an *events* alphabet a formula's names are events, and an event holds
+exactly when it is the step's event; the event named by ``nothing`` (the
+step on which no proposition holds, such as Office's empty cell) cannot be
+named in a formula, and holds where every name is false.
+
+Examples
+--------
+>>> from nmrl.automata import Alphabet
+>>> office = Alphabet.events(["a", "e", "f", "g", "n", "nothing"])
+>>> text = '''0 # initial state
+... [2] # terminal state
+... (0,0,'!f&!n',ConstantRewardFunction(0))
+... (0,1,'f&!n',ConstantRewardFunction(0))
+... (1,1,'!g&!n',ConstantRewardFunction(0))
+... (1,2,'g&!n',ConstantRewardFunction(1))'''
+>>> rm = parse_machine(text, alphabet=office, nothing="nothing")
+>>> rm.rewards(["nothing", "f", "a", "g", "a"]), rm.rewards(["f", "n", "g"])
+((0.0, 0.0, 0.0, 1.0), (0.0, 0.0))
+>>> print(machine_text(rm.minimize(), nothing="nothing"), end="")
+0 # initial state
+[2] # terminal states
+(0,0,'!f&!n',ConstantRewardFunction(0))
+(0,1,'f',ConstantRewardFunction(0))
+(1,1,'!g&!n',ConstantRewardFunction(0))
+(1,2,'g',ConstantRewardFunction(1))
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import lark
+import numpy as np
+import numpy.typing as npt
+
+from nmrl._files import InputError, read_input
+from nmrl._resources import grammar_path
+from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet
+from nmrl.automata.machine import RewardMachine, value_name
+from nmrl.errors import AlphabetError, SpecFileError, SpecSemanticError
+from nmrl.spec.parser import syntax_error
+from nmrl.spec.specfile import resolve_spec
+
+__all__ = ["load_machine", "machine_text", "parse_machine"]
+
+BoolArray = npt.NDArray[np.bool_]
+
+_REWARD_FUNCTION = "ConstantRewardFunction"
+_CONSTANTS = ("True", "False")
+
+
+@cache
+def _parser() -> lark.Lark:
+    return lark.Lark.open(str(grammar_path("reward_machine")), parser="lalr", start="start")
+
+
+def _atoms(node: Any) -> list[lark.Token]:
+    """The name tokens of a formula, in order."""
+    if isinstance(node, lark.Token):
+        return [node] if node.type == "NAME" else []
+    return [t for child in node.children for t in _atoms(child)]
+
+
+class _Reader:
+    def __init__(self, text: str, filename: str, alphabet: Alphabet, nothing: str | None) -> None:
+        self.text = text
+        self.filename = filename
+        self.alphabet = alphabet
+        self.nothing = nothing
+
+    def error(self, message: str, token: lark.Token) -> SpecSemanticError:
+        return SpecSemanticError(
+            message,
+            source=self.text,
+            filename=self.filename,
+            line=token.line,
+            column=token.column,
+        )
+
+    def holds(self, node: Any) -> BoolArray:
+        """The symbols on which a formula holds."""
+        k = len(self.alphabet)
+        if isinstance(node, lark.Token):  # a name
+            if node.value == "True":
+                return np.ones(k, dtype=bool)
+            if node.value == "False":
+                return np.zeros(k, dtype=bool)
+            if node.value not in self.alphabet.names or node.value == self.nothing:
+                names = [n for n in self.alphabet.names if n != self.nothing]
+                raise self.error(
+                    f"unknown proposition {node.value!r}; the alphabet has {' '.join(names)}", node
+                )
+            return self.alphabet.holds(node.value)
+        kind = node.data
+        parts = [c for c in node.children if not (isinstance(c, lark.Token) and c.type != "NAME")]
+        if kind == "f_name":
+            return self.holds(node.children[0])
+        if kind == "f_group":
+            return self.holds(parts[0])
+        if kind == "f_not":
+            return ~self.holds(parts[0])
+        left, right = (self.holds(p) for p in parts)
+        return left & right if kind == "f_and" else left | right
+
+
+def _alphabet_of(tree: Any, text: str, filename: str) -> Alphabet:
+    """The propositions a file's formulas name, sorted."""
+    names: dict[str, lark.Token] = {}
+    for edge in tree.children[2:]:
+        for token in _atoms(edge.children[6]):
+            if token.value not in _CONSTANTS:
+                names.setdefault(token.value, token)
+    if len(names) > MAX_PROPOSITIONS:
+        token = list(names.values())[MAX_PROPOSITIONS]
+        raise SpecSemanticError(
+            f"the formulas name {len(names)} propositions; at most {MAX_PROPOSITIONS} are "
+            f"supported (pass an events alphabet if at most one holds at a time)",
+            source=text,
+            filename=filename,
+            line=token.line,
+            column=token.column,
+        )
+    if not names:
+        raise SpecSemanticError(
+            "the formulas name no proposition: pass the alphabet the machine reads",
+            source=text,
+            filename=filename,
+            line=1,
+            column=1,
+        )
+    return Alphabet.propositions(sorted(names))
+
+
+def parse_machine(
+    text: str,
+    *,
+    alphabet: Alphabet | None = None,
+    nothing: str | None = None,
+    filename: str = "<string>",
+) -> RewardMachine:
+    """Read a reward machine from the text of a task file.
+
+    Parameters
+    ----------
+    text : str
+    alphabet : Alphabet, optional
+        The symbols the machine reads (the environment's labels). By default
+        the propositions that the formulas name, sorted.
+    nothing : str, optional
+        The event of an events ``alphabet`` on which no proposition holds.
+    filename : str
+        For error messages.
+
+    Returns
+    -------
+    RewardMachine
+        States numbered as in the file (sorted), with one more terminal
+        state if some symbol has no edge; reward types by value
+        (:meth:`RewardMachine.from_rewards`).
+
+    Raises
+    ------
+    SpecSyntaxError
+        If the text is not in the format.
+    SpecSemanticError
+        If a formula names an unknown proposition, the reward is not a
+        constant, or two edges of one state match one symbol and disagree.
+
+    Examples
+    --------
+    >>> rm = parse_machine("0 [] (0,0,'a|b',ConstantRewardFunction(1))")
+    >>> rm.alphabet.names, rm.rewards([{"a"}, {"b"}, set(), {"a"}])
+    (('a', 'b'), (1.0, 1.0, 0.0))
+    >>> parse_machine("0 [] (0,0,'c',ConstantRewardFunction(1))", alphabet=rm.alphabet)
+    Traceback (most recent call last):
+        ...
+    nmrl.errors.SpecSemanticError: <string>:1:12: error: unknown proposition 'c'; ...
+    """
+    if nothing is not None and (
+        alphabet is None or alphabet.kind != "events" or nothing not in alphabet.names
+    ):
+        raise AlphabetError(f"nothing={nothing!r} must be an event of the events alphabet given")
+    parser = _parser()
+    try:
+        tree: Any = parser.parse(text)
+    except lark.exceptions.UnexpectedInput as exc:
+        raise syntax_error(exc, parser, "reward_machine", text, filename) from None
+    if alphabet is None:
+        alphabet = _alphabet_of(tree, text, filename)
+    reader = _Reader(text, filename, alphabet, nothing)
+    initial_token, terminals, *edges = tree.children
+    terminal_tokens = [
+        t for t in terminals.children if isinstance(t, lark.Token) and t.type == "INT"
+    ]
+    ids = {int(initial_token), *(int(t) for t in terminal_tokens)}
+    parsed = []
+    for edge in edges:
+        _, source, _, target, _, _, formula, _, _, function, _, number, _, _ = edge.children
+        if function.value != _REWARD_FUNCTION:
+            raise reader.error(
+                f"only {_REWARD_FUNCTION}(value) rewards are supported, not {function.value}",
+                function,
+            )
+        value = float(number)
+        if not np.isfinite(value):
+            raise reader.error(f"the reward {number.value} is not a finite number", number)
+        ids.update((int(source), int(target)))
+        parsed.append((source, int(target), reader.holds(formula), value))
+    number_of = {state: i for i, state in enumerate(sorted(ids))}
+    n, k = len(number_of), len(alphabet)
+    terminal = np.zeros(n + 1, dtype=bool)
+    terminal[[number_of[int(t)] for t in terminal_tokens]] = True
+    terminal[n] = True  # where unmatched symbols lead
+    delta = np.full((n + 1, k), n, dtype=np.int64)
+    rewards = np.zeros((n + 1, k))
+    owner = np.full((n + 1, k), -1, dtype=np.int64)
+    for index, (source, target, mask, value) in enumerate(parsed):
+        u, v = number_of[int(source)], number_of[target]
+        taken = mask & (owner[u] >= 0)
+        clash = taken & ((delta[u] != v) | (rewards[u] != value))
+        if clash.any():
+            other = parsed[int(owner[u][np.flatnonzero(clash)[0]])][0]
+            symbol = alphabet.display(int(np.flatnonzero(clash)[0]))
+            raise reader.error(
+                f"this edge and the one on line {other.line} both leave state {source.value} "
+                f"on {symbol}, to different states or with different rewards",
+                source,
+            )
+        delta[u, mask] = v
+        rewards[u, mask] = value
+        owner[u, mask & ~taken] = index
+    if not (delta[:n] == n).any():
+        delta, rewards, terminal = delta[:n], rewards[:n], terminal[:n]
+    return RewardMachine.from_rewards(
+        alphabet,
+        delta=delta,
+        rewards=rewards,
+        terminal=terminal,
+        initial=number_of[int(initial_token)],
+    )
+
+
+def load_machine(
+    path: str | Path, *, alphabet: Alphabet | None = None, nothing: str | None = None
+) -> RewardMachine:
+    """Read a reward machine from a task file: a path, or a shipped one's name.
+
+    The shipped machines are the benchmarks' tasks: ``office/t1`` to
+    ``office/t4``, ``craft/t1`` to ``craft/t10``, ``water/t1`` to
+    ``water/t10``. See :func:`parse_machine` for the options.
+
+    Raises
+    ------
+    SpecFileError
+        If the file is missing, unreadable or not UTF-8.
+    SpecSyntaxError, SpecSemanticError
+        As for :func:`parse_machine`.
+
+    Examples
+    --------
+    >>> load_machine("water/t1").alphabet.names
+    ('a', 'b')
+    """
+    filename = str(path)
+    try:
+        text = read_input(resolve_spec(path, suffix=".txt"), what="reward machine file")
+    except InputError as exc:
+        raise SpecFileError(
+            exc.message, source=exc.text, filename=filename, line=exc.line, column=exc.column
+        ) from None
+    return parse_machine(text, alphabet=alphabet, nothing=nothing, filename=filename)
+
+
+def _events_formula(alphabet: Alphabet, mask: BoolArray, nothing: str | None) -> str:
+    names = alphabet.names
+    inside = [names[i] for i in np.flatnonzero(mask)]
+    outside = [names[i] for i in np.flatnonzero(~mask)]
+    forms = []
+    if nothing not in inside:
+        forms.append("|".join(inside))
+    if nothing not in outside:
+        forms.append("&".join(f"!{name}" for name in outside))
+    return min(forms, key=len)
+
+
+def _cubes(mask: BoolArray, names: tuple[str, ...]) -> list[list[str]]:
+    """A disjoint cover of the valuations in ``mask`` by conjunctions of literals.
+
+    ``mask`` is over the valuations of ``names`` in binary counting (bit ``i``
+    for the ``i``-th name); the cover follows a decision tree on the names,
+    last name first, skipping a name where both branches are equal.
+    """
+    if mask.all():
+        return [[]]
+    if not mask.any():
+        return []
+    half = mask.size // 2
+    low, high = mask[:half], mask[half:]
+    last, rest = names[-1], names[:-1]
+    if np.array_equal(low, high):
+        return _cubes(low, rest)
+    return [[*c, f"!{last}"] for c in _cubes(low, rest)] + [[*c, last] for c in _cubes(high, rest)]
+
+
+def _formula(alphabet: Alphabet, mask: BoolArray, nothing: str | None) -> str:
+    if mask.all():
+        return "True"
+    if alphabet.kind == "events":
+        return _events_formula(alphabet, mask, nothing)
+    return "|".join("&".join(cube) or "True" for cube in _cubes(mask, alphabet.names))
+
+
+def machine_text(machine: RewardMachine, *, nothing: str | None = None) -> str:
+    """The task-file text of a machine, which :func:`parse_machine` reads back.
+
+    Each state's symbols are grouped by the edge they take (target and
+    reward), one line per group, in the order of their first symbol; edges
+    into a terminal state that pay nothing are left out, as the format
+    allows. Over a propositions alphabet a formula is a disjunction of
+    conjunctions of literals; over an events alphabet, a disjunction of
+    events or a conjunction of negated ones, whichever is shorter (never
+    naming ``nothing``).
+
+    Examples
+    --------
+    >>> from nmrl.automata import Alphabet
+    >>> pq = Alphabet.propositions(["p", "q"])
+    >>> rm = RewardMachine.from_rewards(pq, delta=[[0, 0, 0, 0]], rewards=[[0, 2, 2, 0]])
+    >>> print(machine_text(rm), end="")
+    0 # initial state
+    [] # terminal states
+    (0,0,'!p&!q|p&q',ConstantRewardFunction(0))
+    (0,0,'p&!q|!p&q',ConstantRewardFunction(2))
+    """
+    if nothing is not None and (
+        machine.alphabet.kind != "events" or nothing not in machine.alphabet.names
+    ):
+        raise AlphabetError(f"nothing={nothing!r} must be an event of the machine's alphabet")
+    paid = machine.paid
+    lines = [
+        f"{machine.initial} # initial state",
+        f"[{', '.join(str(int(u)) for u in np.flatnonzero(machine.terminal))}] # terminal states",
+    ]
+    for u in range(machine.n_states):
+        if machine.terminal[u]:
+            continue
+        groups: dict[tuple[int, float], list[int]] = {}
+        for i in range(len(machine.alphabet)):
+            groups.setdefault((int(machine.delta[u, i]), float(paid[u, i])), []).append(i)
+        for (v, value), symbols in groups.items():
+            if machine.terminal[v] and value == 0:
+                continue
+            mask = np.zeros(len(machine.alphabet), dtype=bool)
+            mask[symbols] = True
+            formula = _formula(machine.alphabet, mask, nothing)
+            lines.append(f"({u},{v},'{formula}',{_REWARD_FUNCTION}({value_name(value)}))")
+    return "\n".join(lines) + "\n"
