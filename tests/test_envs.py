@@ -26,6 +26,8 @@ from nmrl.testing import spec_texts
 SPECS = {
     "nmrl/NonMarkovianBandit-v0": [f"bandit/reward{i}" for i in range(1, 5)],
     "nmrl/RobotWorld-v0": [f"robot_world/reward{i}" for i in range(1, 5)],
+    "nmrl/OfficeWorld-v0": [f"office/t{i}" for i in range(1, 5)],
+    "nmrl/CraftWorld-v0": ["craft/t1", "craft/t10"],
 }
 
 

@@ -4,10 +4,15 @@ Importing :mod:`nmrl` registers the environments with gymnasium:
 
 - ``nmrl/NonMarkovianBandit-v0`` (:class:`NonMarkovianBandit`)
 - ``nmrl/RobotWorld-v0`` (:class:`RobotWorld`)
+- ``nmrl/OfficeWorld-v0`` (:class:`OfficeWorld`) and ``nmrl/CraftWorld-v0``
+  (:class:`CraftWorld`, ``map=0`` to ``10``): the reward-machine benchmarks'
+  grid worlds.
 
-Both take ``reward_spec=`` (a spec's text, a path or a shipped name such as
-``"robot_world/reward1"``), which wraps them in :class:`NMRReward`, and
-have the paper's step limits as ``max_episode_steps`` (20 and 60).
+All take ``reward_spec=`` (a spec's text, a path or a shipped name such as
+``"robot_world/reward1"``, or a reward machine's task file such as
+``"office/t1"``), which wraps them in :class:`NMRReward`, and have their
+step limits as ``max_episode_steps`` (the paper's 20 and 60; 1,000 for the
+grid worlds).
 :mod:`nmrl.envs.contract` says what nmrl reads from an environment; any
 gymnasium environment gets labels from :class:`Labelled`.
 
@@ -40,6 +45,7 @@ from nmrl.envs.contract import (
     discount_of,
     horizon_of,
 )
+from nmrl.envs.grids import CRAFT_MAPS, GRID_ACTIONS, NOTHING, CraftWorld, GridWorld, OfficeWorld
 from nmrl.envs.labelling import Labelled, Labelling
 from nmrl.envs.robot_world import ACTIONS, RobotWorld
 from nmrl.envs.tabular import ModelEnv, TabularModel, sample_outcome
@@ -55,17 +61,23 @@ from nmrl.envs.wrappers import (
 
 __all__ = [
     "ACTIONS",
+    "CRAFT_MAPS",
     "DEFAULT_DISCOUNT",
     "ENV_IDS",
+    "GRID_ACTIONS",
+    "NOTHING",
     "ActingEnv",
     "ClassedLabelsEnv",
+    "CraftWorld",
     "DiscountedEnv",
+    "GridWorld",
     "Labelled",
     "LabelledEnv",
     "Labelling",
     "ModelEnv",
     "NMRReward",
     "NonMarkovianBandit",
+    "OfficeWorld",
     "ProductObservation",
     "RobotWorld",
     "TabularEnv",
@@ -79,6 +91,8 @@ __all__ = [
     "horizon_of",
     "joint_of",
     "make_bandit",
+    "make_craft_world",
+    "make_office_world",
     "make_robot_world",
     "sample_outcome",
     "spec_from",
@@ -97,9 +111,37 @@ def make_robot_world(reward_spec: str | None = None, **kwargs: Any) -> gym.Env[A
     return NMRReward(env, reward_spec) if reward_spec is not None else env
 
 
-#: The registered environment ids.
-ENV_IDS = ("nmrl/NonMarkovianBandit-v0", "nmrl/RobotWorld-v0")
+def make_office_world(
+    reward_spec: str | None = None, *, terminate: bool = True
+) -> gym.Env[Any, Any]:
+    """An :class:`OfficeWorld`, wrapped in :class:`NMRReward` if a spec or machine is given.
 
-for _id, _entry, _steps in zip(ENV_IDS, ("make_bandit", "make_robot_world"), (20, 60), strict=True):
+    A machine's terminal states end the episode unless ``terminate=False``.
+    """
+    env: gym.Env[Any, Any] = OfficeWorld()
+    return NMRReward(env, reward_spec, terminate=terminate) if reward_spec is not None else env
+
+
+def make_craft_world(
+    reward_spec: str | None = None,
+    *,
+    map: int = 0,
+    terminate: bool = True,
+) -> gym.Env[Any, Any]:
+    """A :class:`CraftWorld`, wrapped in :class:`NMRReward` if a spec or machine is given."""
+    env: gym.Env[Any, Any] = CraftWorld(map=map)
+    return NMRReward(env, reward_spec, terminate=terminate) if reward_spec is not None else env
+
+
+#: The registered environment ids.
+ENV_IDS = (
+    "nmrl/NonMarkovianBandit-v0",
+    "nmrl/RobotWorld-v0",
+    "nmrl/OfficeWorld-v0",
+    "nmrl/CraftWorld-v0",
+)
+_ENTRIES = ("make_bandit", "make_robot_world", "make_office_world", "make_craft_world")
+
+for _id, _entry, _steps in zip(ENV_IDS, _ENTRIES, (20, 60, 1000, 1000), strict=True):
     if _id not in gym.registry:
         gym.register(id=_id, entry_point=f"nmrl.envs:{_entry}", max_episode_steps=_steps)

@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any, SupportsFloat, TypeVar
 
 import gymnasium as gym
 from gymnasium import spaces
 
-from nmrl.automata import DFA, JointAutomaton
+from nmrl.automata import DFA, JointAutomaton, RewardMachine
 from nmrl.envs.contract import alphabet_of, classes_of
 from nmrl.envs.indexing import ObservationIndex
 from nmrl.errors import AlphabetError, NmrlError, NmrlTypeError
-from nmrl.spec import Spec, load_spec, parse_spec
+from nmrl.spec import Spec, builtin_specs, load_machine, load_spec, parse_spec
 
 __all__ = [
     "NMRReward",
@@ -19,8 +20,13 @@ __all__ = [
     "find_wrapper",
     "fit_spec",
     "joint_of",
+    "machine_from",
     "spec_from",
 ]
+
+#: The label of an events alphabet on which no proposition holds (see
+#: :func:`machine_from`).
+_NOTHING = "nothing"
 
 
 W = TypeVar("W", bound=gym.Wrapper[Any, Any, Any, Any])
@@ -67,6 +73,41 @@ def spec_from(reward_spec: str | Spec) -> Spec:
     if "{" in reward_spec:
         return parse_spec(reward_spec)
     return load_spec(reward_spec)
+
+
+def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> RewardMachine | None:
+    """The reward machine that ``reward_spec`` names, or None if it names a spec.
+
+    A machine is a task file in the benchmarks' format: a path ending in
+    ``.txt``, or a shipped one's name (``"office/t1"``). It is read over the
+    environment's labels; the label ``nothing`` of an events alphabet is the
+    step on which no proposition holds (see :func:`nmrl.spec.parse_machine`).
+
+    Examples
+    --------
+    >>> import nmrl
+    >>> machine_from("office/t1", gym.make("nmrl/OfficeWorld-v0")).minimize().n_states
+    3
+    >>> machine_from("bandit/reward1", gym.make("nmrl/NonMarkovianBandit-v0")) is None
+    True
+    """
+    if isinstance(reward_spec, RewardMachine):
+        return reward_spec
+    if not isinstance(reward_spec, str) or "{" in reward_spec:
+        return None
+    path = Path(reward_spec)
+    named = path.suffix == ".txt" or (
+        not path.exists() and path.as_posix().removeprefix("specs/") in builtin_specs(".txt")
+    )
+    if not named:
+        return None
+    labels = alphabet_of(env)
+    nothing = (
+        _NOTHING
+        if labels is not None and labels.kind == "events" and _NOTHING in labels.names
+        else None
+    )
+    return load_machine(reward_spec, alphabet=labels, nothing=nothing)
 
 
 def fit_spec(env: gym.Env[Any, Any], spec: Spec) -> Spec:
@@ -157,6 +198,12 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
     paid) and ``automaton_states`` (each DFA's state). If ``reset`` emits a
     label, the DFAs read it (nothing is paid for it).
 
+    ``reward_spec`` may instead name a reward machine (a task file,
+    :func:`machine_from`): each step it pays what its transition pays, and
+    ``automaton_states`` is its state. When it reaches a terminal state the
+    episode terminates (unless ``terminate=False``; it then pays nothing
+    more). Agents and the solver take specs only so far.
+
     Parameters
     ----------
     env : gymnasium.Env
@@ -164,6 +211,8 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
     reward_spec : str
         The spec: its text, a path, or a shipped name. Kept as given, so
         ``env.spec`` records it and ``gym.make(env.spec)`` rebuilds the wrapper.
+    terminate : bool
+        End the episode when a reward machine reaches a terminal state.
 
     Examples
     --------
@@ -174,17 +223,43 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
     [0.0, 0.0, 1.0]
     >>> env.step(0)[4]["nmr"]
     ()
+    >>> office = NMRReward(gym.make("nmrl/OfficeWorld-v0").unwrapped, "office/t1")
+    >>> _ = office.reset(seed=0)
+    >>> [office.step(a)[1:3] for a in (1, 1)]  # right onto a plant: task 1 fails
+    [(0.0, False), (0.0, True)]
     """
 
-    def __init__(self, env: gym.Env[Any, Any], reward_spec: str) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self, reward_spec=reward_spec)
+    def __init__(self, env: gym.Env[Any, Any], reward_spec: str, *, terminate: bool = True) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, reward_spec=reward_spec, terminate=terminate)
         gym.Wrapper.__init__(self, env)
         self.reward_spec = reward_spec
-        self.nmr_spec = fit_spec(env, spec_from(reward_spec))
-        self.joint = joint_of(self.nmr_spec)
+        self.terminate = terminate
+        self.machine = machine_from(reward_spec, env)
+        if self.machine is not None:
+            self.joint = self.machine.to_joint()
+            self._machine = _MachineTracker(self.machine)
+        else:
+            self._spec = fit_spec(env, spec_from(reward_spec))
+            self.joint = joint_of(self._spec)
         self._tracker = _Tracker(self.joint)
         self._fired = [self.joint.fired_names(q) for q in range(self.joint.n_states)]
         self._paid = self.joint.paid.tolist()
+
+    @property
+    def nmr_spec(self) -> Spec:
+        """The spec whose rewards are paid.
+
+        Raises
+        ------
+        NmrlError
+            If the rewards come from a reward machine.
+        """
+        if self.machine is not None:
+            raise NmrlError(
+                f"the rewards come from the reward machine {self.reward_spec!r}, not a spec: "
+                "agents and the solver take specs only so far"
+            )
+        return self._spec
 
     @property
     def automata(self) -> tuple[DFA, ...]:
@@ -195,12 +270,18 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
+        if self.machine is not None:
+            self._machine.start(info)
+            info["automaton_states"] = (self._machine.state,)
+            return obs, info
         self._tracker.start(info)
         info["automaton_states"] = self.joint.states(self._tracker.state)
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
+        if self.machine is not None:
+            return self._machine_step(obs, reward, terminated, truncated, info)
         q = self._tracker.read(_label_of(info, "step"))
         paid = self._paid[q]
         info["env_reward"] = float(reward)
@@ -209,11 +290,65 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         info["automaton_states"] = self.joint.states(q)
         return obs, float(reward) + paid, terminated, truncated, info
 
+    def _machine_step(
+        self, obs: Any, reward: SupportsFloat, terminated: bool, truncated: bool,
+        info: dict[str, Any],
+    ) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:  # fmt: skip
+        paid, fired = self._machine.read(_label_of(info, "step"))
+        info["env_reward"] = float(reward)
+        info["nmr_reward"] = paid
+        info["nmr"] = fired
+        info["automaton_states"] = (self._machine.state,)
+        ended = self.terminate and self._machine.ended
+        return obs, float(reward) + paid, terminated or ended, truncated and not ended, info
+
+
+class _MachineTracker:
+    """A reward machine's state as it reads the labels, and what each step pays."""
+
+    def __init__(self, machine: RewardMachine) -> None:
+        self.machine = machine
+        self._delta = machine.delta.tolist()
+        self._paid = machine.paid.tolist()
+        self._terminal = machine.terminal.tolist()
+        self._fired = [
+            [tuple(n for b, n in enumerate(machine.names) if bits >> b & 1) for bits in row]
+            for row in machine.fired.tolist()
+        ]
+        self._index = machine.alphabet.index
+        self.state = machine.initial
+
+    @property
+    def ended(self) -> bool:
+        """Whether the machine is in a terminal state."""
+        return bool(self._terminal[self.state])
+
+    def start(self, info: dict[str, Any]) -> None:
+        """Back to the initial state; read the reset's label if the environment emits one."""
+        self.state = self.machine.initial
+        if "label" in info:
+            self.read(info["label"])
+
+    def read(self, label: Any) -> tuple[float, tuple[str, ...]]:
+        """Advance on one label: what the transition pays and the reward types it fires."""
+        try:
+            symbol = self._index(label)
+        except NmrlError as exc:
+            raise NmrlError(
+                f"the environment emitted a label the machine does not know: {exc}"
+            ) from None
+        u = self.state
+        if self._terminal[u]:
+            return 0.0, ()
+        self.state = self._delta[u][symbol]
+        return self._paid[u][symbol], self._fired[u][symbol]
+
 
 class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Append the reward DFAs' states to the observation: the oracle agents' view.
 
-    The observation becomes ``(obs, q1, …, qn)`` (a ``Tuple`` space), or with
+    The observation becomes ``(obs, q1, …, qn)`` (a ``Tuple`` space; for a
+    reward machine, ``(obs, u)`` with its state ``u``), or with
     ``flatten=True`` one ``Discrete`` index of the product, for a
     ``Discrete`` or ``MultiDiscrete`` inner space: ``obs_index * Q + q`` with
     the DFA states in mixed radix.
@@ -255,11 +390,19 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                     "ProductObservation needs a reward_spec, or an NMRReward wrapper below it"
                 ) from None
         self.reward_spec = reward_spec
-        spec = fit_spec(env, spec_from(reward_spec))
-        self.joint = joint_of(spec)
-        self._tracker = _Tracker(self.joint)
+        self.machine = machine_from(reward_spec, env)
+        self._tracker: _Tracker | _MachineTracker
+        if self.machine is not None:
+            self.joint = self.machine.to_joint()
+            self._tracker = _MachineTracker(self.machine)
+            self._n_states = self.machine.n_states
+            sizes = [self._n_states]
+        else:
+            self.joint = joint_of(fit_spec(env, spec_from(reward_spec)))
+            self._tracker = _Tracker(self.joint)
+            self._n_states = self.joint.n_states
+            sizes = list(self.joint.sizes)
         self.flatten = flatten
-        sizes = list(self.joint.sizes)
         inner = env.observation_space
         if flatten:
             if not isinstance(inner, spaces.Discrete | spaces.MultiDiscrete):
@@ -267,7 +410,7 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                     f"flatten=True needs a Discrete or MultiDiscrete observation space, not {inner}"
                 )
             self._index = ObservationIndex(inner)
-            self.observation_space = spaces.Discrete(self._index.n * self.joint.n_states)
+            self.observation_space = spaces.Discrete(self._index.n * self._n_states)
         else:
             self.observation_space = spaces.Tuple([inner, *(spaces.Discrete(n) for n in sizes)])
 
@@ -279,8 +422,8 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
     def _product(self, obs: Any) -> Any:
         q = self._tracker.state
         if not self.flatten:
-            return (obs, *self.joint.states(q))
-        return self._index.product(obs, q, n_q=self.joint.n_states)
+            return (obs, q) if self.machine is not None else (obs, *self.joint.states(q))
+        return self._index.product(obs, q, n_q=self._n_states)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

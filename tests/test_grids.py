@@ -1,0 +1,176 @@
+"""The reward-machine benchmarks' grid worlds: Office and Craft, against their maps."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+import nmrl  # noqa: F401
+from nmrl.envs import CRAFT_MAPS, GRID_ACTIONS, NOTHING, CraftWorld, NMRReward, OfficeWorld
+from nmrl.envs.wrappers import ProductObservation
+from nmrl.errors import NmrlError
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCHMARKS = ROOT.parent / "shared" / "benchmarks" / "reward-machines"
+
+
+def moves(env, x, y):
+    """Where each action takes the agent from (x, y), and the label, by stepping the env."""
+    out = []
+    model = env.tabular_model()
+    for a in range(len(GRID_ACTIONS)):
+        s2 = int(model.successors[env.cell(x, y), a, 0])
+        out.append((env.position(s2), env.alphabet.names[model.labels[env.cell(x, y), a, 0]]))
+    return out
+
+
+def test_office_moves_are_the_layouts():
+    layout = json.loads((ROOT / "specs" / "office" / "layout.json").read_text())
+    env = OfficeWorld()
+    blocked = {(x, y, a) for x, y, a in layout["blocked_moves"]}
+    where = {tuple(c): letter for letter, cells in layout["objects"].items() for c in cells}
+    step = {"up": (0, 1), "right": (1, 0), "down": (0, -1), "left": (-1, 0)}
+    assert layout["actions"] == list(GRID_ACTIONS)
+    for x in range(12):
+        for y in range(9):
+            for name, ((x2, y2), label) in zip(GRID_ACTIONS, moves(env, x, y), strict=True):
+                dx, dy = step[name]
+                expected = (x, y) if (x, y, name) in blocked else (x + dx, y + dy)
+                assert (x2, y2) == expected, (x, y, name)
+                assert label == where.get((x2, y2), NOTHING)
+    # Every move off the grid is among the blocked ones: the layout walls it in.
+    assert all((0, y, "left") in blocked for y in range(9))
+    obs, _ = env.reset(seed=0)
+    assert env.position(obs) == tuple(layout["start"]) == (2, 1)
+
+
+@pytest.mark.parametrize("number", CRAFT_MAPS)
+def test_craft_moves_are_the_maps(number):
+    rows = (ROOT / "specs" / "craft" / "maps" / f"map_{number}.map").read_text().splitlines()
+    env = CraftWorld(map=number)
+    step = {"up": (0, -1), "right": (1, 0), "down": (0, 1), "left": (-1, 0)}
+    assert (env.width, env.height) == (41, 41)
+    for y, row in enumerate(rows):
+        for x, char in enumerate(row):
+            if char == "X":
+                continue
+            for name, ((x2, y2), label) in zip(GRID_ACTIONS, moves(env, x, y), strict=True):
+                dx, dy = step[name]
+                wall = rows[y + dy][x + dx] == "X"
+                assert (x2, y2) == ((x, y) if wall else (x + dx, y + dy))
+                target = rows[y2][x2]
+                assert label == (target if target.isalpha() and target.islower() else NOTHING)
+            if char == "A":
+                assert env.position(env.reset(seed=1)[0]) == (x, y)
+
+
+def test_craft_map_must_exist():
+    with pytest.raises(NmrlError, match="map must be one of"):
+        CraftWorld(map=11)
+
+
+@pytest.mark.skipif(not BENCHMARKS.is_dir(), reason="the benchmark data is not beside the project")
+def test_the_shipped_worlds_and_tasks_are_the_benchmarks():
+    shipped = ROOT / "specs"
+    assert (shipped / "office" / "layout.json").read_text() == (
+        BENCHMARKS / "office" / "layout.json"
+    ).read_text()
+    pairs = [
+        (shipped / "office" / f"t{i}.txt", BENCHMARKS / "office" / f"t{i}.txt") for i in range(1, 5)
+    ]
+    for i in range(1, 11):
+        pairs.append(
+            (shipped / "craft" / f"t{i}.txt", BENCHMARKS / "craft" / "tasks" / f"t{i}.txt")
+        )
+        pairs.append(
+            (shipped / "water" / f"t{i}.txt", BENCHMARKS / "water" / "tasks" / f"t{i}.txt")
+        )
+    for i in CRAFT_MAPS:
+        pairs.append(
+            (
+                shipped / "craft" / "maps" / f"map_{i}.map",
+                BENCHMARKS / "craft" / "maps" / f"map_{i}.txt",
+            )
+        )
+    for ours, theirs in pairs:
+        assert ours.read_text() == theirs.read_text(), ours
+
+
+UP, RIGHT, DOWN, LEFT = range(4)
+
+
+def walk(env, actions):
+    env.reset(seed=0)
+    out = []
+    for a in actions:
+        _, r, terminated, truncated, info = env.step(a)
+        out.append((info["label"], r, terminated))
+    return out
+
+
+def path_to(env, goal_letters):
+    """A shortest action sequence visiting the letters in order (avoiding plants), by BFS."""
+    model = env.tabular_model()
+    s = model.initial_state
+    actions = []
+    for letter in goal_letters:
+        target = {env.cell(*c) for c in env.objects[letter]}
+        parent = {s: None}
+        queue = [s]
+        plants = {env.cell(*c) for c in env.objects.get("n", [])}
+        for u in queue:
+            if u in target:
+                break
+            for a in range(4):
+                v = int(model.successors[u, a, 0])
+                if v not in parent and v not in plants:
+                    parent[v] = (u, a)
+                    queue.append(v)
+        u = next(u for u in queue if u in target)
+        leg = []
+        while parent[u] is not None:
+            u, a = parent[u]
+            leg.append(a)
+        actions += leg[::-1]
+        s = next(q for q in queue if q in target)
+    return actions
+
+
+@pytest.mark.parametrize(("task", "letters"), [(1, "fg"), (2, "eg"), (3, "efg"), (4, "abcd")])
+def test_office_tasks_pay_once_at_the_end_and_end_the_episode(task, letters):
+    env = gym.make("nmrl/OfficeWorld-v0", reward_spec=f"office/t{task}")
+    steps = walk(env, path_to(env.unwrapped, letters))
+    assert [r for _, r, _ in steps] == [0.0] * (len(steps) - 1) + [1.0]
+    assert [t for _, _, t in steps] == [False] * (len(steps) - 1) + [True]
+    # Without termination the episode goes on, and pays nothing more.
+    going = gym.make("nmrl/OfficeWorld-v0", reward_spec=f"office/t{task}", terminate=False)
+    more = walk(going, path_to(going.unwrapped, letters) + [UP, DOWN] * 3)
+    assert sum(r for _, r, _ in more) == 1.0 and not any(t for _, _, t in more)
+
+
+def test_a_machine_s_product_observation_appends_its_state():
+    env = ProductObservation(NMRReward(OfficeWorld(), "office/t1"))
+    obs, _ = env.reset(seed=0)
+    assert obs == (OfficeWorld().cell(2, 1), 0)
+    assert env.step(RIGHT)[0] == (OfficeWorld().cell(3, 1), 0)
+    assert env.step(RIGHT)[0][1] != 0  # onto a plant: the machine's failure state
+    flat = ProductObservation(NMRReward(OfficeWorld(), "office/t1"), flatten=True)
+    states = NMRReward(OfficeWorld(), "office/t1").machine.n_states
+    assert flat.observation_space == gym.spaces.Discrete(108 * states)
+
+
+def test_a_spec_over_the_grid_s_labels_works_as_a_machine_does():
+    spec = (
+        "alphabet events { a b c d e f g n nothing }\n"
+        "reward coffee_office = 1 regex { [!n]* f [!g & !n]* g }"
+    )
+    env = gym.make("nmrl/OfficeWorld-v0", reward_spec=spec)
+    steps = walk(env, path_to(env.unwrapped, "fg"))
+    machine = walk(
+        gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1"), path_to(env.unwrapped, "fg")
+    )
+    assert [r for _, r, _ in steps] == [r for _, r, _ in machine]
+    assert not steps[-1][2] and machine[-1][2]  # a spec does not end the episode
