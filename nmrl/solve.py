@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from nmrl._jit import jit
-from nmrl.automata import DFA, JointAutomaton
+from nmrl.automata import DFA, Alphabet, JointAutomaton
 from nmrl.envs.contract import TabularEnv, discount_of, horizon_of
 from nmrl.envs.tabular import TabularModel
 from nmrl.envs.wrappers import NMRReward, find_wrapper
@@ -84,10 +84,13 @@ def product(
     values: Sequence[float] | None = None,
     *,
     horizon: int | None = None,
+    ends: DFA | None = None,
 ) -> ProductMDP:
     """The product of ``model`` with ``dfas`` (each paid ``values[i]`` on acceptance).
 
-    ``horizon`` is the step limit of its episodes (None: none).
+    ``horizon`` is the step limit of its episodes (None: none). With
+    ``ends`` (a reward machine's terminal DFA) the product also runs it, as
+    the last digit of ``q``, and a state where it accepts is terminal.
 
     Raises
     ------
@@ -102,7 +105,7 @@ def product(
             raise NmrlError(
                 f"a reward DFA is over {dfa.alphabet!r}, the model's labels over {model.alphabet!r}"
             )
-    joint = JointAutomaton(model.alphabet, dfas, values)
+    joint = JointAutomaton(model.alphabet, dfas, values, ends=ends)
     sizes = joint.sizes
     next_q, paid, initial_q = joint.delta, joint.paid, joint.initial
     n_q = joint.n_states
@@ -118,11 +121,33 @@ def product(
         successors=successors,
         probabilities=probabilities.reshape(successors.shape),
         rewards=rewards.reshape(successors.shape),
-        terminal=np.repeat(model.terminal, n_q),
+        terminal=(model.terminal[:, None] | joint.terminal[None, :]).reshape(-1),
         initial=initial,
         horizon=horizon,
         n_q=n_q,
         sizes=sizes,
+    )
+
+
+def _with_view(mdp: ProductMDP, model: TabularModel, view: JointAutomaton) -> ProductMDP:
+    """``mdp`` (a product of ``model``) with a policy's view run beside it, its least
+    significant part: state ``x * n_view + w``; ``n_q`` counts the true and view parts."""
+    n_view = view.n_states
+    labels = np.repeat(model.labels, mdp.n_q, axis=0)  # (N, A, B), N = S * n_q
+    w_next = view.delta[:, labels]  # (n_view, N, A, B)
+    successors = (mdp.successors[None] * n_view + w_next).transpose(1, 0, 2, 3)
+    shape = (mdp.n_states * n_view, *mdp.successors.shape[1:])
+    initial = np.zeros(shape[0])
+    initial[np.arange(mdp.n_states) * n_view + view.initial] = mdp.initial
+    return ProductMDP(
+        successors=np.ascontiguousarray(successors).reshape(shape),
+        probabilities=np.repeat(mdp.probabilities, n_view, axis=0),
+        rewards=np.repeat(mdp.rewards, n_view, axis=0),
+        terminal=np.repeat(mdp.terminal, n_view),
+        initial=initial,
+        horizon=mdp.horizon,
+        n_q=mdp.n_q * n_view,
+        sizes=(*mdp.sizes, *view.sizes),
     )
 
 
@@ -167,6 +192,46 @@ def value_iteration(
 
 
 @dataclass(frozen=True)
+class RewardPerStep:
+    """A policy's expected reward per step: ``per_episode``, the expectation over
+    episodes of each one's reward over its length; ``overall``, the expected
+    reward over the expected length."""
+
+    per_episode: float
+    overall: float
+
+
+def _per_step(mdp: ProductMDP, actions: IntArray, epsilon: float) -> RewardPerStep:
+    """:meth:`Evaluator.reward_per_step` on ``mdp``, the greedy action of each state given."""
+    if mdp.horizon is None:
+        raise NmrlError("the reward per step needs a step limit")
+    if not 0.0 <= epsilon <= 1.0:
+        raise NmrlError(f"epsilon must be in [0, 1], not {epsilon}")
+    n, n_actions = mdp.successors.shape[:2]
+    policy = np.full((n, n_actions), epsilon / n_actions)
+    policy[np.arange(n), actions] += 1.0 - epsilon
+    step = policy[:, :, None] * mdp.probabilities  # (N, A, B)
+    successors = mdp.successors.ravel()
+    ending = mdp.terminal[mdp.successors].ravel()
+    mass = mdp.initial.astype(np.float64)
+    paid = np.zeros(n)  # the reward collected so far, weighted by the mass
+    per_episode = reward = length = 0.0
+    for t in range(1, mdp.horizon + 1):
+        flow = (mass[:, None, None] * step).ravel()
+        gained = (paid[:, None, None] * step + mass[:, None, None] * step * mdp.rewards).ravel()
+        ends = ending if t < mdp.horizon else np.ones_like(ending)
+        per_episode += float(gained[ends].sum()) / t
+        reward += float(gained[ends].sum())
+        length += float(flow[ends].sum()) * t
+        going = ~ends
+        mass = np.bincount(successors[going], weights=flow[going], minlength=n).astype(float)
+        paid = np.bincount(successors[going], weights=gained[going], minlength=n).astype(float)
+        if not mass.any():
+            break
+    return RewardPerStep(per_episode, reward / length if length else 0.0)
+
+
+@dataclass(frozen=True)
 class Evaluation:
     """A policy's exact value and its expected payments per episode (one entry per
     reward type, in the spec's order; NaN without a horizon)."""
@@ -186,11 +251,17 @@ class GreedyPolicy:
 
     actions: IntArray
     automata: tuple[DFA, ...] = ()
+    ends: DFA | None = None  # the view's end of the episode, its last digit
 
     @property
     def n_q(self) -> int:
         """The number of joint states of the agent's automata."""
-        return int(np.prod([d.n_states for d in self.automata], dtype=np.int64))
+        ends = (self.ends,) if self.ends is not None else ()
+        return int(np.prod([d.n_states for d in (*self.automata, *ends)], dtype=np.int64))
+
+    def view(self, alphabet: Alphabet) -> JointAutomaton:
+        """The agent's automata as one joint automaton (its view's numbering)."""
+        return JointAutomaton(alphabet, self.automata, ends=self.ends)
 
 
 def _evaluate(mdp: ProductMDP, weights: FloatArray, gamma: float) -> FloatArray:
@@ -225,6 +296,7 @@ def _forward(
     terminal: npt.NDArray[np.bool_],
     initial: FloatArray,
     horizon: int,
+    true_terminal: npt.NDArray[np.bool_],
     true_delta: IntArray,
     true_paid: FloatArray,
     true_fired: IntArray,
@@ -267,7 +339,7 @@ def _forward(
             rest = x // n_view
             q = rest % n_true
             s = rest // n_true
-            if terminal[s]:
+            if terminal[s] or true_terminal[q]:
                 continue
             a = actions[s * n_view + v]
             for j in range(successors.shape[2]):
@@ -339,18 +411,20 @@ class Evaluator:
         unwrapped = env.unwrapped
         if not isinstance(unwrapped, TabularEnv):
             raise NmrlError(f"{type(unwrapped).__name__} has no tabular model")
-        rewards = list(nmr.nmr_spec.rewards.values())
         self.model: TabularModel = unwrapped.tabular_model()
         self.horizon = horizon_of(env)
-        self.dfas = [r.dfa for r in rewards]
-        self.values = [r.value for r in rewards]
+        self.dfas = list(nmr.joint.dfas)
+        self.values = list(nmr.joint.values)
+        #: Where the task ends the episode (a reward machine's terminal states), if it does.
+        self.ends = nmr.joint.ends
         self.gamma = discount_of(env, gamma)
-        self.mdp = product(self.model, self.dfas, self.values, horizon=self.horizon)
+        self.mdp = product(self.model, self.dfas, self.values, horizon=self.horizon, ends=self.ends)
         #: The largest reward value of the task (the unit of :meth:`regret`).
         self.unit = max((abs(v) for v in self.values), default=0.0) or 1.0
         self._optimal_payments: FloatArray | None = None
+        self._optimal_actions: IntArray | None = None
         # The true reward DFAs as one automaton, for every evaluation.
-        self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values)
+        self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values, ends=self.ends)
         state_values, _ = value_iteration(self.mdp, self.gamma)
         self.optimal = float(self.mdp.initial @ state_values)
         n_actions = self.mdp.successors.shape[1]
@@ -378,24 +452,21 @@ class Evaluator:
         model = self.model
         n_view = policy.n_q
         true = self._true
-        view = JointAutomaton(model.alphabet, policy.automata)
+        view = policy.view(model.alphabet)
         actions = policy.actions.astype(np.int64)
         payments = np.zeros(len(self.dfas))
         if self.horizon is not None:
             m = model
             args: tuple[Any, ...] = (
                 m.successors, m.probabilities, m.rewards, m.labels, m.terminal, m.initial,
-                self.horizon, true.delta, true.paid, true.fired, true.initial, view.delta,
-                view.initial, actions, self.gamma, payments,
+                self.horizon, true.terminal, true.delta, true.paid, true.fired, true.initial,
+                view.delta, view.initial, actions, self.gamma, payments,
             )  # fmt: skip
             return Evaluation(float(_forward(*args)), payments)
-        agent = list(policy.automata)
-        values = [*self.values, *([0.0] * len(agent))]
-        mdp = product(model, [*self.dfas, *agent], values, horizon=self.horizon)
-        x = np.arange(mdp.n_states)
-        s, q = np.divmod(x, mdp.n_q)
+        mdp = _with_view(self.mdp, model, view)
+        y = np.arange(mdp.n_states)
         weights = np.zeros(mdp.successors.shape[:2])
-        weights[x, actions[s * n_view + q % n_view]] = 1.0
+        weights[y, actions[(y // mdp.n_q) * n_view + y % n_view]] = 1.0
         payments[:] = np.nan  # no horizon: an episode may never end
         return Evaluation(float(mdp.initial @ _evaluate(mdp, weights, self.gamma)), payments)
 
@@ -478,7 +549,8 @@ class Evaluator:
         model = self.model
         rng = np.random.default_rng(seed)
         true_delta, true_paid, true_initial = self._true.delta, self._true.paid, self._true.initial
-        view = JointAutomaton(model.alphabet, policy.automata)
+        true_terminal = self._true.terminal
+        view = policy.view(model.alphabet)
         view_delta, view_initial = view.delta, view.initial
         n_view = policy.n_q
         horizon = self.horizon if self.horizon is not None else max_steps
@@ -489,7 +561,7 @@ class Evaluator:
             q, v = true_initial, view_initial
             discount = 1.0
             for _ in range(horizon):
-                if model.terminal[s]:
+                if model.terminal[s] or true_terminal[q]:
                     break
                 a = int(policy.actions[s * n_view + v])
                 row = cumulative[s, a]
@@ -509,6 +581,56 @@ class Evaluator:
             raise NmrlError(
                 f"the policy has {policy.actions.shape[0]} entries, its view has {expected} states"
             )
+
+    def reward_per_step(self, policy: GreedyPolicy, epsilon: float = 0.0) -> RewardPerStep:
+        """The expected reward per step of ``policy`` played ε-greedily, exactly.
+
+        Each step takes a uniformly random action with probability
+        ``epsilon``, else the policy's. An episode ends at a terminal state
+        (the environment's, or a reward machine's) or at the step limit. The
+        reward-machine benchmarks' metric is a run's episodes' reward divided
+        by their length, normalised by the optimal policy's, played with
+        ε = 0.1 (:meth:`optimal_reward_per_step`); this gives its expectation
+        over episodes, and the ratio of the expected reward to the expected
+        length, computed by pushing the distribution of states forward step by
+        step.
+
+        Raises
+        ------
+        NmrlError
+            Without a step limit, or if ``epsilon`` is not in [0, 1].
+
+        Examples
+        --------
+        >>> import gymnasium as gym
+        >>> env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1")
+        >>> optimum = Evaluator(env).optimal_reward_per_step()
+        >>> round(optimum.per_episode, 5), round(optimum.overall, 5)
+        (0.05253, 0.05486)
+        """
+        self._check(policy)
+        mdp = _with_view(self.mdp, self.model, policy.view(self.model.alphabet))
+        y = np.arange(mdp.n_states)
+        actions = policy.actions[(y // mdp.n_q) * policy.n_q + y % policy.n_q]
+        return _per_step(mdp, actions, epsilon)
+
+    def optimal_policy(self) -> GreedyPolicy:
+        """An optimal stationary policy on the product with the true automata.
+
+        The greedy policy of value iteration's action values at the start of
+        an episode (ties to the lowest action), taken at every step: optimal
+        without a horizon, and with one as long as episodes end well before
+        it (as on the grid worlds).
+        """
+        if self._optimal_actions is None:
+            _, q = value_iteration(self.mdp, self.gamma)
+            self._optimal_actions = q.argmax(axis=1).astype(np.int64)
+        return GreedyPolicy(self._optimal_actions, tuple(self.dfas), self.ends)
+
+    def optimal_reward_per_step(self, epsilon: float = 0.1) -> RewardPerStep:
+        """:meth:`reward_per_step` of :meth:`optimal_policy`, with ε = 0.1 by default
+        (the reward-machine benchmarks' normalisation)."""
+        return _per_step(self.mdp, self.optimal_policy().actions, epsilon)
 
     def normalised(self, policy: GreedyPolicy) -> float:
         """``policy``'s value on the scale where random play is 0 and the optimum 1

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 import nmrl  # noqa: F401
@@ -151,15 +152,21 @@ def test_office_tasks_pay_once_at_the_end_and_end_the_episode(task, letters):
     assert sum(r for _, r, _ in more) == 1.0 and not any(t for _, _, t in more)
 
 
-def test_a_machine_s_product_observation_appends_its_state():
-    env = ProductObservation(NMRReward(OfficeWorld(), "office/t1"))
+def test_a_machine_s_product_observation_appends_its_joint_automaton_s_states():
+    nmr = NMRReward(OfficeWorld(), "office/t1")
+    joint = nmr.joint
+    assert len(joint.dfas) == 1 and joint.ends is not None
+    env = ProductObservation(nmr)
     obs, _ = env.reset(seed=0)
-    assert obs == (OfficeWorld().cell(2, 1), 0)
-    assert env.step(RIGHT)[0] == (OfficeWorld().cell(3, 1), 0)
-    assert env.step(RIGHT)[0][1] != 0  # onto a plant: the machine's failure state
+    assert obs == (OfficeWorld().cell(2, 1), *joint.states(joint.initial))
+    obs = env.step(RIGHT)[0]
+    assert obs[1:] == joint.states(joint.initial)  # (3, 1): nothing there
+    obs, _, terminated, _, _ = env.step(RIGHT)  # onto a plant: the machine ends
+    assert (
+        terminated and joint.terminal[joint.delta[joint.initial, OfficeWorld().alphabet.index("n")]]
+    )
     flat = ProductObservation(NMRReward(OfficeWorld(), "office/t1"), flatten=True)
-    states = NMRReward(OfficeWorld(), "office/t1").machine.n_states
-    assert flat.observation_space == gym.spaces.Discrete(108 * states)
+    assert flat.observation_space == gym.spaces.Discrete(108 * joint.n_states)
 
 
 def test_a_spec_over_the_grid_s_labels_works_as_a_machine_does():
@@ -174,3 +181,116 @@ def test_a_spec_over_the_grid_s_labels_works_as_a_machine_does():
     )
     assert [r for _, r, _ in steps] == [r for _, r, _ in machine]
     assert not steps[-1][2] and machine[-1][2]  # a spec does not end the episode
+
+
+# -- agents and the solver on the machines ------------------------------------
+
+
+def shortest_paid_path(env, machine):
+    """The fewest steps to the first paying transition, by breadth-first search over
+    (cell, machine state) with the machine's own step: every benchmark task pays once,
+    on the step into its success state."""
+    model = env.tabular_model()
+    start = (model.initial_state, machine.initial)
+    depth = {start: 0}
+    queue = [start]
+    for s, u in queue:
+        for a in range(model.n_actions):
+            s2 = int(model.successors[s, a, 0])
+            u2, paid = machine.step(u, env.alphabet.symbols[model.labels[s, a, 0]])
+            if paid > 0:
+                return depth[s, u] + 1
+            if not machine.terminal[u2] and (s2, u2) not in depth:
+                depth[s2, u2] = depth[s, u] + 1
+                queue.append((s2, u2))
+    return None
+
+
+@pytest.mark.parametrize(
+    ("env_id", "options", "task"),
+    [
+        *[("nmrl/OfficeWorld-v0", {}, f"office/t{i}") for i in range(1, 5)],
+        ("nmrl/CraftWorld-v0", {"map": 1}, "craft/t1"),
+        ("nmrl/CraftWorld-v0", {"map": 1}, "craft/t10"),
+    ],
+)
+def test_the_solver_s_optimum_on_a_task_is_the_shortest_path_to_its_reward(env_id, options, task):
+    from nmrl.solve import Evaluator
+
+    env = gym.make(env_id, reward_spec=task, **options)
+    machine = env.get_wrapper_attr("machine")
+    steps = shortest_paid_path(env.unwrapped, machine)
+    evaluator = Evaluator(env)
+    assert evaluator.gamma == 0.9
+    assert evaluator.optimal == pytest.approx(0.9 ** (steps - 1), rel=1e-12)
+
+
+QL = {"alpha": 0.5, "epsilon_start": 0.1, "epsilon_end": 0.1, "initial_value": 2.0}
+
+
+@pytest.mark.parametrize("counterfactual", [False, True])
+def test_q_learning_on_the_product_with_a_machine_reaches_the_optimum(counterfactual):
+    from nmrl.agents import make
+    from nmrl.solve import Evaluator
+
+    env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t3")
+    agent = make("qlearning+oracle", env, seed=0, counterfactual=counterfactual, **QL)
+    assert agent.compiled and agent.view.ends is not None
+    agent.learn(100_000)
+    assert Evaluator(env).normalised(agent.greedy_policy()) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("name", "options"),
+    [
+        ("qlearning+oracle", QL),
+        ("rmax+oracle", {"replan_interval": 20, "known_threshold": 1}),
+        ("sarsa+oracle", {}),
+        ("qlearning+edsm", QL),
+        ("rmax+lstar", {"replan_interval": 200}),
+    ],
+)
+def test_both_paths_take_the_same_steps_on_a_machine_task(name, options):
+    from nmrl.agents import make
+
+    results = {}
+    for counterfactual in (False, True):
+        for compiled in (True, False):
+            env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1")
+            agent = make(
+                name, env, seed=4, counterfactual=counterfactual, compiled=compiled, **options
+            )
+            agent.learn(4_000)
+            results[counterfactual, compiled] = (agent.q.copy(), agent.steps, agent.episodes)
+        fast, python = results[counterfactual, True], results[counterfactual, False]
+        assert np.array_equal(fast[0], python[0]) and fast[1:] == python[1:]
+        assert fast[2] > 4_000 // 1_000  # episodes end on the machine's terminal states too
+
+
+def test_the_reward_per_step_is_what_episodes_of_the_env_average_to():
+    from nmrl.solve import Evaluator
+
+    env = ProductObservation(gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1"), flatten=True)
+    evaluator = Evaluator(env)
+    exact = evaluator.optimal_reward_per_step(0.1)
+    greedy = evaluator.optimal_policy().actions  # by product state, as the env's index
+    # Without exploration: one reward in as many steps as the shortest path.
+    steps = shortest_paid_path(env.unwrapped, env.get_wrapper_attr("machine"))
+    plain = evaluator.optimal_reward_per_step(0.0)
+    assert plain.per_episode == pytest.approx(1 / steps) == plain.overall
+    # With it: the mean of 3,000 sampled episodes, within 5 standard errors.
+    rng = np.random.default_rng(0)
+    ratios, rewards, lengths = [], 0.0, 0
+    obs, _ = env.reset(seed=0)
+    for _ in range(3_000):
+        total, length, done = 0.0, 0, False
+        while not done:
+            a = int(rng.integers(4)) if rng.random() < 0.1 else int(greedy[obs])
+            obs, r, terminated, truncated, _ = env.step(a)
+            total, length, done = total + r, length + 1, terminated or truncated
+        ratios.append(total / length)
+        rewards, lengths = rewards + total, lengths + length
+        obs, _ = env.reset()
+    error = np.std(ratios) / np.sqrt(len(ratios))
+    assert abs(np.mean(ratios) - exact.per_episode) < 5 * error
+    assert rewards / lengths == pytest.approx(exact.overall, rel=0.05)

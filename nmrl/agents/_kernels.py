@@ -49,12 +49,14 @@ class Model(NamedTuple):
 
 class Automaton(NamedTuple):
     """A joint automaton as :func:`run` reads it: δ, the value paid and the
-    reward types fired (as bits) on entering each state, the initial state."""
+    reward types fired (as bits) on entering each state, the initial state,
+    and the states that end the episode (a reward machine's terminal ones)."""
 
     delta: IntArray
     paid: FloatArray
     fired: IntArray
     initial: int
+    terminal: BoolArray
 
 
 class Exploration(NamedTuple):
@@ -94,7 +96,8 @@ class Follow(NamedTuple):
 
 class Log(NamedTuple):
     """Per step ``[state, action, label, next state, end, reward state, view
-    state]`` (end: 0, 1 truncated, 2 terminated) and its reward (empty: none)."""
+    state]`` (end: 0, 1 truncated, 2 terminated by the reward automaton, 3
+    terminated by the environment) and its reward (empty: none)."""
 
     rows: IntArray
     rewards: FloatArray
@@ -106,7 +109,7 @@ NO_LOG = Log(np.zeros((0, 7), dtype=np.int64), np.zeros(0))
 
 def automaton(joint: JointAutomaton) -> Automaton:
     """A joint automaton's arrays, for the kernels."""
-    return Automaton(joint.delta, joint.paid, joint.fired, joint.initial)
+    return Automaton(joint.delta, joint.paid, joint.fired, joint.initial, joint.terminal)
 
 
 @jit
@@ -149,6 +152,7 @@ def learn_step(
     r: float,
     s2: int,
     terminated: bool,
+    env_ended: bool,
     truncated: bool,
     epsilon: float,
     online: bool,
@@ -159,9 +163,11 @@ def learn_step(
     step from environment state ``s`` could have been taken in any state
     ``u`` of the view, which would then have gone to ``δ(u, label)`` and paid
     what the view predicts there, ``r`` with the view's prediction for the
-    real step replaced by its prediction for ``u``'s. The other view states
-    are updated first (as replayed steps, ``online`` false), the real one
-    last. Returns ``update``'s result (negative: more room needed).
+    real step replaced by its prediction for ``u``'s; it ends the episode
+    if the environment ended it (``env_ended``) or the view ends there. The
+    other view states are updated first (as replayed steps, ``online``
+    false), the real one last. Returns ``update``'s result (negative: more
+    room needed).
     """
     n_view = view.delta.shape[0]
     v2 = view.delta[v, label]
@@ -172,8 +178,9 @@ def learn_step(
                 continue
             u2 = view.delta[u, label]
             x, x2 = s * n_view + u, s2 * n_view + u2
-            if update(tables, x, a, base + view.paid[u2], x2, terminated, truncated, epsilon,
-                      False) < 0:  # fmt: skip
+            ends = env_ended or view.terminal[u2]
+            if update(tables, x, a, base + view.paid[u2], x2, ends, truncated and not ends,
+                      epsilon, False) < 0:  # fmt: skip
                 return -1
     return int(update(tables, s * n_view + v, a, r, s2 * n_view + v2, terminated, truncated,
                       epsilon, online))  # fmt: skip
@@ -229,18 +236,19 @@ def run(
         v2 = view.delta[v, label]
         r = model.rewards[s, a, j] + reward.paid[d2]
         t += 1
-        terminated = model.terminal[s2]
+        env_ended = model.terminal[s2]
+        terminated = env_ended or reward.terminal[d2]
         truncated = (not terminated) and model.horizon > 0 and t >= model.horizon
         x2 = s2 * n_view + v2
         if control.learn:
             epsilon = epsilon_at(control.step0 + k + 1, start, end, decay)
             if learn_step(update, tables, view, control.counterfactual, s, v, a, label, r, s2,
-                          terminated, truncated, epsilon, True) < 0:  # fmt: skip
+                          terminated, env_ended, truncated, epsilon, True) < 0:  # fmt: skip
                 return -1
         if logging:
             rows = log.rows
             rows[k, 0], rows[k, 1], rows[k, 2], rows[k, 3] = s, a, label, s2
-            rows[k, 4] = 2 if terminated else (1 if truncated else 0)
+            rows[k, 4] = 3 if env_ended else (2 if terminated else (1 if truncated else 0))
             rows[k, 5], rows[k, 6] = d2, v2
             log.rewards[k] = r
         if control.watch and reward.fired[d2] != view.fired[v2]:
@@ -278,7 +286,7 @@ def replay(
         row = log.rows[k]
         s, a, label, s2, end = row[0], row[1], row[2], row[3], row[4]
         if learn_step(update, tables, view, counterfactual, s, v, a, label, log.rewards[k], s2,
-                      end == 2, end == 1, epsilon, False) < 0:  # fmt: skip
+                      end >= 2, end == 3, end == 1, epsilon, False) < 0:  # fmt: skip
             return -1
         v = view.initial if end else view.delta[v, label]
     return 0

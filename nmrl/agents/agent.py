@@ -143,9 +143,16 @@ def _no_action(label: str) -> int | None:
     return None
 
 
-def _spec_of(env: gym.Env[Any, Any]) -> Any:
+def _ends(terminated: Any, truncated: Any, info: dict[str, Any]) -> tuple[bool, bool, bool]:
+    """(terminated, terminated by the environment, truncated) of a step: a reward
+    machine's end is the wrapper's, and it says whether the environment ended too."""
+    return bool(terminated), bool(info.get("env_terminated", terminated)), bool(truncated)
+
+
+def _joint_of(env: gym.Env[Any, Any]) -> JointAutomaton | None:
+    """The reward automaton of the environment's NMRReward wrapper, if it has one."""
     nmr = find_wrapper(env, NMRReward)
-    return nmr.nmr_spec if nmr is not None else None
+    return nmr.joint if nmr is not None else None
 
 
 def optimistic_value(env: gym.Env[Any, Any], gamma: float) -> float:
@@ -154,10 +161,10 @@ def optimistic_value(env: gym.Env[Any, Any], gamma: float) -> float:
     The reward per step is the sum of the spec's reward values (at least 1);
     without a step limit the horizon is 1/(1 - gamma).
     """
-    spec = _spec_of(env)
+    joint = _joint_of(env)
     per_step = 1.0
-    if spec is not None:
-        per_step = max(1.0, sum(r.value for r in spec.rewards.values()))
+    if joint is not None:
+        per_step = max(1.0, sum(joint.values))
     horizon = horizon_of(env)
     return per_step * (horizon if horizon else 1.0 / max(1e-9, 1.0 - gamma))
 
@@ -251,17 +258,17 @@ class Agent:
         self.mismatch = False
         self.mismatch_step: int | None = None
         self.mismatched = 0
-        spec = _spec_of(env)
+        paid_by = _joint_of(env)
         learns = source.learns
         if rewards is None and learns:
-            if spec is None:
+            if paid_by is None:
                 raise NmrlError(
                     "give the reward types (rewards=...) or an env with an NMRReward wrapper"
                 )
-            rewards = tuple(spec.rewards)
+            rewards = paid_by.names
         self.rewards: tuple[str, ...] = tuple(rewards or ())
-        if alphabet is None and spec is not None:
-            alphabet = spec.alphabet
+        if alphabet is None and paid_by is not None:
+            alphabet = paid_by.alphabet
         elif alphabet is None and isinstance(env.unwrapped, LabelledEnv):
             alphabet = env.unwrapped.alphabet
         if learns and not isinstance(alphabet, Alphabet):
@@ -307,25 +314,26 @@ class Agent:
         self._automata: tuple[DFA, ...] = source.attach(self)
         self._values: tuple[float, ...] | None = None
         if exploration.counterfactual:
-            self._values = self._reward_values(spec)
+            self._values = self._reward_values(paid_by)
         self._build()
         if self.fast is not None:
             self._episode_state[3] = self.view.initial
 
-    def _reward_values(self, spec: Any) -> tuple[float, ...]:
+    def _reward_values(self, paid_by: JointAutomaton | None) -> tuple[float, ...]:
         """The value of each of the view's automata, from the spec, for counterfactual steps."""
         if not self.source.has_automata:
             raise OptionError(
                 "counterfactual=True needs automata (an oracle, L*, KV or EDSM source)",
                 option="counterfactual",
             )
-        names = self.rewards or (tuple(spec.rewards) if spec is not None else ())
-        if spec is None or len(names) != len(self._automata):
+        names = self.rewards or (paid_by.names if paid_by is not None else ())
+        if paid_by is None or len(names) != len(self._automata):
             raise OptionError(
                 "counterfactual=True needs the reward values: an env with an NMRReward wrapper",
                 option="counterfactual",
             )
-        return tuple(float(spec.rewards[name].value) for name in names)
+        value = dict(zip(paid_by.names, paid_by.values, strict=True))
+        return tuple(float(value[name]) for name in names)
 
     def _unfit(self, fast: _Fast) -> str | None:
         """Why the compiled path cannot run this agent on ``fast`` (None: it can)."""
@@ -379,7 +387,9 @@ class Agent:
         """Fresh tables on the product with the current automata, then replay."""
         names = self.rewards if len(self.rewards) == len(self._automata) else None
         # Counterfactual steps are paid what the view predicts: it has the values then.
-        self.view = JointAutomaton(self._view_alphabet(), self._automata, self._values, names=names)
+        self.view = JointAutomaton(
+            self._view_alphabet(), self._automata, self._values, names=names, ends=self.source.ends
+        )
         # The compiled path shows a ProductObservation's automata as the view.
         shown = self.fast.shown if self.fast is not None else None
         self._kernel_view = K.automaton(shown if shown is not None else self.view)
@@ -517,12 +527,21 @@ class Agent:
         self.episodes = int(self._episode_state[4])
 
     def _update(
-        self, s: int, v: int, a: int, label: int, reward: float, s2: int, end: tuple[bool, bool]
+        self,
+        s: int,
+        v: int,
+        a: int,
+        label: int,
+        reward: float,
+        s2: int,
+        end: tuple[bool, bool, bool],
     ) -> None:
         """One online update on the Python path (with room made if needed): the
-        kernels' :func:`~nmrl.agents._kernels.learn_step`, step for step."""
+        kernels' :func:`~nmrl.agents._kernels.learn_step`, step for step.
+        ``end`` is (terminated, terminated by the environment, truncated)."""
         epsilon = self.epsilon_now()
         n, delta, paid = self.view.n_states, self.view.delta, self.view.paid
+        terminated, env_ended, truncated = end
         v2 = int(delta[v, label])
         steps = []
         if self.exploration.counterfactual and n > 1:
@@ -530,12 +549,22 @@ class Agent:
             for u in range(n):
                 if u != v:
                     u2 = int(delta[u, label])
-                    steps.append((s * n + u, base + float(paid[u2]), s2 * n + u2, False))
-        steps.append((s * n + v, reward, s2 * n + v2, True))
-        for x, r, x2, online in steps:
+                    ends = env_ended or bool(self.view.terminal[u2])
+                    steps.append(
+                        (
+                            s * n + u,
+                            base + float(paid[u2]),
+                            s2 * n + u2,
+                            ends,
+                            truncated and not ends,
+                            False,
+                        )
+                    )
+        steps.append((s * n + v, reward, s2 * n + v2, terminated, truncated, True))
+        for x, r, x2, done, cut, online in steps:
             while True:
                 algorithm = self.algorithm
-                if algorithm.update(algorithm.tables, x, a, r, x2, *end, epsilon, online) >= 0:
+                if algorithm.update(algorithm.tables, x, a, r, x2, done, cut, epsilon, online) >= 0:
                     break
                 algorithm.grow()
 
@@ -556,7 +585,7 @@ class Agent:
             label = self._label_index(info)
             s2 = self.indexer(observation)
             self.steps += 1
-            ends = (bool(terminated), bool(truncated))
+            ends = _ends(terminated, truncated, info)
             if terminated or truncated:
                 self.episodes += 1
                 self._observation, _ = self.env.reset()
@@ -669,10 +698,10 @@ class Agent:
                 self._mismatched(len(labels), differ)
             s2 = self.indexer(observation)
             x2 = s2 * n_q + v
+            ends = _ends(terminated, truncated, info)
             if learns:
-                ends = (bool(terminated), bool(truncated))
                 self._update(s, v_before, action, label, float(reward), s2, ends)
-            end = 2 if terminated else 1 if truncated else 0
+            end = 3 if ends[1] else 2 if terminated else 1 if truncated else 0
             rows.append([s, action, label, s2, end, 0, v])
             rewards.append(float(reward))
             s, x = s2, x2
@@ -695,11 +724,11 @@ class Agent:
         :class:`~nmrl.envs.ProductObservation`, the ones the observation shows.
         """
         actions = np.argmax(self.algorithm.q, axis=1).astype(np.int64)
-        automata = self._automata
+        automata, ends = self._automata, self.view.ends
         shown = self._shown()
         if not automata and shown is not None:
-            automata = shown.dfas
-        return GreedyPolicy(actions, tuple(automata))
+            automata, ends = shown.dfas, shown.ends
+        return GreedyPolicy(actions, tuple(automata), ends)
 
     def __repr__(self) -> str:
         name = self.algorithm_class.name

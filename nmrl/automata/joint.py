@@ -41,6 +41,11 @@ class JointAutomaton:
         The value each DFA's reward pays (by default 0 each).
     names : sequence of str, optional
         The reward types' names (by default ``r0``, ``r1``, …).
+    ends : DFA, optional
+        The words after which the episode has ended (a reward machine's
+        terminal states, :meth:`RewardMachine.terminal_dfa`): run as one more
+        component, the last digit, and ``terminal[q]`` says whether it
+        accepts in ``q``. By default no joint state ends the episode.
 
     Raises
     ------
@@ -56,6 +61,8 @@ class JointAutomaton:
     ([[3, 0], [3, 0], [3, 0], [3, 0]], [0.0, 2.0, 1.0, 3.0], [0, 2, 1, 3])
     >>> joint.states(3), joint.fired_names(3)
     ((1, 1), ('r0', 'r1'))
+    >>> JointAutomaton(ab, [ends_a], ends=ends_a).terminal.tolist()
+    [False, True, False, True]
     """
 
     __slots__ = (
@@ -64,10 +71,12 @@ class JointAutomaton:
         "alphabet",
         "delta",
         "dfas",
+        "ends",
         "fired",
         "initial",
         "names",
         "paid",
+        "terminal",
         "values",
     )
 
@@ -77,6 +86,8 @@ class JointAutomaton:
         dfas: Sequence[DFA],
         values: Sequence[float] | None = None,
         names: Sequence[str] | None = None,
+        *,
+        ends: DFA | None = None,
     ) -> None:
         self.alphabet = alphabet
         self.dfas: tuple[DFA, ...] = tuple(dfas)
@@ -99,14 +110,28 @@ class JointAutomaton:
             paid = (paid[:, None] + value * dfa.accepting[None, :]).reshape(-1)
             fired = (fired[:, None] + (dfa.accepting[None, :].astype(np.int64) << i)).reshape(-1)
             initial = initial * n + dfa.initial
+        terminal = np.zeros(delta.shape[0], dtype=bool)
+        self.ends = ends
+        if ends is not None:
+            if ends.alphabet != alphabet:
+                raise AutomatonError(f"the ends DFA is over {ends.alphabet!r}, not {alphabet!r}")
+            n = ends.n_states
+            delta = (delta[:, None, :] * n + ends.delta[None, :, :]).reshape(-1, k)
+            paid = np.repeat(paid, n)
+            fired = np.repeat(fired, n)
+            terminal = np.tile(ends.accepting, terminal.size)
+            initial = initial * n + ends.initial
         delta = np.ascontiguousarray(delta)  # one memory layout: one compiled kernel
-        for array in (delta, paid, fired):
+        for array in (delta, paid, fired, terminal):
             array.setflags(write=False)
+        self.terminal: npt.NDArray[np.bool_] = terminal
         self.delta: IntArray = delta
         self.paid: FloatArray = paid
         self.fired: IntArray = fired
         self.initial = int(initial)
-        self._sizes = tuple(d.n_states for d in self.dfas)
+        self._sizes = tuple(d.n_states for d in self.dfas) + (
+            (ends.n_states,) if ends is not None else ()
+        )
         self._states: list[tuple[int, ...]] | None = None
 
     @property
@@ -116,11 +141,11 @@ class JointAutomaton:
 
     @property
     def sizes(self) -> tuple[int, ...]:
-        """Each DFA's number of states: the radix of the joint numbering."""
+        """Each DFA's number of states (the ends DFA last): the radix of the joint numbering."""
         return self._sizes
 
     def states(self, joint: int) -> tuple[int, ...]:
-        """The DFAs' states in joint state ``joint``."""
+        """The DFAs' states in joint state ``joint`` (the ends DFA's last)."""
         if self.n_states > 1 << 16:
             return self._decode(joint)
         if self._states is None:  # all of them at once: a wrapper asks at every step
@@ -140,4 +165,5 @@ class JointAutomaton:
         return tuple(name for i, name in enumerate(self.names) if bits >> i & 1)
 
     def __repr__(self) -> str:
-        return f"<JointAutomaton: {len(self.dfas)} DFAs, {self.n_states} joint states>"
+        ends = ", ends" if self.ends is not None else ""
+        return f"<JointAutomaton: {len(self.dfas)} DFAs{ends}, {self.n_states} joint states>"

@@ -561,13 +561,30 @@ class RewardMachine:
         ).minimize()
 
     def to_joint(self) -> JointAutomaton:
-        """The reward types' DFAs (:meth:`reward_dfa`) as a joint automaton.
+        """The reward types' DFAs (:meth:`reward_dfa`) as a joint automaton that ends as it does.
 
-        It pays what the machine pays on every word, but does not end: use
-        :meth:`terminal_dfa` for that.
+        It pays what the machine pays on every word; its ``ends`` is
+        :meth:`terminal_dfa` if a terminal state can be reached, else None.
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> rm = RewardMachine.from_rewards(ab, delta=[[1, 0], [1, 1]], rewards=[[1, 0], [0, 0]],
+        ...                                 terminal=[1])
+        >>> joint = rm.to_joint()
+        >>> q = joint.delta[joint.initial, 0]
+        >>> float(joint.paid[q]), bool(joint.terminal[q])
+        (1.0, True)
         """
         dfas = [self.reward_dfa(i) for i in range(len(self._names))]
-        return JointAutomaton(self._alphabet, dfas, self._values, self._names)
+        ends = self.terminal_dfa()
+        return JointAutomaton(
+            self._alphabet,
+            dfas,
+            self._values,
+            self._names,
+            ends=None if ends.is_empty() else ends,
+        )
 
     # -- comparison ----------------------------------------------------------
 

@@ -199,10 +199,11 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
     label, the DFAs read it (nothing is paid for it).
 
     ``reward_spec`` may instead name a reward machine (a task file,
-    :func:`machine_from`): each step it pays what its transition pays, and
-    ``automaton_states`` is its state. When it reaches a terminal state the
-    episode terminates (unless ``terminate=False``; it then pays nothing
-    more). Agents and the solver take specs only so far.
+    :func:`machine_from`): it is run as its joint automaton
+    (:meth:`~nmrl.automata.RewardMachine.to_joint`), which pays what the
+    machine pays, and when the machine reaches a terminal state the episode
+    terminates (unless ``terminate=False``; it then pays nothing more), with
+    ``info["env_terminated"]`` saying whether the environment ended it too.
 
     Parameters
     ----------
@@ -237,11 +238,11 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         self.machine = machine_from(reward_spec, env)
         if self.machine is not None:
             self.joint = self.machine.to_joint()
-            self._machine = _MachineTracker(self.machine)
         else:
             self._spec = fit_spec(env, spec_from(reward_spec))
             self.joint = joint_of(self._spec)
         self._tracker = _Tracker(self.joint)
+        self._ends = self.joint.terminal.tolist() if self.joint.ends is not None else None
         self._fired = [self.joint.fired_names(q) for q in range(self.joint.n_states)]
         self._paid = self.joint.paid.tolist()
 
@@ -270,85 +271,31 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
-        if self.machine is not None:
-            self._machine.start(info)
-            info["automaton_states"] = (self._machine.state,)
-            return obs, info
         self._tracker.start(info)
         info["automaton_states"] = self.joint.states(self._tracker.state)
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        if self.machine is not None:
-            return self._machine_step(obs, reward, terminated, truncated, info)
         q = self._tracker.read(_label_of(info, "step"))
         paid = self._paid[q]
         info["env_reward"] = float(reward)
         info["nmr_reward"] = paid
         info["nmr"] = self._fired[q]
         info["automaton_states"] = self.joint.states(q)
+        if self._ends is not None and self.terminate and self._ends[q]:
+            # The automaton ended the episode; the environment says whether it did too.
+            info["env_terminated"] = bool(terminated)
+            return obs, float(reward) + paid, True, False, info
         return obs, float(reward) + paid, terminated, truncated, info
-
-    def _machine_step(
-        self, obs: Any, reward: SupportsFloat, terminated: bool, truncated: bool,
-        info: dict[str, Any],
-    ) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:  # fmt: skip
-        paid, fired = self._machine.read(_label_of(info, "step"))
-        info["env_reward"] = float(reward)
-        info["nmr_reward"] = paid
-        info["nmr"] = fired
-        info["automaton_states"] = (self._machine.state,)
-        ended = self.terminate and self._machine.ended
-        return obs, float(reward) + paid, terminated or ended, truncated and not ended, info
-
-
-class _MachineTracker:
-    """A reward machine's state as it reads the labels, and what each step pays."""
-
-    def __init__(self, machine: RewardMachine) -> None:
-        self.machine = machine
-        self._delta = machine.delta.tolist()
-        self._paid = machine.paid.tolist()
-        self._terminal = machine.terminal.tolist()
-        self._fired = [
-            [tuple(n for b, n in enumerate(machine.names) if bits >> b & 1) for bits in row]
-            for row in machine.fired.tolist()
-        ]
-        self._index = machine.alphabet.index
-        self.state = machine.initial
-
-    @property
-    def ended(self) -> bool:
-        """Whether the machine is in a terminal state."""
-        return bool(self._terminal[self.state])
-
-    def start(self, info: dict[str, Any]) -> None:
-        """Back to the initial state; read the reset's label if the environment emits one."""
-        self.state = self.machine.initial
-        if "label" in info:
-            self.read(info["label"])
-
-    def read(self, label: Any) -> tuple[float, tuple[str, ...]]:
-        """Advance on one label: what the transition pays and the reward types it fires."""
-        try:
-            symbol = self._index(label)
-        except NmrlError as exc:
-            raise NmrlError(
-                f"the environment emitted a label the machine does not know: {exc}"
-            ) from None
-        u = self.state
-        if self._terminal[u]:
-            return 0.0, ()
-        self.state = self._delta[u][symbol]
-        return self._paid[u][symbol], self._fired[u][symbol]
 
 
 class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Append the reward DFAs' states to the observation: the oracle agents' view.
 
     The observation becomes ``(obs, q1, …, qn)`` (a ``Tuple`` space; for a
-    reward machine, ``(obs, u)`` with its state ``u``), or with
+    reward machine, the states of its reward types' DFAs and of its
+    terminal DFA, :meth:`~nmrl.automata.RewardMachine.to_joint`), or with
     ``flatten=True`` one ``Discrete`` index of the product, for a
     ``Discrete`` or ``MultiDiscrete`` inner space: ``obs_index * Q + q`` with
     the DFA states in mixed radix.
@@ -391,17 +338,13 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                 ) from None
         self.reward_spec = reward_spec
         self.machine = machine_from(reward_spec, env)
-        self._tracker: _Tracker | _MachineTracker
         if self.machine is not None:
             self.joint = self.machine.to_joint()
-            self._tracker = _MachineTracker(self.machine)
-            self._n_states = self.machine.n_states
-            sizes = [self._n_states]
         else:
             self.joint = joint_of(fit_spec(env, spec_from(reward_spec)))
-            self._tracker = _Tracker(self.joint)
-            self._n_states = self.joint.n_states
-            sizes = list(self.joint.sizes)
+        self._tracker = _Tracker(self.joint)
+        self._n_states = self.joint.n_states
+        sizes = list(self.joint.sizes)
         self.flatten = flatten
         inner = env.observation_space
         if flatten:
@@ -422,7 +365,7 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
     def _product(self, obs: Any) -> Any:
         q = self._tracker.state
         if not self.flatten:
-            return (obs, q) if self.machine is not None else (obs, *self.joint.states(q))
+            return (obs, *self.joint.states(q))
         return self._index.product(obs, q, n_q=self._n_states)
 
     def reset(
