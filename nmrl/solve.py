@@ -84,13 +84,14 @@ def product(
     values: Sequence[float] | None = None,
     *,
     horizon: int | None = None,
-    ends: DFA | None = None,
+    ending: int | None = None,
 ) -> ProductMDP:
     """The product of ``model`` with ``dfas`` (each paid ``values[i]`` on acceptance).
 
     ``horizon`` is the step limit of its episodes (None: none). With
-    ``ends`` (a reward machine's terminal DFA) the product also runs it, as
-    the last digit of ``q``, and a state where it accepts is terminal.
+    ``ending`` (the index of the DFA whose firing ends the episode, a reward
+    machine's :data:`~nmrl.automata.joint.END`) the states it fires in are
+    terminal.
 
     Raises
     ------
@@ -105,7 +106,7 @@ def product(
             raise NmrlError(
                 f"a reward DFA is over {dfa.alphabet!r}, the model's labels over {model.alphabet!r}"
             )
-    joint = JointAutomaton(model.alphabet, dfas, values, ends=ends)
+    joint = JointAutomaton(model.alphabet, dfas, values, ending=ending)
     sizes = joint.sizes
     next_q, paid, initial_q = joint.delta, joint.paid, joint.initial
     n_q = joint.n_states
@@ -164,7 +165,8 @@ def value_iteration(
 
     With a horizon H, H backward steps of dynamic programming (the optimal
     policy may then depend on the time left; the values are those of the
-    best such policy). Without one, value iteration to ``tolerance``.
+    best such policy), or fewer once a step leaves the values exactly as
+    they were. Without one, value iteration to ``tolerance``.
 
     Returns
     -------
@@ -178,7 +180,10 @@ def value_iteration(
         q = np.zeros(mdp.successors.shape[:2])
         for _ in range(mdp.horizon):
             q = _backup(mdp, values, gamma)
-            values = q.max(axis=1)
+            new = q.max(axis=1)
+            if np.array_equal(new, values):
+                break  # a fixed point: every later step gives these same values
+            values = new
         return values, q
     if gamma >= 1.0:
         raise NmrlError("without a horizon, gamma must be below 1")
@@ -251,17 +256,16 @@ class GreedyPolicy:
 
     actions: IntArray
     automata: tuple[DFA, ...] = ()
-    ends: DFA | None = None  # the view's end of the episode, its last digit
+    ending: int | None = None  # which automaton ends the episode, if one does
 
     @property
     def n_q(self) -> int:
         """The number of joint states of the agent's automata."""
-        ends = (self.ends,) if self.ends is not None else ()
-        return int(np.prod([d.n_states for d in (*self.automata, *ends)], dtype=np.int64))
+        return int(np.prod([d.n_states for d in self.automata], dtype=np.int64))
 
     def view(self, alphabet: Alphabet) -> JointAutomaton:
         """The agent's automata as one joint automaton (its view's numbering)."""
-        return JointAutomaton(alphabet, self.automata, ends=self.ends)
+        return JointAutomaton(alphabet, self.automata, ending=self.ending)
 
 
 def _evaluate(mdp: ProductMDP, weights: FloatArray, gamma: float) -> FloatArray:
@@ -415,16 +419,18 @@ class Evaluator:
         self.horizon = horizon_of(env)
         self.dfas = list(nmr.joint.dfas)
         self.values = list(nmr.joint.values)
-        #: Where the task ends the episode (a reward machine's terminal states), if it does.
-        self.ends = nmr.joint.ends
+        #: Which DFA ends the episode (a reward machine's terminal states), if one does.
+        self.ending = nmr.joint.ending
         self.gamma = discount_of(env, gamma)
-        self.mdp = product(self.model, self.dfas, self.values, horizon=self.horizon, ends=self.ends)
+        self.mdp = product(
+            self.model, self.dfas, self.values, horizon=self.horizon, ending=self.ending
+        )
         #: The largest reward value of the task (the unit of :meth:`regret`).
         self.unit = max((abs(v) for v in self.values), default=0.0) or 1.0
         self._optimal_payments: FloatArray | None = None
         self._optimal_actions: IntArray | None = None
         # The true reward DFAs as one automaton, for every evaluation.
-        self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values, ends=self.ends)
+        self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values, ending=self.ending)
         state_values, _ = value_iteration(self.mdp, self.gamma)
         self.optimal = float(self.mdp.initial @ state_values)
         n_actions = self.mdp.successors.shape[1]
@@ -625,7 +631,7 @@ class Evaluator:
         if self._optimal_actions is None:
             _, q = value_iteration(self.mdp, self.gamma)
             self._optimal_actions = q.argmax(axis=1).astype(np.int64)
-        return GreedyPolicy(self._optimal_actions, tuple(self.dfas), self.ends)
+        return GreedyPolicy(self._optimal_actions, tuple(self.dfas), self.ending)
 
     def optimal_reward_per_step(self, epsilon: float = 0.1) -> RewardPerStep:
         """:meth:`reward_per_step` of :meth:`optimal_policy`, with ε = 0.1 by default

@@ -192,8 +192,9 @@ def test_cli_reports_a_malformed_config_with_status_2(tmp_path, capsys):
 def test_a_run_is_a_function_of_its_plan(tiny):
     plan = next(p for p in plans(load_config(tiny)) if p.agent == "rmax+edsm")
     first, second = run_one(plan), run_one(plan)
-    strip = [{k: v for k, v in r.items() if k != "wall_time"} for r in first["rows"]]
-    assert strip == [{k: v for k, v in r.items() if k != "wall_time"} for r in second["rows"]]
+    # As text, so that NaN columns (no training window here) compare equal.
+    strip = [repr({k: v for k, v in r.items() if k != "wall_time"}) for r in first["rows"]]
+    assert strip == [repr({k: v for k, v in r.items() if k != "wall_time"}) for r in second["rows"]]
     assert first["automata"] == second["automata"]
     assert [r["step"] for r in first["rows"]] == [10000, 20000]
     assert all(r["agent_steps"] >= r["step"] for r in first["rows"])

@@ -155,7 +155,7 @@ def test_office_tasks_pay_once_at_the_end_and_end_the_episode(task, letters):
 def test_a_machine_s_product_observation_appends_its_joint_automaton_s_states():
     nmr = NMRReward(OfficeWorld(), "office/t1")
     joint = nmr.joint
-    assert len(joint.dfas) == 1 and joint.ends is not None
+    assert joint.names == ("1", "_end") and joint.ending == 1
     env = ProductObservation(nmr)
     obs, _ = env.reset(seed=0)
     assert obs == (OfficeWorld().cell(2, 1), *joint.states(joint.initial))
@@ -235,7 +235,7 @@ def test_q_learning_on_the_product_with_a_machine_reaches_the_optimum(counterfac
 
     env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t3")
     agent = make("qlearning+oracle", env, seed=0, counterfactual=counterfactual, **QL)
-    assert agent.compiled and agent.view.ends is not None
+    assert agent.compiled and agent.view.ending == 1
     agent.learn(100_000)
     assert Evaluator(env).normalised(agent.greedy_policy()) == pytest.approx(1.0)
 
@@ -244,6 +244,8 @@ def test_q_learning_on_the_product_with_a_machine_reaches_the_optimum(counterfac
     ("name", "options"),
     [
         ("qlearning+oracle", QL),
+        ("qlearning+oracle", {**QL, "random_ties": True}),
+        ("qlearning+edsm", {**QL, "random_ties": True}),
         ("rmax+oracle", {"replan_interval": 20, "known_threshold": 1}),
         ("sarsa+oracle", {}),
         ("qlearning+edsm", QL),
@@ -294,3 +296,117 @@ def test_the_reward_per_step_is_what_episodes_of_the_env_average_to():
     error = np.std(ratios) / np.sqrt(len(ratios))
     assert abs(np.mean(ratios) - exact.per_episode) < 5 * error
     assert rewards / lengths == pytest.approx(exact.overall, rel=0.05)
+
+
+def test_an_agent_that_learns_its_automata_learns_where_the_machine_ends_the_episode():
+    from nmrl.agents import make
+    from nmrl.solve import Evaluator
+
+    env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1")
+    agent = make("qlearning+edsm", env, seed=0, counterfactual=True, **QL)
+    assert agent.rewards == ("1", "_end")
+    agent.learn(40_000)
+    assert agent.view.ending == 1
+    truth = env.get_wrapper_attr("joint").dfas[1]
+    # The end it learned is the machine's on the words of 100 random episodes.
+    rng = np.random.default_rng(1)
+    ended = 0
+    for _ in range(100):
+        env.reset()
+        word, done = [], False
+        while not done:
+            _, _, terminated, truncated, info = env.step(int(rng.integers(4)))
+            word.append(info["label"])
+            done = terminated or truncated
+            assert agent.automata[1].accepts(word) == truth.accepts(word) == terminated
+        ended += terminated
+    assert ended > 50
+    assert Evaluator(env).normalised(agent.greedy_policy()) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("name", ["qlearning+oracle", "rmax+oracle", "qlearning+edsm", "qlearning"])
+def test_recorded_episodes_are_the_same_on_both_paths_and_are_the_env_s(name):
+    from nmrl.agents import make
+
+    recorded = {}
+    for compiled in (True, False):
+        env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1")
+        agent = make(name, env, seed=2, compiled=compiled, record_episodes=True)
+        agent.learn(3_000).learn(2_000)
+        recorded[compiled] = (agent.episode_rewards, agent.episode_lengths, agent.steps)
+        assert len(agent.episode_lengths) == agent.episodes
+        assert agent.episode_lengths.sum() <= agent.steps
+        assert set(agent.episode_rewards.tolist()) <= {0.0, 1.0}
+    fast, python = recorded[True], recorded[False]
+    assert np.array_equal(fast[0], python[0]) and np.array_equal(fast[1], python[1])
+    assert fast[2] == python[2]
+
+
+def test_an_agent_that_records_no_episodes_says_so():
+    from nmrl.agents import make
+
+    agent = make("qlearning", gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1"))
+    with pytest.raises(NmrlError, match="record_episodes=True"):
+        _ = agent.episode_rewards
+
+
+def test_a_crm_agent_is_its_agent_with_counterfactual_experience():
+    from nmrl.agents import make
+    from nmrl.errors import OptionError
+
+    def tables(name, **options):
+        env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t3")
+        return make(name, env, seed=1, **QL, **options).learn(5_000).q
+
+    assert np.array_equal(
+        tables("qlearning+oracle+crm"), tables("qlearning+oracle", counterfactual=True)
+    )
+    assert not np.array_equal(tables("qlearning+oracle+crm"), tables("qlearning+oracle"))
+    with pytest.raises(OptionError, match="drop \\+crm"):
+        tables("qlearning+oracle+crm", counterfactual=False)
+
+
+def test_a_config_on_a_machine_task_records_the_benchmarks_training_measure(tmp_path):
+    from nmrl.agents import make
+    from nmrl.experiments import load_config
+    from nmrl.experiments.runner import plans, run_one
+    from nmrl.solve import Evaluator
+
+    config = tmp_path / "office.toml"
+    config.write_text(
+        'env = "nmrl/OfficeWorld-v0"\nagents = ["qlearning+oracle+crm"]\nruns = 1\n'
+        "steps = 20000\neval_every = 10000\neval_episodes = 0\ntraining_window = 50\n"
+        '[tasks]\nt1 = "office/t1"\n[options]\nalpha = 0.5\ninitial_value = 2.0\n'
+        "epsilon_start = 0.1\nepsilon_end = 0.1\n"
+    )
+    plan = plans(load_config(config))[0]
+    rows = run_one(plan)["rows"]
+    assert [r["step"] for r in rows] == [10_000, 20_000]
+    # The same run by hand: the last 50 episodes' reward per step over the optimum's.
+    env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1")
+    agent = make(plan.agent, env, seed=plan.agent_seed, record_episodes=True, **plan.options)
+    agent.learn(20_000)
+    optimum = Evaluator(env).optimal_reward_per_step(0.1).per_episode
+    mine = (agent.episode_rewards[-50:] / agent.episode_lengths[-50:]).mean() / optimum
+    assert rows[-1]["training"] == pytest.approx(mine)
+    assert 0.5 < rows[-1]["training"] < 1.5
+
+
+def test_a_config_s_bad_reward_machine_is_a_located_error(tmp_path):
+    from nmrl.cli import main
+
+    (tmp_path / "t9.txt").write_text("0\n[1]\n(0,1,'a'&,ConstantRewardFunction(1))\n")
+    config = tmp_path / "c.toml"
+    config.write_text(
+        'env = "nmrl/OfficeWorld-v0"\nagents = ["qlearning+oracle"]\nsteps = 10\n'
+        'eval_every = 10\n[tasks]\nt9 = "t9.txt"\n'
+    )
+    with pytest.raises(
+        NmrlError, match=r"tasks\.t9: cannot load the reward machine:\n.*t9.txt:3:9"
+    ):
+        from nmrl.experiments import load_config
+
+        load_config(config)
+    assert main(["run", str(config), "--check"]) == 2
+    config.write_text(config.read_text().replace('"t9.txt"', '"nowhere.txt"'))
+    assert main(["run", str(config), "--check"]) == 2

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nmrl.automata import Alphabet, JointAutomaton, RewardMachine
+from nmrl.automata import END, Alphabet, JointAutomaton, RewardMachine
 from nmrl.errors import AutomatonError, SpecFileError, SpecSemanticError, SpecSyntaxError
 from nmrl.spec import load_machine, machine_text, parse_machine
 
@@ -156,11 +156,21 @@ def test_each_reward_types_dfa_accepts_the_words_whose_last_step_fires_it(
         for name, dfa in zip(machine.names, dfas, strict=True):
             last = len(fired) == len(word) and bool(word) and name in fired[-1]
             assert dfa.accepts(word) == last, (name, word)
-    # The joint automaton of those DFAs pays the same, and goes on paying nothing.
-    joint = RewardMachine.from_joint(machine.to_joint())
+    # The joint automaton of those DFAs pays the same, and goes on paying nothing;
+    # it ends the episode on the step the machine does.
+    joint = machine.to_joint()
+    as_machine = RewardMachine.from_joint(joint)
     for word in words(machine.alphabet, 4):
-        rewards, _ = paid(machine, word)
-        assert joint.rewards(word) == (*rewards, *([0.0] * (len(word) - len(rewards))))
+        rewards, ended = paid(machine, word)
+        assert as_machine.rewards(word) == (*rewards, *([0.0] * (len(word) - len(rewards))))
+        if len(rewards) == len(word):
+            q = joint.initial
+            for symbol in word:
+                q = int(joint.delta[q, joint.alphabet.index(symbol)])
+            assert bool(joint.terminal[q]) == (
+                ended and bool(word) and not machine.terminal[machine.initial]
+            )
+    assert (joint.ending is not None) == (END in joint.names)
 
 
 @settings(max_examples=200, deadline=None)

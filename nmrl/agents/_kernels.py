@@ -60,11 +60,13 @@ class Automaton(NamedTuple):
 
 
 class Exploration(NamedTuple):
-    """ε falls linearly by ``decay`` per step from ``start`` to ``end``."""
+    """ε falls linearly by ``decay`` per step from ``start`` to ``end``; with
+    ``random_ties`` the greedy choice breaks ties at random."""
 
     start: float
     end: float
     decay: float
+    random_ties: bool
 
 
 class Control(NamedTuple):
@@ -129,11 +131,27 @@ def greedy(values: FloatArray) -> int:
 
 
 @jit
-def choose(q: FloatArray, x: int, epsilon: float, rng: np.random.Generator) -> int:
-    """ε-greedy: with probability ε a uniformly random action, else the greedy one."""
+def choose(
+    q: FloatArray, x: int, epsilon: float, rng: np.random.Generator, random_ties: bool
+) -> int:
+    """ε-greedy: with probability ε a uniformly random action, else the greedy
+    one (with ``random_ties``, one of the best drawn uniformly, if they are several)."""
     if rng.random() < epsilon:
         return int(rng.random() * q.shape[1])
-    return greedy(q[x])
+    best = greedy(q[x])
+    if random_ties:
+        ties = 0
+        for a in range(q.shape[1]):
+            if q[x, a] == q[x, best]:
+                ties += 1
+        if ties > 1:
+            pick = int(rng.random() * ties)
+            for a in range(q.shape[1]):
+                if q[x, a] == q[x, best]:
+                    if pick == 0:
+                        return a
+                    pick -= 1
+    return best
 
 
 _sample = jit(sample_outcome)
@@ -218,7 +236,7 @@ def run(
     following = episode[1] == 0 and follow.labels.shape[0] > 0
     s, t, d, v = episode[0], episode[1], episode[2], episode[3]
     x = s * n_view + v
-    start, end, decay = exploration
+    start, end, decay, random_ties = exploration
     bound = control.steps + model.horizon if control.whole_episodes else control.steps
     for k in range(bound):
         if following and (t >= follow.labels.shape[0] or follow.actions[t] < 0):
@@ -226,7 +244,8 @@ def run(
         if following:
             a = follow.actions[t]
         else:
-            a = choose(tables.q, x, epsilon_at(control.step0 + k, start, end, decay), agent_rng)
+            epsilon = epsilon_at(control.step0 + k, start, end, decay)
+            a = choose(tables.q, x, epsilon, agent_rng, random_ties)
         j = _sample(model.cumulative[s, a], model.single[s, a], env_rng)
         s2 = model.successors[s, a, j]
         label = model.labels[s, a, j]

@@ -27,7 +27,7 @@ from gymnasium import spaces
 from nmrl.agents import _kernels as K
 from nmrl.agents.algorithms import Context, RLAlgorithm
 from nmrl.agents.options import ExplorationOptions, Options
-from nmrl.automata import DFA, Alphabet, JointAutomaton
+from nmrl.automata import DFA, END, Alphabet, JointAutomaton
 from nmrl.envs.contract import ActingEnv, LabelledEnv, TabularEnv, discount_of, horizon_of
 from nmrl.envs.indexing import ObservationIndex
 from nmrl.envs.tabular import TabularModel
@@ -130,6 +130,48 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
     )
 
 
+class _Episodes:
+    """The rewards and lengths of the finished episodes, and of the one under way."""
+
+    def __init__(self) -> None:
+        self._rewards: list[float] = []
+        self._lengths: list[int] = []
+        self._reward = 0.0
+        self._length = 0
+
+    def step(self, reward: float, ended: bool) -> None:
+        """One more step of the episode under way."""
+        self._reward += reward
+        self._length += 1
+        if ended:
+            self._rewards.append(self._reward)
+            self._lengths.append(self._length)
+            self._reward, self._length = 0.0, 0
+
+    def add(self, ends: npt.NDArray[np.bool_], rewards: npt.NDArray[np.float64]) -> None:
+        """Steps in order: whether each ended its episode, and what it paid."""
+        cuts = np.flatnonzero(ends) + 1
+        if not cuts.size:
+            self._reward += float(rewards.sum())
+            self._length += len(rewards)
+            return
+        starts = np.concatenate(([0], cuts[:-1]))
+        sums = np.add.reduceat(rewards[: cuts[-1]], starts) if len(rewards) else np.zeros(0)
+        lengths = cuts - starts
+        sums[0] += self._reward
+        lengths[0] += self._length
+        self._rewards.extend(sums.tolist())
+        self._lengths.extend(lengths.tolist())
+        self._reward = float(rewards[cuts[-1] :].sum())
+        self._length = len(rewards) - int(cuts[-1])
+
+    def rewards(self) -> npt.NDArray[np.float64]:
+        return np.array(self._rewards, dtype=np.float64)
+
+    def lengths(self) -> IntArray:
+        return np.array(self._lengths, dtype=np.int64)
+
+
 @dataclass
 class _Chunk:
     """Stored steps for replay: rows as :func:`nmrl.agents._kernels.run` logs them."""
@@ -140,6 +182,20 @@ class _Chunk:
 
 
 def _no_action(label: str) -> int | None:
+    return None
+
+
+def _ending(
+    paid_by: JointAutomaton | None, rewards: tuple[str, ...], automata: tuple[DFA, ...]
+) -> int | None:
+    """Which of the agent's automata ends the episode (that of :data:`END`), if one does:
+    learned as the reward type of that name, or the spec's own automata given."""
+    names = rewards
+    if paid_by is not None and len(automata) == len(paid_by.dfas):
+        if all(a is b for a, b in zip(automata, paid_by.dfas, strict=True)):
+            names = paid_by.names
+    if len(names) == len(automata) and END in names:
+        return names.index(END)
     return None
 
 
@@ -293,6 +349,8 @@ class Agent:
         self._pending: list[_Chunk] = []  # kept, not yet joined into a chunk
         self._pending_steps = 0
         self._stored_episodes = 0
+        self._recorded = _Episodes() if exploration.record_episodes else None
+        self._ties = exploration.random_ties
         self._observation: Any = env.reset(seed=seed)[0]
         self.fast = _fast_structure(env) if exploration.compiled is not False else None
         if self.fast is not None and (why := self._unfit(self.fast)) is not None:
@@ -312,6 +370,7 @@ class Agent:
         self._horizon = horizon_of(env) or 0
         self._v_max = optimistic_value(env, self.gamma)
         self._automata: tuple[DFA, ...] = source.attach(self)
+        self._ending = _ending(paid_by, self.rewards, self._automata)
         self._values: tuple[float, ...] | None = None
         if exploration.counterfactual:
             self._values = self._reward_values(paid_by)
@@ -388,7 +447,7 @@ class Agent:
         names = self.rewards if len(self.rewards) == len(self._automata) else None
         # Counterfactual steps are paid what the view predicts: it has the values then.
         self.view = JointAutomaton(
-            self._view_alphabet(), self._automata, self._values, names=names, ends=self.source.ends
+            self._view_alphabet(), self._automata, self._values, names=names, ending=self._ending
         )
         # The compiled path shows a ProductObservation's automata as the view.
         shown = self.fast.shown if self.fast is not None else None
@@ -494,7 +553,10 @@ class Agent:
         """The exploration schedule: the agent's, or for a greedy episode a
         constant ``epsilon_end``."""
         start, end, decay = self.epsilon
-        return K.Exploration(end, end, 0.0) if greedy else K.Exploration(start, end, decay)
+        ties = self.exploration.random_ties
+        if greedy:
+            return K.Exploration(end, end, 0.0, ties)
+        return K.Exploration(start, end, decay, ties)
 
     def _call_kernel(self, control: K.Control, follow: K.Follow, log_: K.Log, greedy: bool) -> int:
         assert self.fast is not None
@@ -520,11 +582,42 @@ class Agent:
         return done
 
     def _run_fast(self, total_steps: int) -> None:
-        control = K.Control(
-            total_steps, self.steps, False, 0, False, True, self.exploration.counterfactual
-        )
-        self.steps += self._call_kernel(control, K.NO_FOLLOW, K.NO_LOG, False)
+        counterfactual = self.exploration.counterfactual
+        if self._recorded is None:
+            control = K.Control(total_steps, self.steps, False, 0, False, True, counterfactual)
+            self.steps += self._call_kernel(control, K.NO_FOLLOW, K.NO_LOG, False)
+        else:  # logged, in segments that bound the log's memory
+            left = total_steps
+            while left > 0:
+                steps = min(left, _SEGMENT_STEPS)
+                rows, rewards = np.zeros((steps, 7), dtype=np.int64), np.zeros(steps)
+                control = K.Control(steps, self.steps, False, 0, False, True, counterfactual)
+                done = self._call_kernel(control, K.NO_FOLLOW, K.Log(rows, rewards), False)
+                self._recorded.add(rows[:done, 4] > 0, rewards[:done])
+                self.steps += done
+                left -= done
         self.episodes = int(self._episode_state[4])
+
+    @property
+    def episode_rewards(self) -> npt.NDArray[np.float64]:
+        """Each finished episode's reward, in order (with ``record_episodes=True``).
+
+        Raises
+        ------
+        NmrlError
+            If the agent does not record its episodes.
+        """
+        return self._episodes_recorded().rewards()
+
+    @property
+    def episode_lengths(self) -> IntArray:
+        """Each finished episode's length in steps (with ``record_episodes=True``)."""
+        return self._episodes_recorded().lengths()
+
+    def _episodes_recorded(self) -> _Episodes:
+        if self._recorded is None:
+            raise NmrlError("the agent records no episodes: make it with record_episodes=True")
+        return self._recorded
 
     def _update(
         self,
@@ -580,12 +673,14 @@ class Agent:
         v = int(self._episode_state[3])
         for _ in range(total_steps):
             s = self.indexer(self._observation)
-            a = K.choose(self.algorithm.q, s * n_view + v, self.epsilon_now(), self.rng)
+            a = K.choose(self.algorithm.q, s * n_view + v, self.epsilon_now(), self.rng, self._ties)
             observation, reward, terminated, truncated, info = self.env.step(a)
             label = self._label_index(info)
             s2 = self.indexer(observation)
             self.steps += 1
             ends = _ends(terminated, truncated, info)
+            if self._recorded is not None:
+                self._recorded.step(float(reward), bool(terminated or truncated))
             if terminated or truncated:
                 self.episodes += 1
                 self._observation, _ = self.env.reset()
@@ -631,6 +726,8 @@ class Agent:
         ends = np.flatnonzero(rows[:, 4] > 0) + 1
         if not ends.size:  # only without a step limit: an episode still running
             raise NmrlError("the compiled path needs an environment with a step limit")
+        if self._recorded is not None:
+            self._recorded.add(rows[:, 4] > 0, rewards)
         differ = f.reward.fired[rows[:, 5]] ^ self.view.fired[rows[:, 6]]
         wrong = np.flatnonzero(differ)
         if wrong.size:
@@ -672,7 +769,7 @@ class Agent:
         paid: list[frozenset[str]] = []
         rows: list[list[int]] = []
         rewards: list[float] = []
-        start, stop, decay = self._exploration(greedy)
+        start, stop, decay, _ = self._exploration(greedy)
         learns = self.source.learn_from_greedy or not greedy
         while True:
             action = None
@@ -682,7 +779,7 @@ class Agent:
                     following = False
             if action is None:
                 epsilon = K.epsilon_at(self.steps, start, stop, decay)
-                action = K.choose(self.algorithm.q, x, epsilon, self.rng)
+                action = K.choose(self.algorithm.q, x, epsilon, self.rng, self._ties)
             observation, reward, terminated, truncated, info = self.env.step(action)
             self.steps += 1
             label = self.alphabet.index(info["label"])
@@ -708,6 +805,8 @@ class Agent:
             if terminated or truncated:
                 break
         self.episodes += 1
+        if self._recorded is not None:
+            self._recorded.add(np.array([row[4] > 0 for row in rows]), np.array(rewards))
         self.last_states = np.array([row[0] for row in rows], dtype=np.int64)
         if learns:
             self._keep(_Chunk(np.array(rows, dtype=np.int64), np.array(rewards), 1))
@@ -724,11 +823,11 @@ class Agent:
         :class:`~nmrl.envs.ProductObservation`, the ones the observation shows.
         """
         actions = np.argmax(self.algorithm.q, axis=1).astype(np.int64)
-        automata, ends = self._automata, self.view.ends
+        automata, ending = self._automata, self.view.ending
         shown = self._shown()
         if not automata and shown is not None:
-            automata, ends = shown.dfas, shown.ends
-        return GreedyPolicy(actions, tuple(automata), ends)
+            automata, ending = shown.dfas, shown.ending
+        return GreedyPolicy(actions, tuple(automata), ending)
 
     def __repr__(self) -> str:
         name = self.algorithm_class.name

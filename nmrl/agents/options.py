@@ -140,6 +140,13 @@ class ExplorationOptions(Options):
         Learn from each step as if taken in every state of the agent's
         automata, paid what they predict there (counterfactual experience;
         needs automata and a reward spec that gives the reward values).
+    random_ties : bool
+        Break ties between the best actions at random (by default the first
+        wins), as the reward-machine benchmarks' agents do.
+    record_episodes : bool
+        Keep each finished episode's reward and length
+        (:attr:`~nmrl.agents.Agent.episode_rewards`, ``episode_lengths``),
+        for learning curves over the training episodes.
     """
 
     gamma: float | None = None
@@ -148,6 +155,8 @@ class ExplorationOptions(Options):
     epsilon_decay: float = 1e-6
     compiled: bool | None = None
     counterfactual: bool = False
+    random_ties: bool = False
+    record_episodes: bool = False
 
     def validate(self) -> None:
         gamma = self.gamma

@@ -2,9 +2,11 @@
 
 An agent's name is its algorithm's, then ``+`` and its source's, unless the
 source is ``vanilla`` (no automata): ``"rmax"``, ``"qlearning+oracle"``,
-``"rmax+edsm"``. :func:`make` builds one; :func:`kind_of` says what a name is
-made of. Every part that reads agent names (configs, the runner, the report,
-the command line) asks here.
+``"rmax+edsm"``. An agent with automata may end with ``+crm``, which sets
+options (:data:`MODIFIERS`): ``"qlearning+oracle+crm"`` learns from
+counterfactual experience (CRM). :func:`make` builds one; :func:`kind_of`
+says what a name is made of. Every part that reads agent names (configs,
+the runner, the report, the command line) asks here.
 
 Examples
 --------
@@ -12,6 +14,8 @@ Examples
 ('rmax', 'edsm')
 >>> kind_of("qlearning").source.name
 'vanilla'
+>>> kind_of("qlearning+oracle+crm").preset
+{'counterfactual': True}
 >>> kind_of("rmax+edms")
 Traceback (most recent call last):
 ...
@@ -36,9 +40,12 @@ from nmrl.automata import DFA, Alphabet
 from nmrl.errors import OptionError
 from nmrl.learn import TraceStore
 
-__all__ = ["AGENTS", "AgentKind", "check_options", "kind_of", "make"]
+__all__ = ["AGENTS", "MODIFIERS", "AgentKind", "check_options", "kind_of", "make"]
 
 VANILLA = "vanilla"
+
+#: What a name's last part may add to an agent with automata, and the options it sets.
+MODIFIERS: dict[str, dict[str, Any]] = {"crm": {"counterfactual": True}}
 
 
 @dataclass(frozen=True)
@@ -48,6 +55,12 @@ class AgentKind:
     name: str
     algorithm: type[RLAlgorithm]
     source: type[AutomatonSource]
+    modifier: str | None = None
+
+    @property
+    def preset(self) -> dict[str, Any]:
+        """The options its modifier sets."""
+        return dict(MODIFIERS[self.modifier]) if self.modifier is not None else {}
 
     @property
     def parts(self) -> tuple[type[Options], ...]:
@@ -60,8 +73,19 @@ class AgentKind:
         return names(self.parts)
 
     def options(self, values: Mapping[str, Any]) -> tuple[ExplorationOptions, Options, Options]:
-        """The parts' options from flat ones (unknown or ill-typed: an OptionError)."""
-        exploration, algorithm, source = split(values, self.parts)
+        """The parts' options from flat ones (unknown or ill-typed: an OptionError).
+
+        A modifier's options are set; giving one of them another value is an error.
+        """
+        preset = self.preset
+        for key, value in preset.items():
+            if key in values and values[key] != value:
+                raise OptionError(
+                    f"the agent {self.name!r} has {key}={value!r}; drop +{self.modifier} "
+                    "from its name for another value",
+                    option=key,
+                )
+        exploration, algorithm, source = split({**values, **preset}, self.parts)
         return (
             ExplorationOptions(**exploration),
             self.algorithm.Options(**algorithm),
@@ -75,6 +99,11 @@ def _kinds() -> dict[str, AgentKind]:
         for algorithm in ALGORITHMS.values():
             name = algorithm.name if source.name == VANILLA else f"{algorithm.name}+{source.name}"
             kinds[name] = AgentKind(name, algorithm, source)
+    for kind in list(kinds.values()):
+        if kind.source.has_automata:
+            for modifier in MODIFIERS:
+                name = f"{kind.name}+{modifier}"
+                kinds[name] = AgentKind(name, kind.algorithm, kind.source, modifier)
     return kinds
 
 

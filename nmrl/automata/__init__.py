@@ -23,7 +23,7 @@ from nmrl.automata.io import (
     dfa_to_json,
     dfa_to_networkx,
 )
-from nmrl.automata.joint import JointAutomaton
+from nmrl.automata.joint import END, JointAutomaton
 from nmrl.automata.limits import DEFAULT_MAX_STATES, max_states, state_limit
 from nmrl.automata.machine import MAX_REWARD_TYPES, RewardMachine
 from nmrl.automata.operations import (
@@ -48,6 +48,7 @@ from nmrl.automata.random import Seed, random_dfa
 __all__ = [
     "DEFAULT_MAX_STATES",
     "DFA",
+    "END",
     "MAX_PROPOSITIONS",
     "MAX_REWARD_TYPES",
     "Alphabet",

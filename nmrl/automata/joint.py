@@ -17,7 +17,11 @@ from nmrl.automata.alphabet import Alphabet
 from nmrl.automata.dfa import DFA
 from nmrl.errors import AutomatonError
 
-__all__ = ["JointAutomaton"]
+__all__ = ["END", "JointAutomaton"]
+
+#: The name of the reward type that a reward machine's steps into a terminal
+#: state fire (its value is 0): the end of the episode, learned like a reward.
+END = "_end"
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -41,11 +45,11 @@ class JointAutomaton:
         The value each DFA's reward pays (by default 0 each).
     names : sequence of str, optional
         The reward types' names (by default ``r0``, ``r1``, …).
-    ends : DFA, optional
-        The words after which the episode has ended (a reward machine's
-        terminal states, :meth:`RewardMachine.terminal_dfa`): run as one more
-        component, the last digit, and ``terminal[q]`` says whether it
-        accepts in ``q``. By default no joint state ends the episode.
+    ending : int, optional
+        The DFA (an index into ``dfas``) whose firing ends the episode: a
+        reward machine's step into a terminal state, as the zero-valued
+        reward type :data:`END`. ``terminal[q]`` says whether joint state
+        ``q`` fires it. By default no joint state ends the episode.
 
     Raises
     ------
@@ -61,7 +65,7 @@ class JointAutomaton:
     ([[3, 0], [3, 0], [3, 0], [3, 0]], [0.0, 2.0, 1.0, 3.0], [0, 2, 1, 3])
     >>> joint.states(3), joint.fired_names(3)
     ((1, 1), ('r0', 'r1'))
-    >>> JointAutomaton(ab, [ends_a], ends=ends_a).terminal.tolist()
+    >>> JointAutomaton(ab, [ends_a, ends_a], [1.0, 0.0], ending=1).terminal.tolist()
     [False, True, False, True]
     """
 
@@ -71,7 +75,7 @@ class JointAutomaton:
         "alphabet",
         "delta",
         "dfas",
-        "ends",
+        "ending",
         "fired",
         "initial",
         "names",
@@ -87,7 +91,7 @@ class JointAutomaton:
         values: Sequence[float] | None = None,
         names: Sequence[str] | None = None,
         *,
-        ends: DFA | None = None,
+        ending: int | None = None,
     ) -> None:
         self.alphabet = alphabet
         self.dfas: tuple[DFA, ...] = tuple(dfas)
@@ -111,16 +115,11 @@ class JointAutomaton:
             fired = (fired[:, None] + (dfa.accepting[None, :].astype(np.int64) << i)).reshape(-1)
             initial = initial * n + dfa.initial
         terminal = np.zeros(delta.shape[0], dtype=bool)
-        self.ends = ends
-        if ends is not None:
-            if ends.alphabet != alphabet:
-                raise AutomatonError(f"the ends DFA is over {ends.alphabet!r}, not {alphabet!r}")
-            n = ends.n_states
-            delta = (delta[:, None, :] * n + ends.delta[None, :, :]).reshape(-1, k)
-            paid = np.repeat(paid, n)
-            fired = np.repeat(fired, n)
-            terminal = np.tile(ends.accepting, terminal.size)
-            initial = initial * n + ends.initial
+        if ending is not None:
+            if not 0 <= ending < len(self.dfas):
+                raise AutomatonError(f"ending must be a DFA's index, not {ending!r}")
+            terminal = (fired >> ending & 1).astype(bool)
+        self.ending = ending
         delta = np.ascontiguousarray(delta)  # one memory layout: one compiled kernel
         for array in (delta, paid, fired, terminal):
             array.setflags(write=False)
@@ -129,9 +128,7 @@ class JointAutomaton:
         self.paid: FloatArray = paid
         self.fired: IntArray = fired
         self.initial = int(initial)
-        self._sizes = tuple(d.n_states for d in self.dfas) + (
-            (ends.n_states,) if ends is not None else ()
-        )
+        self._sizes = tuple(d.n_states for d in self.dfas)
         self._states: list[tuple[int, ...]] | None = None
 
     @property
@@ -141,11 +138,11 @@ class JointAutomaton:
 
     @property
     def sizes(self) -> tuple[int, ...]:
-        """Each DFA's number of states (the ends DFA last): the radix of the joint numbering."""
+        """Each DFA's number of states: the radix of the joint numbering."""
         return self._sizes
 
     def states(self, joint: int) -> tuple[int, ...]:
-        """The DFAs' states in joint state ``joint`` (the ends DFA's last)."""
+        """The DFAs' states in joint state ``joint``."""
         if self.n_states > 1 << 16:
             return self._decode(joint)
         if self._states is None:  # all of them at once: a wrapper asks at every step
@@ -165,5 +162,4 @@ class JointAutomaton:
         return tuple(name for i, name in enumerate(self.names) if bits >> i & 1)
 
     def __repr__(self) -> str:
-        ends = ", ends" if self.ends is not None else ""
-        return f"<JointAutomaton: {len(self.dfas)} DFAs{ends}, {self.n_states} joint states>"
+        return f"<JointAutomaton: {len(self.dfas)} DFAs, {self.n_states} joint states>"

@@ -33,7 +33,7 @@ import numpy.typing as npt
 from nmrl.automata import _engine
 from nmrl.automata.alphabet import Alphabet, Symbol
 from nmrl.automata.dfa import DFA, Word, state_mask
-from nmrl.automata.joint import JointAutomaton
+from nmrl.automata.joint import END, JointAutomaton
 from nmrl.errors import AutomatonError
 
 __all__ = ["MAX_REWARD_TYPES", "RewardMachine"]
@@ -533,15 +533,19 @@ class RewardMachine:
         (True, False)
         """
         bit = self._type_index(reward)
-        delta, fired = self._frozen()
-        n = self.n_states
-        # State (u, b): in u, and the last step fired the type iff b.
-        hit = (fired >> bit & 1).astype(np.int64)
-        row = delta * 2 + hit
-        table = np.repeat(row, 2, axis=0)
-        accepting = np.tile(np.array([False, True]), n)
+        _, fired = self._frozen()
+        return self._last_step_dfa((fired >> bit & 1).astype(bool))
+
+    def _last_step_dfa(self, hit: BoolArray) -> DFA:
+        """The minimal DFA of the words whose last transition is one where ``hit`` holds."""
+        delta, _ = self._frozen()
+        # State (u, b): in u, and the last transition was a hit iff b.
+        row = delta * 2 + hit.astype(np.int64)
         return DFA(
-            alphabet=self._alphabet, delta=table, initial=2 * self._initial, accepting=accepting
+            alphabet=self._alphabet,
+            delta=np.repeat(row, 2, axis=0),
+            initial=2 * self._initial,
+            accepting=np.tile(np.array([False, True]), self.n_states),
         ).minimize()
 
     def terminal_dfa(self) -> DFA:
@@ -563,8 +567,10 @@ class RewardMachine:
     def to_joint(self) -> JointAutomaton:
         """The reward types' DFAs (:meth:`reward_dfa`) as a joint automaton that ends as it does.
 
-        It pays what the machine pays on every word; its ``ends`` is
-        :meth:`terminal_dfa` if a terminal state can be reached, else None.
+        It pays what the machine pays on every word. If a terminal state can
+        be reached, a last DFA of value 0 named :data:`~nmrl.automata.joint.END`
+        accepts the words whose last step enters one, and ends the episode
+        (``ending``).
 
         Examples
         --------
@@ -573,18 +579,26 @@ class RewardMachine:
         ...                                 terminal=[1])
         >>> joint = rm.to_joint()
         >>> q = joint.delta[joint.initial, 0]
-        >>> float(joint.paid[q]), bool(joint.terminal[q])
-        (1.0, True)
+        >>> joint.names, float(joint.paid[q]), bool(joint.terminal[q])
+        (('1', '_end'), 1.0, True)
         """
         dfas = [self.reward_dfa(i) for i in range(len(self._names))]
-        ends = self.terminal_dfa()
-        return JointAutomaton(
-            self._alphabet,
-            dfas,
-            self._values,
-            self._names,
-            ends=None if ends.is_empty() else ends,
-        )
+        names, values = list(self._names), list(self._values)
+        if END in names:
+            raise AutomatonError(f"{END!r} names the end of the episode, not a reward type")
+        ends = self._ends_dfa()
+        if not ends.is_empty():
+            dfas.append(ends)
+            names.append(END)
+            values.append(0.0)
+            return JointAutomaton(self._alphabet, dfas, values, names, ending=len(dfas) - 1)
+        return JointAutomaton(self._alphabet, dfas, values, names)
+
+    def _ends_dfa(self) -> DFA:
+        """The minimal DFA of the words whose last step enters a terminal state."""
+        delta, _ = self._frozen()
+        live = ~self._terminal
+        return self._last_step_dfa(live[:, None] & self._terminal[delta])
 
     # -- comparison ----------------------------------------------------------
 

@@ -12,13 +12,14 @@ from nmrl.automata import DFA, JointAutomaton, RewardMachine
 from nmrl.envs.contract import alphabet_of, classes_of
 from nmrl.envs.indexing import ObservationIndex
 from nmrl.errors import AlphabetError, NmrlError, NmrlTypeError
-from nmrl.spec import Spec, builtin_specs, load_machine, load_spec, parse_spec
+from nmrl.spec import Spec, builtin_specs, load_machine, load_spec, parse_machine, parse_spec
 
 __all__ = [
     "NMRReward",
     "ProductObservation",
     "find_wrapper",
     "fit_spec",
+    "is_machine_text",
     "joint_of",
     "machine_from",
     "spec_from",
@@ -78,8 +79,9 @@ def spec_from(reward_spec: str | Spec) -> Spec:
 def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> RewardMachine | None:
     """The reward machine that ``reward_spec`` names, or None if it names a spec.
 
-    A machine is a task file in the benchmarks' format: a path ending in
-    ``.txt``, or a shipped one's name (``"office/t1"``). It is read over the
+    A machine is a task file in the benchmarks' format: its text
+    (:func:`is_machine_text`), a path ending in ``.txt``, or a shipped one's
+    name (``"office/t1"``). It is read over the
     environment's labels; the label ``nothing`` of an events alphabet is the
     step on which no proposition holds (see :func:`nmrl.spec.parse_machine`).
 
@@ -95,19 +97,43 @@ def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> Re
         return reward_spec
     if not isinstance(reward_spec, str) or "{" in reward_spec:
         return None
-    path = Path(reward_spec)
-    named = path.suffix == ".txt" or (
-        not path.exists() and path.as_posix().removeprefix("specs/") in builtin_specs(".txt")
-    )
-    if not named:
-        return None
     labels = alphabet_of(env)
     nothing = (
         _NOTHING
         if labels is not None and labels.kind == "events" and _NOTHING in labels.names
         else None
     )
+    if is_machine_text(reward_spec):
+        return parse_machine(reward_spec, alphabet=labels, nothing=nothing)
+    path = Path(reward_spec)
+    named = path.suffix == ".txt" or (
+        not path.exists() and path.as_posix().removeprefix("specs/") in builtin_specs(".txt")
+    )
+    if not named:
+        return None
     return load_machine(reward_spec, alphabet=labels, nothing=nothing)
+
+
+def is_machine_text(text: str) -> bool:
+    """Whether ``text`` is a reward machine's task-file text, not a spec's or a name.
+
+    A task file starts with its initial state, a number, and holds its list
+    of terminal states and its edges; a spec file starts with ``alphabet``
+    (comments aside, in both).
+
+    Examples
+    --------
+    >>> from nmrl._resources import data_dir
+    >>> is_machine_text((data_dir("specs") / "office" / "t1.txt").read_text())
+    True
+    >>> is_machine_text("office/t1"), is_machine_text("alphabet events { a }")
+    (False, False)
+    """
+    for line in text.splitlines():
+        line = line.strip()
+        if line and not line.startswith("#"):
+            return line[0].isdigit() and "[" in text and "(" in text
+    return False
 
 
 def fit_spec(env: gym.Env[Any, Any], spec: Spec) -> Spec:
@@ -242,7 +268,7 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
             self._spec = fit_spec(env, spec_from(reward_spec))
             self.joint = joint_of(self._spec)
         self._tracker = _Tracker(self.joint)
-        self._ends = self.joint.terminal.tolist() if self.joint.ends is not None else None
+        self._ends = self.joint.terminal.tolist() if self.joint.ending is not None else None
         self._fired = [self.joint.fired_names(q) for q in range(self.joint.n_states)]
         self._paid = self.joint.paid.tolist()
 
@@ -294,8 +320,8 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
     """Append the reward DFAs' states to the observation: the oracle agents' view.
 
     The observation becomes ``(obs, q1, …, qn)`` (a ``Tuple`` space; for a
-    reward machine, the states of its reward types' DFAs and of its
-    terminal DFA, :meth:`~nmrl.automata.RewardMachine.to_joint`), or with
+    reward machine, the states of its reward types' DFAs, the end of the
+    episode's last, :meth:`~nmrl.automata.RewardMachine.to_joint`), or with
     ``flatten=True`` one ``Discrete`` index of the product, for a
     ``Discrete`` or ``MultiDiscrete`` inner space: ``obs_index * Q + q`` with
     the DFA states in mixed radix.

@@ -16,10 +16,13 @@ The keys::
     steps = 4_000_000                      # environment steps per run
     eval_every = 100_000                   # steps between evaluations
     eval_episodes = 20                     # episodes of the greedy policy per evaluation
+    training_window = 100                  # default 0: also the reward per step of the
+                                           # last 100 training episodes, normalised
     gamma = 0.99                           # default: the environment's
 
     [tasks]                                # name = spec (a path beside the
-    reward1 = "bandit/reward1"             # config, or a shipped spec name)
+    reward1 = "bandit/reward1"             # config, or a shipped spec name), or
+                                           # a reward machine ("office/t3", a .txt)
 
     [options]                              # agent options: for every agent, then
     epsilon_decay = 1e-6                   # by RL algorithm, by automaton source
@@ -59,7 +62,7 @@ from nmrl.agents.algorithms import ALGORITHMS
 from nmrl.agents.registry import AGENTS, kind_of
 from nmrl.agents.sources import SOURCES
 from nmrl.errors import ConfigError, NmrlError, OptionError
-from nmrl.spec import Spec, load_spec
+from nmrl.spec import Spec, builtin_specs, load_spec, parse_machine, resolve_spec
 
 __all__ = ["ExperimentConfig", "Task", "find_config", "load_config", "parse_config"]
 
@@ -75,6 +78,7 @@ _KEYS = (
     "steps",
     "eval_every",
     "eval_episodes",
+    "training_window",
     "gamma",
     "tasks",
     "options",
@@ -89,6 +93,7 @@ PROTOCOL_KEYS = (
     "steps",
     "eval_every",
     "eval_episodes",
+    "training_window",
     "gamma",
 )
 
@@ -123,6 +128,7 @@ class ExperimentConfig:
     runs: int = 11
     root_seed: int = 0
     eval_episodes: int = 20
+    training_window: int = 0
     gamma: float | None = None
     description: str = ""
     env_options: dict[str, Any] = field(default_factory=dict)
@@ -157,6 +163,7 @@ class ExperimentConfig:
             "steps": self.steps,
             "eval_every": self.eval_every,
             "eval_episodes": self.eval_episodes,
+            "training_window": self.training_window,
             "gamma": self.gamma,
             "options": self.options,
             "quick": self.quick,
@@ -165,9 +172,12 @@ class ExperimentConfig:
         }
 
 
-def _tables(agent: str) -> tuple[str, str, str]:
+def _tables(agent: str) -> tuple[str, ...]:
     """The option tables that apply to ``agent``, each overriding the one before."""
     kind = kind_of(agent)
+    if kind.modifier is not None:
+        base = agent.removesuffix(f"+{kind.modifier}")
+        return kind.algorithm.name, kind.source.name, base, agent
     return kind.algorithm.name, kind.source.name, agent
 
 
@@ -240,6 +250,7 @@ _RANGES = {
     "eval_every": (1, MAX_STEPS),
     "runs": (1, 100_000),
     "eval_episodes": (0, 10_000_000),
+    "training_window": (0, 10_000_000),
     "root_seed": (0, 2**63 - 1),
 }
 
@@ -290,6 +301,16 @@ def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[T
             raise check.fail(key, f"must be a spec file or a shipped spec name, not {spec!r}")
         path = base / spec if base is not None else None
         where = str(path) if path is not None and path.is_file() else spec
+        if Path(where).suffix == ".txt" or where in builtin_specs(".txt"):
+            # A reward machine's task file: read over the environment's labels
+            # when the environment is made (checked with it, below).
+            try:
+                text = read_input(resolve_spec(where, suffix=".txt"), what="reward machine file")
+                parse_machine(text, filename=where)  # its syntax, located in its file
+            except (InputError, NmrlError) as err:
+                raise check.fail(key, f"cannot load the reward machine:\n{err}") from None
+            tasks.append(Task(name=name, spec=spec, text=text))
+            continue
         try:
             loaded: Spec = load_spec(where)
         except NmrlError as err:

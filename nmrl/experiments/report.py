@@ -206,7 +206,9 @@ def _grid(
                 x, centre, low, high = found
                 name = _KINDS.get(kind.source.name, kind.source.name)
                 colour = _COLOURS.get(name)
-                ax.plot(x, centre, _STYLES.get(name, "-"), color=colour, label=name, lw=1.5)
+                style = "-." if kind.modifier else _STYLES.get(name, "-")
+                label = f"{name} + {kind.modifier.upper()}" if kind.modifier else name
+                ax.plot(x, centre, style, color=colour, label=label, lw=1.5)
                 ax.fill_between(x, low, high, color=colour, alpha=0.15, lw=0)
             if level is not None:
                 ax.axhline(level, color="grey", lw=0.6, ls=":")
@@ -255,13 +257,50 @@ def _figures(rows: list[dict[str, Any]], folder: Path, title: str) -> list[Path]
         )
         return steps[(members[0], agent)][:n], stats[:, 0], stats[:, 1], stats[:, 2]
 
-    return [
+    figures = [
         _grid(plt, agents, tasks, mean_std, "evaluation return\n(mean ± std over runs)",
               f"{title}: discounted return of the greedy policy", folder / "returns.png"),
         _grid(plt, agents, [*tasks, "all tasks"], iqm, "normalised value\n(IQM, 95% CI)",
               f"{title}: exact value of the greedy policy (0: random play, 1: optimal)",
               folder / "normalised.png", level=LEVEL),
     ]  # fmt: skip
+    training = _curves(rows, "training")
+    if any(np.isfinite(a).any() for a in training.values()):
+
+        def quartiles(task: str, agent: str) -> Band | None:
+            values = training.get((task, agent))
+            if values is None or values.size == 0:
+                return None
+            low, centre, high = np.percentile(values, [25, 50, 75], axis=0)
+            return steps[(task, agent)][: values.shape[1]], centre, low, high
+
+        figures.append(
+            _grid(plt, agents, tasks, quartiles, "reward per step / optimum's\n(median, 25-75 %)",
+                  f"{title}: the training episodes' reward per step", folder / "training.png",
+                  level=LEVEL)
+        )  # fmt: skip
+    return figures
+
+
+def training_table(rows: list[dict[str, Any]], level: float = LEVEL) -> str:
+    """Per (task, agent), as markdown: the first checkpoint from which the median over
+    runs of ``training`` stays at or above ``level`` (the reward-machine benchmarks'
+    criterion), and the median and 25-75 % at the last checkpoint."""
+    lines = [
+        f"| task | agent | median ≥ {level:.0%} from | final median | final 25–75 % |",
+        "|---|---|---|---|---|",
+    ]
+    steps = _steps(rows)
+    for (task, agent), values in _curves(rows, "training").items():
+        if not values.size or not np.isfinite(values).all():
+            continue
+        median = np.median(values, axis=0)
+        x = steps[(task, agent)][: values.shape[1]]
+        held = np.flatnonzero(np.minimum.accumulate(median[::-1] >= level)[::-1])
+        start = _k(float(x[held[0]])) if held.size else "never"
+        low, high = np.percentile(values[:, -1], [25, 75])
+        lines.append(f"| {task} | {agent} | {start} | {median[-1]:.3f} | {low:.3f}–{high:.3f} |")
+    return "\n".join(lines) + "\n"
 
 
 def _html_table(markdown: str) -> str:
@@ -333,6 +372,15 @@ def write_report(results: str | Path) -> Report:
         + (" (the --quick variant)" if config.get("quick") else "")
         + (f"; nmrl {config['nmrl_version']}" if "nmrl_version" in config else "")
     )
+    training_md = training_html = ""
+    if any(p.name == "training.png" for p in figures):
+        trained = training_table(rows)
+        write_atomically(out / "training.md", trained)
+        heading = "The training episodes' reward per step over the optimum's (median, 25–75 %)"
+        training_md = f"\n## {heading}\n\n![training](training.png)\n\n{trained}"
+        training_html = (
+            f"<h2>{html.escape(heading)}</h2>\n<img src='training.png'>\n{_html_table(trained)}\n"
+        )
     markdown = (
         f"# {title}\n\n{facts}.\n\n"
         "## Evaluation return (the paper's measure: mean ± std over runs)\n\n"
@@ -340,7 +388,7 @@ def write_report(results: str | Path) -> Report:
         "## Exact normalised value (IQM over runs, 95 % stratified bootstrap interval)\n\n"
         "![normalised](normalised.png)\n\n"
         f"## Steps until the normalised value stays at or above {LEVEL:.0%}\n\n{table_md}"
-        f"{paid_md}"
+        f"{paid_md}{training_md}"
     )
     md_path = out / "report.md"
     write_atomically(md_path, markdown)
@@ -355,7 +403,7 @@ def write_report(results: str | Path) -> Report:
         "<h2>Exact normalised value (IQM, 95 % stratified bootstrap interval)</h2>\n"
         "<img src='normalised.png'>\n"
         f"<h2>Steps until the normalised value stays at or above {LEVEL:.0%}</h2>\n"
-        f"{_html_table(table_md)}\n{paid_html}</body></html>\n"
+        f"{_html_table(table_md)}\n{paid_html}{training_html}</body></html>\n"
     )
     html_path = out / "report.html"
     write_atomically(html_path, page)

@@ -14,7 +14,10 @@ short), ``payments`` (the expected number of steps per episode at which the
 greedy policy is paid a reward of the spec, any type, undiscounted) and
 ``optimal_payments`` (the same for an optimal policy; both NaN without a
 step limit), ``automaton_states`` (states of the automata the policy sees, summed over
-reward types), ``membership_queries`` and ``equivalence_queries`` (L*
+reward types), ``training`` (with a ``training_window``: the last that many
+training episodes' mean reward per step over an optimal policy's played with
+ε = 0.1, the reward-machine benchmarks' measure; NaN otherwise),
+``membership_queries`` and ``equivalence_queries`` (L*
 agents; 0 otherwise), ``wall_time`` (seconds since the run started).
 """
 
@@ -51,12 +54,13 @@ COLUMNS = (
     "payments",
     "optimal_payments",
     "automaton_states",
+    "training",
     "membership_queries",
     "equivalence_queries",
     "wall_time",
 )
 #: Columns added since the first results files, which read as NaN there.
-_ADDED = ("regret", "payments", "optimal_payments")
+_ADDED = ("regret", "payments", "optimal_payments", "training")
 _TEXT = ("task", "agent")
 _INT = ("run", "seed", "step", "agent_steps", "automaton_states", "membership_queries",
         "equivalence_queries")  # fmt: skip
@@ -122,7 +126,11 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
     text = read_input(path, what="results file")
     reader = csv.DictReader(io.StringIO(text))
     header = tuple(reader.fieldnames or ())
-    if header not in (COLUMNS, tuple(c for c in COLUMNS if c not in _ADDED)):
+    # Files written before a column was added lack it (in COLUMNS' order otherwise).
+    older = header == tuple(c for c in COLUMNS if c in header) and set(COLUMNS) - set(
+        header
+    ) <= set(_ADDED)
+    if not older:
         raise FormatError(f"the header is not {','.join(COLUMNS)}", where=f"{path}:1")
     missing = dict.fromkeys((c for c in _ADDED if c not in header), "nan")
     rows = []

@@ -63,6 +63,7 @@ class RunPlan:
     eval_every: int
     eval_episodes: int
     gamma: float | None = None
+    training_window: int = 0
     env_options: dict[str, Any] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
 
@@ -96,6 +97,7 @@ def plans(config: ExperimentConfig) -> list[RunPlan]:
             eval_every=config.eval_every,
             eval_episodes=config.eval_episodes,
             gamma=config.gamma,
+            training_window=config.training_window,
             env_options=config.env_options,
             options=config.options_for(agent),
         )
@@ -105,12 +107,31 @@ def plans(config: ExperimentConfig) -> list[RunPlan]:
     ]
 
 
+#: The exploration rate of the optimal policy whose reward per step normalises
+#: the training episodes' (the reward-machine benchmarks' protocol).
+TRAINING_EPSILON = 0.1
+
+
+def _training(agent: Any, window: int, per_step: float) -> float:
+    """The mean reward per step of the last ``window`` finished episodes, over ``per_step``."""
+    if not window or per_step <= 0:
+        return float("nan")
+    rewards, lengths = agent.episode_rewards[-window:], agent.episode_lengths[-window:]
+    if not len(lengths):
+        return 0.0
+    return float((rewards / lengths).mean() / per_step)
+
+
 def run_one(plan: RunPlan) -> dict[str, Any]:
     """Learn for ``plan.steps`` steps, evaluating the greedy policy every ``eval_every``.
 
     At each checkpoint the greedy policy is evaluated twice: by the discounted
     return averaged over ``eval_episodes`` sampled episodes (the paper's
-    measure) and exactly (:class:`nmrl.solve.Evaluator`). Checkpoints are at
+    measure) and exactly (:class:`nmrl.solve.Evaluator`). With a
+    ``training_window``, the checkpoint also records the reward-machine
+    benchmarks' measure: the mean reward per step of the last that many
+    training episodes (each episode's reward over its length), over the
+    optimal policy's played with ε = 0.1 (``training``). Checkpoints are at
     multiples of ``eval_every`` (and at ``steps``); agents that learn whole
     episodes may overshoot one by less than an episode (``agent_steps``).
 
@@ -132,8 +153,11 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
         # gymnasium's checker warns about the wrapped env on every make.
         warnings.simplefilter("ignore", UserWarning)
         env = gym.make(plan.env, reward_spec=plan.spec_text, **plan.env_options)
-    agent = make(plan.agent, env, seed=plan.agent_seed, **_with_gamma(plan.options, plan.gamma))
+    window = plan.training_window
+    options = {**plan.options, "record_episodes": True} if window else plan.options
+    agent = make(plan.agent, env, seed=plan.agent_seed, **_with_gamma(options, plan.gamma))
     evaluator = Evaluator(env, gamma=plan.gamma)  # after make(): its reset fixes the layout
+    per_step = evaluator.optimal_reward_per_step(TRAINING_EPSILON).per_episode if window else 0.0
     rng = np.random.default_rng(plan.eval_seed)
     scaled = evaluator.optimal > evaluator.random  # else random play is optimal: no scale
     rows: list[dict[str, Any]] = []
@@ -163,6 +187,7 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
                 "payments": float(evaluation.payments.sum()),
                 "optimal_payments": float(evaluator.optimal_payments.sum()),
                 "automaton_states": sum(d.n_states for d in policy.automata),
+                "training": _training(agent, window, per_step),
                 "membership_queries": membership,
                 "equivalence_queries": equivalence,
                 "wall_time": time.perf_counter() - start,

@@ -95,10 +95,6 @@ class AutomatonSource(Protocol):
         asks for.
     replay_episodes : int
         How many recent episodes the agent keeps for replay.
-    ends : DFA or None
-        The words after which the episode has ended (a reward machine's
-        terminal states), if the source knows them once attached; the view
-        then runs it too, as its joint automaton's ``ends``.
     """
 
     name: str
@@ -107,7 +103,6 @@ class AutomatonSource(Protocol):
     has_automata: bool
     learn_from_greedy: bool
     replay_episodes: int
-    ends: DFA | None
 
     def attach(self, agent: Agent) -> tuple[DFA, ...]:
         """Bind to ``agent``; the initial automata."""

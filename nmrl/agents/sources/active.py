@@ -81,8 +81,6 @@ class ActiveSource:
         Membership queries answered without the environment.
     """
 
-    ends: DFA | None = None  # the agent learns no end of the episode
-
     name: ClassVar[str]
     learner_class: ClassVar[type[ActiveLearner]]
     Options: type[Options] = ActiveOptions

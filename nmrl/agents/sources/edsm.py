@@ -173,8 +173,6 @@ class EDSMSource:
     True
     """
 
-    ends: DFA | None = None  # the agent learns no end of the episode
-
     name = "edsm"
     Options: type[Options] = EDSMOptions
     learns = True

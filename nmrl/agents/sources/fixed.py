@@ -24,7 +24,6 @@ class FixedOptions(Options):
 
 class _Fixed:
     Options: type[Options] = FixedOptions
-    ends: DFA | None = None
     learns = False
     learn_from_greedy = True
     replay_episodes = 0
@@ -89,5 +88,4 @@ class GivenAutomata(_Fixed):
         nmr = find_wrapper(agent.env, NMRReward)
         if nmr is None:
             raise NmrlError("the oracle needs an environment with an NMRReward wrapper")
-        self.ends = nmr.joint.ends  # a reward machine's terminal states, if it has them
         return nmr.automata
