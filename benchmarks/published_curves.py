@@ -8,11 +8,12 @@ Usage::
 Reads a results folder whose config has a ``training_window`` (the
 ``training`` column: the benchmarks' measure), and the published curves of
 ``../shared/benchmarks/reward-machines/results/`` (or ``--published``). For
-each agent with a published counterpart (Q-learning on the product: ``ql``;
-with counterfactual experience: ``crm``) it prints the first checkpoint from
-which the median stays at or above 0.95, nmrl's and the published, and at how
-many checkpoints nmrl's median lies within the published 25-75 % band; with
-``--figure`` it draws both.
+each agent it prints the first checkpoint from which the median stays at or
+above 0.95, and for those with a published counterpart (Q-learning on the
+product: ``ql``; with counterfactual experience: ``crm``) the published one
+and at how many checkpoints nmrl's median lies within the published 25-75 %
+band; with ``--figure`` it draws those, and R-max with counterfactual
+experience.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ from nmrl.experiments.results import read_results
 
 #: nmrl's agent name -> the published method it reproduces.
 METHODS = {"qlearning+oracle": "ql", "qlearning+oracle+crm": "crm"}
+#: nmrl's agents without a published counterpart, drawn too.
+EXTRA = {"rmax+oracle+crm": "R-max + CRM"}
 DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "reward-machines"
 
 
@@ -71,6 +74,8 @@ def main() -> None:
         mine = held_from(steps, median)
         method = METHODS.get(agent)
         theirs_text, inside_text = "", ""
+        if agent in EXTRA:
+            drawn.append((task, agent, steps, values, None))
         if method is not None:
             name = f"{domain}-single-{method}" if single else f"{domain}-{method}"
             theirs = published(args.published, name)
@@ -93,14 +98,16 @@ def main() -> None:
 
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
         for (_task, agent, steps, values, theirs), colour in zip(
-            drawn, ("tab:blue", "tab:red", "tab:green"), strict=False
+            drawn, ("tab:blue", "tab:red", "tab:green", "tab:purple"), strict=False
         ):
             low, centre, high = np.percentile(values, [25, 50, 75], axis=1)
-            ax.plot(steps, centre, color=colour, label=f"nmrl {METHODS[agent]}")
+            label = METHODS.get(agent) or EXTRA[agent]
+            ax.plot(steps, centre, color=colour, label=f"nmrl {label}")
             ax.fill_between(steps, low, high, color=colour, alpha=0.2, lw=0)
-            ks = sorted(theirs)
-            ax.plot(ks, [theirs[k][1] for k in ks], "--", color=colour,
-                    label=f"published {METHODS[agent]}")  # fmt: skip
+            if theirs is not None:
+                ks = sorted(theirs)
+                ax.plot(ks, [theirs[k][1] for k in ks], "--", color=colour,
+                        label=f"published {label}")  # fmt: skip
         ax.axhline(0.95, color="grey", lw=0.6, ls=":")
         ax.set_xlabel("steps")
         ax.set_ylabel("reward per step / optimum's")

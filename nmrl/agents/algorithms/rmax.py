@@ -79,7 +79,8 @@ def plan(t: RMaxTables) -> int:
     """Plan on the known model; ``q`` is overwritten with the action values.
 
     With a horizon H (episodic tasks), H sweeps of finite-horizon dynamic
-    programming from zero: the values of the best H-step policy. Without
+    programming from zero: the values of the best H-step policy (fewer once
+    a sweep leaves every value exactly as it was). Without
     one, value iteration warm-started from ``q`` until the largest change is
     at most the tolerance (or ``max_sweeps``). Only the views the agent has
     acted in are swept; the others keep their optimistic values. Unknown
@@ -123,6 +124,14 @@ def plan(t: RMaxTables) -> int:
                 if new > best:
                     best = new
             new_values[x] = 0.0 if ends[x] else best
+        if horizon > 0:
+            same = True
+            for i in range(n_visited):
+                if new_values[visited[i]] != values[visited[i]]:
+                    same = False
+                    break
+            if same:  # a fixed point: every later sweep gives these same values
+                return sweep + 1
         values[:] = new_values
         if horizon <= 0 and change <= tolerance:
             return sweep + 1
