@@ -156,7 +156,7 @@ class _Episodes:
             self._length += len(rewards)
             return
         starts = np.concatenate(([0], cuts[:-1]))
-        sums = np.add.reduceat(rewards[: cuts[-1]], starts) if len(rewards) else np.zeros(0)
+        sums = np.add.reduceat(rewards[: cuts[-1]], starts)
         lengths = cuts - starts
         sums[0] += self._reward
         lengths[0] += self._length

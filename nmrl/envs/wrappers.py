@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any, SupportsFloat, TypeVar
 
 import gymnasium as gym
@@ -10,24 +9,28 @@ from gymnasium import spaces
 
 from nmrl.automata import DFA, JointAutomaton, RewardMachine
 from nmrl.envs.contract import alphabet_of, classes_of
+from nmrl.envs.grids import NOTHING
 from nmrl.envs.indexing import ObservationIndex
 from nmrl.errors import AlphabetError, NmrlError, NmrlTypeError
-from nmrl.spec import Spec, builtin_specs, load_machine, load_spec, parse_machine, parse_spec
+from nmrl.spec import (
+    Spec,
+    is_machine_text,
+    load_machine,
+    load_spec,
+    names_machine,
+    parse_machine,
+    parse_spec,
+)
 
 __all__ = [
     "NMRReward",
     "ProductObservation",
     "find_wrapper",
     "fit_spec",
-    "is_machine_text",
     "joint_of",
     "machine_from",
     "spec_from",
 ]
-
-#: The label of an events alphabet on which no proposition holds (see
-#: :func:`machine_from`).
-_NOTHING = "nothing"
 
 
 W = TypeVar("W", bound=gym.Wrapper[Any, Any, Any, Any])
@@ -80,10 +83,11 @@ def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> Re
     """The reward machine that ``reward_spec`` names, or None if it names a spec.
 
     A machine is a task file in the benchmarks' format: its text
-    (:func:`is_machine_text`), a path ending in ``.txt``, or a shipped one's
-    name (``"office/t1"``). It is read over the
-    environment's labels; the label ``nothing`` of an events alphabet is the
-    step on which no proposition holds (see :func:`nmrl.spec.parse_machine`).
+    (:func:`nmrl.spec.is_machine_text`), a path ending in ``.txt``, or a
+    shipped one's name (``"office/t1"``, :func:`nmrl.spec.names_machine`).
+    It is read over the environment's labels; the label ``nothing`` of an
+    events alphabet is the step on which no proposition holds (see
+    :func:`nmrl.spec.parse_machine`).
 
     Examples
     --------
@@ -99,41 +103,15 @@ def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> Re
         return None
     labels = alphabet_of(env)
     nothing = (
-        _NOTHING
-        if labels is not None and labels.kind == "events" and _NOTHING in labels.names
+        NOTHING
+        if labels is not None and labels.kind == "events" and NOTHING in labels.names
         else None
     )
     if is_machine_text(reward_spec):
         return parse_machine(reward_spec, alphabet=labels, nothing=nothing)
-    path = Path(reward_spec)
-    named = path.suffix == ".txt" or (
-        not path.exists() and path.as_posix().removeprefix("specs/") in builtin_specs(".txt")
-    )
-    if not named:
+    if not names_machine(reward_spec):
         return None
     return load_machine(reward_spec, alphabet=labels, nothing=nothing)
-
-
-def is_machine_text(text: str) -> bool:
-    """Whether ``text`` is a reward machine's task-file text, not a spec's or a name.
-
-    A task file starts with its initial state, a number, and holds its list
-    of terminal states and its edges; a spec file starts with ``alphabet``
-    (comments aside, in both).
-
-    Examples
-    --------
-    >>> from nmrl._resources import data_dir
-    >>> is_machine_text((data_dir("specs") / "office" / "t1.txt").read_text())
-    True
-    >>> is_machine_text("office/t1"), is_machine_text("alphabet events { a }")
-    (False, False)
-    """
-    for line in text.splitlines():
-        line = line.strip()
-        if line and not line.startswith("#"):
-            return line[0].isdigit() and "[" in text and "(" in text
-    return False
 
 
 def fit_spec(env: gym.Env[Any, Any], spec: Spec) -> Spec:

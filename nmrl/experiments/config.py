@@ -62,7 +62,7 @@ from nmrl.agents.algorithms import ALGORITHMS
 from nmrl.agents.registry import AGENTS, kind_of
 from nmrl.agents.sources import SOURCES
 from nmrl.errors import ConfigError, NmrlError, OptionError
-from nmrl.spec import Spec, builtin_specs, load_spec, parse_machine, resolve_spec
+from nmrl.spec import Spec, load_spec, names_machine, parse_machine, resolve_spec
 
 __all__ = ["ExperimentConfig", "Task", "find_config", "load_config", "parse_config"]
 
@@ -301,7 +301,7 @@ def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[T
             raise check.fail(key, f"must be a spec file or a shipped spec name, not {spec!r}")
         path = base / spec if base is not None else None
         where = str(path) if path is not None and path.is_file() else spec
-        if Path(where).suffix == ".txt" or where in builtin_specs(".txt"):
+        if names_machine(where):
             # A reward machine's task file: read over the environment's labels
             # when the environment is made (checked with it, below).
             try:

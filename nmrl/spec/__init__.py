@@ -16,7 +16,13 @@ False
 
 from nmrl.spec import ast
 from nmrl.spec.compile import compile_body, compile_ltlf, compile_ppltl, compile_regex
-from nmrl.spec.machine_file import load_machine, machine_text, parse_machine
+from nmrl.spec.machine_file import (
+    is_machine_text,
+    load_machine,
+    machine_text,
+    names_machine,
+    parse_machine,
+)
 from nmrl.spec.parser import KEYWORDS, parse_body
 from nmrl.spec.semantics import in_language, ltlf_holds, paid_steps, ppltl_holds, regex_matches
 from nmrl.spec.specfile import Reward, Spec, builtin_specs, load_spec, parse_spec, resolve_spec
@@ -32,10 +38,12 @@ __all__ = [
     "compile_ppltl",
     "compile_regex",
     "in_language",
+    "is_machine_text",
     "load_machine",
     "load_spec",
     "ltlf_holds",
     "machine_text",
+    "names_machine",
     "paid_steps",
     "parse_body",
     "parse_machine",

@@ -54,14 +54,14 @@ import numpy as np
 import numpy.typing as npt
 
 from nmrl._files import InputError, read_input
-from nmrl._resources import grammar_path
+from nmrl._resources import data_dir, grammar_path
 from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet
 from nmrl.automata.machine import RewardMachine, value_name
 from nmrl.errors import AlphabetError, SpecFileError, SpecSemanticError
 from nmrl.spec.parser import syntax_error
 from nmrl.spec.specfile import resolve_spec
 
-__all__ = ["load_machine", "machine_text", "parse_machine"]
+__all__ = ["is_machine_text", "load_machine", "machine_text", "names_machine", "parse_machine"]
 
 BoolArray = npt.NDArray[np.bool_]
 
@@ -258,6 +258,45 @@ def parse_machine(
         terminal=terminal,
         initial=number_of[int(initial_token)],
     )
+
+
+def is_machine_text(text: str) -> bool:
+    """Whether ``text`` is a reward machine's task-file text, not a spec's or a name.
+
+    A task file starts with its initial state, a number, and holds its list
+    of terminal states and its edges; a spec file starts with ``alphabet``
+    (comments aside, in both).
+
+    Examples
+    --------
+    >>> is_machine_text((data_dir("specs") / "office" / "t1.txt").read_text())
+    True
+    >>> is_machine_text("office/t1"), is_machine_text("alphabet events { a }")
+    (False, False)
+    """
+    for line in text.splitlines():
+        line = line.strip()
+        if line and not line.startswith("#"):
+            return line[0].isdigit() and "[" in text and "(" in text
+    return False
+
+
+def names_machine(name: str | Path) -> bool:
+    """Whether ``name`` names a reward machine's task file: a path ending in
+    ``.txt``, or a shipped one's name (``"office/t1"``), not a spec.
+
+    Examples
+    --------
+    >>> names_machine("office/t1"), names_machine("my/t1.txt"), names_machine("bandit/reward1")
+    (True, True, False)
+    """
+    path = Path(name)
+    if path.suffix == ".txt":
+        return True
+    if path.exists():
+        return False
+    shipped = data_dir("specs") / path.as_posix().removeprefix("specs/")
+    return shipped.with_name(shipped.name + ".txt").is_file()
 
 
 def load_machine(
