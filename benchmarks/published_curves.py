@@ -10,7 +10,8 @@ Reads a results folder whose config has a ``training_window`` (the
 ``../shared/benchmarks/reward-machines/results/`` (or ``--published``). For
 each agent it prints the first checkpoint from which the median stays at or
 above 0.95, and for those with a published counterpart (Q-learning on the
-product: ``ql``; with counterfactual experience: ``crm``) the published one
+product: ``ql``; with counterfactual experience: ``crm``; with shaping:
+``ql-rs``, ``crm-rs``) the published one
 and at how many checkpoints nmrl's median lies within the published 25-75 %
 band; with ``--figure`` it draws those, and R-max with counterfactual
 experience.
@@ -27,7 +28,12 @@ import numpy as np
 from nmrl.experiments.results import read_results
 
 #: nmrl's agent name -> the published method it reproduces.
-METHODS = {"qlearning+oracle": "ql", "qlearning+oracle+crm": "crm"}
+METHODS = {
+    "qlearning+oracle": "ql",
+    "qlearning+oracle+rs": "ql-rs",
+    "qlearning+oracle+crm": "crm",
+    "qlearning+oracle+crm+rs": "crm-rs",
+}
 #: nmrl's agents without a published counterpart, drawn too.
 EXTRA = {"rmax+oracle+crm": "R-max + CRM"}
 DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "reward-machines"
@@ -98,7 +104,9 @@ def main() -> None:
 
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
         for (_task, agent, steps, values, theirs), colour in zip(
-            drawn, ("tab:blue", "tab:red", "tab:green", "tab:purple"), strict=False
+            drawn,
+            ("tab:blue", "tab:orange", "tab:red", "tab:purple", "tab:green", "tab:brown"),
+            strict=False,
         ):
             low, centre, high = np.percentile(values, [25, 50, 75], axis=1)
             label = METHODS.get(agent) or EXTRA[agent]

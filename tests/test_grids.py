@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 
@@ -256,15 +257,16 @@ def test_both_paths_take_the_same_steps_on_a_machine_task(name, options):
     from nmrl.agents import make
 
     results = {}
-    for counterfactual in (False, True):
+    for counterfactual, shaping in itertools.product((False, True), repeat=2):
         for compiled in (True, False):
             env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1")
             agent = make(
-                name, env, seed=4, counterfactual=counterfactual, compiled=compiled, **options
-            )
+                name, env, seed=4, counterfactual=counterfactual, shaping=shaping,
+                compiled=compiled, **options,
+            )  # fmt: skip
             agent.learn(4_000)
-            results[counterfactual, compiled] = (agent.q.copy(), agent.steps, agent.episodes)
-        fast, python = results[counterfactual, True], results[counterfactual, False]
+            results[compiled] = (agent.q.copy(), agent.steps, agent.episodes)
+        fast, python = results[True], results[False]
         assert np.array_equal(fast[0], python[0]) and fast[1:] == python[1:]
         assert fast[2] > 4_000 // 1_000  # episodes end on the machine's terminal states too
 
@@ -350,7 +352,7 @@ def test_an_agent_that_records_no_episodes_says_so():
         _ = agent.episode_rewards
 
 
-def test_a_crm_agent_is_its_agent_with_counterfactual_experience():
+def test_a_crm_or_rs_agent_is_its_agent_with_counterfactual_experience_or_shaping():
     from nmrl.agents import make
     from nmrl.errors import OptionError
 
@@ -364,6 +366,15 @@ def test_a_crm_agent_is_its_agent_with_counterfactual_experience():
     assert not np.array_equal(tables("qlearning+oracle+crm"), tables("qlearning+oracle"))
     with pytest.raises(OptionError, match="drop \\+crm"):
         tables("qlearning+oracle+crm", counterfactual=False)
+    assert np.array_equal(
+        tables("qlearning+oracle+crm+rs"),
+        tables("qlearning+oracle", counterfactual=True, shaping=True),
+    )
+    assert not np.array_equal(tables("qlearning+oracle+rs"), tables("qlearning+oracle"))
+    with pytest.raises(OptionError, match="drop \\+rs"):
+        tables("qlearning+oracle+crm+rs", shaping=False)
+    with pytest.raises(OptionError, match="shaping=True needs automata"):
+        tables("qlearning", shaping=True)
 
 
 def test_a_config_on_a_machine_task_records_the_benchmarks_training_measure(tmp_path):

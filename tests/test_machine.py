@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from nmrl.automata import END, Alphabet, JointAutomaton, RewardMachine
 from nmrl.errors import AutomatonError, SpecFileError, SpecSemanticError, SpecSyntaxError
 from nmrl.spec import load_machine, machine_text, parse_machine
+from nmrl.testing import reward_machines
 
 BENCHMARKS = (
     Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "reward-machines"
@@ -20,33 +21,9 @@ BENCHMARKS = (
 OFFICE = Alphabet.events([*"abcdefgn", "nothing"])
 
 
-@st.composite
-def machines(draw: st.DrawFn, alphabet: Alphabet | None = None) -> RewardMachine:
+def machines(alphabet: Alphabet | None = None) -> st.SearchStrategy[RewardMachine]:
     """Small machines over two or three events, with up to two reward types and terminals."""
-    if alphabet is None:
-        alphabet = Alphabet.events("abc"[: draw(st.integers(2, 3))])
-    n = draw(st.integers(1, 5))
-    k = len(alphabet)
-    types = draw(st.integers(0, 2))
-    cells = st.integers(0, n - 1)
-    delta = draw(st.lists(st.lists(cells, min_size=k, max_size=k), min_size=n, max_size=n))
-    fired = draw(
-        st.lists(
-            st.lists(st.integers(0, (1 << types) - 1), min_size=k, max_size=k),
-            min_size=n,
-            max_size=n,
-        )
-    )
-    terminal = draw(st.lists(st.booleans(), min_size=n, max_size=n))
-    values = draw(st.lists(st.sampled_from([-1.0, 0.5, 1.0, 2.0]), min_size=types, max_size=types))
-    return RewardMachine(
-        alphabet=alphabet,
-        delta=delta,
-        fired=fired,
-        values=values,
-        terminal=np.array(terminal),
-        initial=draw(cells),
-    )
+    return reward_machines(alphabet)
 
 
 def words(alphabet: Alphabet, most: int) -> list[tuple[str, ...]]:

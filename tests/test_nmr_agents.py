@@ -109,10 +109,12 @@ def test_make_knows_every_agent():
     agents = {name: make(name, env, seed=0) for name in AGENTS}
     for name, agent in agents.items():
         assert isinstance(agent, Agent)
-        algorithm, _, source = name.removesuffix("+crm").partition("+")
+        base = name.removesuffix("+rs").removesuffix("+crm")
+        algorithm, _, source = base.partition("+")
         assert agent.algorithm_class.name == algorithm
         assert agent.source.name == (source or "vanilla")
-        assert agent.exploration.counterfactual == name.endswith("+crm")
+        assert agent.exploration.counterfactual == ("+crm" in name)
+        assert agent.exploration.shaping == name.endswith("+rs")
     assert isinstance(agents["qlearning+lstar"].source, LStarSource)
     assert make("qlearning+oracle", env).greedy_policy().automata  # the true DFAs
     assert not make("qlearning", env).greedy_policy().automata

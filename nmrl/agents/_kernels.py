@@ -50,13 +50,17 @@ class Model(NamedTuple):
 class Automaton(NamedTuple):
     """A joint automaton as :func:`run` reads it: δ, the value paid and the
     reward types fired (as bits) on entering each state, the initial state,
-    and the states that end the episode (a reward machine's terminal ones)."""
+    the states that end the episode (a reward machine's terminal ones), and
+    for a view that shapes the rewards its potential Φ and γΦ (empty: no
+    shaping; see :func:`learn_step`)."""
 
     delta: IntArray
     paid: FloatArray
     fired: IntArray
     initial: int
     terminal: BoolArray
+    potential: FloatArray
+    discounted: FloatArray
 
 
 class Exploration(NamedTuple):
@@ -109,9 +113,27 @@ NO_FOLLOW = Follow(np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
 NO_LOG = Log(np.zeros((0, 7), dtype=np.int64), np.zeros(0))
 
 
-def automaton(joint: JointAutomaton) -> Automaton:
-    """A joint automaton's arrays, for the kernels."""
-    return Automaton(joint.delta, joint.paid, joint.fired, joint.initial, joint.terminal)
+_NO_POTENTIAL = np.zeros(0)
+
+
+def automaton(
+    joint: JointAutomaton, potential: FloatArray | None = None, gamma: float = 1.0
+) -> Automaton:
+    """A joint automaton's arrays, for the kernels (with ``potential``: shaping
+    the rewards by it, at discount ``gamma``)."""
+    phi = _NO_POTENTIAL if potential is None else np.ascontiguousarray(potential, dtype=np.float64)
+    return Automaton(
+        joint.delta, joint.paid, joint.fired, joint.initial, joint.terminal, phi, gamma * phi
+    )
+
+
+@jit
+def shaping(view: Automaton, v: int, v2: int, ends: bool) -> float:
+    """What potential-based shaping adds to a step from view state ``v`` to ``v2``:
+    ``γΦ(v2) - Φ(v)``, with ``Φ = 0`` once the episode ended (Ng et al., ICML 1999)."""
+    if view.potential.shape[0] == 0:
+        return 0.0
+    return float((0.0 if ends else view.discounted[v2]) - view.potential[v])
 
 
 @jit
@@ -184,8 +206,9 @@ def learn_step(
     real step replaced by its prediction for ``u``'s; it ends the episode
     if the environment ended it (``env_ended``) or the view ends there. The
     other view states are updated first (as replayed steps, ``online``
-    false), the real one last. Returns ``update``'s result (negative: more
-    room needed).
+    false), the real one last. A view with a potential shapes each of these
+    rewards by its own step (:func:`shaping`). Returns ``update``'s result
+    (negative: more room needed).
     """
     n_view = view.delta.shape[0]
     v2 = view.delta[v, label]
@@ -197,10 +220,11 @@ def learn_step(
             u2 = view.delta[u, label]
             x, x2 = s * n_view + u, s2 * n_view + u2
             ends = env_ended or view.terminal[u2]
-            if update(tables, x, a, base + view.paid[u2], x2, ends, truncated and not ends,
-                      epsilon, False) < 0:  # fmt: skip
+            r_u = base + view.paid[u2] + shaping(view, u, u2, ends)
+            if update(tables, x, a, r_u, x2, ends, truncated and not ends, epsilon, False) < 0:
                 return -1
-    return int(update(tables, s * n_view + v, a, r, s2 * n_view + v2, terminated, truncated,
+    r_v = r + shaping(view, v, v2, terminated)
+    return int(update(tables, s * n_view + v, a, r_v, s2 * n_view + v2, terminated, truncated,
                       epsilon, online))  # fmt: skip
 
 

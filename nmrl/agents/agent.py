@@ -32,7 +32,7 @@ from nmrl.envs.contract import ActingEnv, LabelledEnv, TabularEnv, discount_of, 
 from nmrl.envs.indexing import ObservationIndex
 from nmrl.envs.tabular import TabularModel
 from nmrl.envs.wrappers import NMRReward, ProductObservation, find_wrapper
-from nmrl.errors import NmrlError, NmrlWarning, OptionError
+from nmrl.errors import AutomatonError, NmrlError, NmrlWarning, OptionError
 from nmrl.learn import TraceStore
 from nmrl.solve import GreedyPolicy
 
@@ -372,24 +372,25 @@ class Agent:
         self._automata: tuple[DFA, ...] = source.attach(self)
         self._ending = _ending(paid_by, self.rewards, self._automata)
         self._values: tuple[float, ...] | None = None
-        if exploration.counterfactual:
+        if exploration.counterfactual or exploration.shaping:
             self._values = self._reward_values(paid_by)
         self._build()
         if self.fast is not None:
             self._episode_state[3] = self.view.initial
 
     def _reward_values(self, paid_by: JointAutomaton | None) -> tuple[float, ...]:
-        """The value of each of the view's automata, from the spec, for counterfactual steps."""
+        """The value of each of the view's automata, from the spec, for counterfactual
+        steps and shaping."""
+        option = "counterfactual" if self.exploration.counterfactual else "shaping"
         if not self.source.has_automata:
             raise OptionError(
-                "counterfactual=True needs automata (an oracle, L*, KV or EDSM source)",
-                option="counterfactual",
+                f"{option}=True needs automata (an oracle, L*, KV or EDSM source)", option=option
             )
         names = self.rewards or (paid_by.names if paid_by is not None else ())
         if paid_by is None or len(names) != len(self._automata):
             raise OptionError(
-                "counterfactual=True needs the reward values: an env with an NMRReward wrapper",
-                option="counterfactual",
+                f"{option}=True needs the reward values: an env with an NMRReward wrapper",
+                option=option,
             )
         value = dict(zip(paid_by.names, paid_by.values, strict=True))
         return tuple(float(value[name]) for name in names)
@@ -451,14 +452,20 @@ class Agent:
         )
         # The compiled path shows a ProductObservation's automata as the view.
         shown = self.fast.shown if self.fast is not None else None
-        self._kernel_view = K.automaton(shown if shown is not None else self.view)
+        self._potential: npt.NDArray[np.float64] | None = None
+        if self.exploration.shaping:
+            try:
+                self._potential = -self.view.state_values(self.gamma)
+            except AutomatonError as err:
+                raise OptionError(str(err), option="shaping") from None
+        view = K.automaton(self.view, self._potential, self.gamma)
+        self._kernel_view = K.automaton(shown) if shown is not None else view
         epsilon = self.epsilon_now()
         self._join()
         while True:
             self.algorithm: RLAlgorithm = self.algorithm_class(
                 self.algorithm_options, self._context()
             )
-            view = K.automaton(self.view)
             if all(self._replay(chunk, view, epsilon) for chunk in self._chunks):
                 break
             self._width *= 2
@@ -646,13 +653,14 @@ class Agent:
                     steps.append(
                         (
                             s * n + u,
-                            base + float(paid[u2]),
+                            base + float(paid[u2]) + self._shaping(u, u2, ends),
                             s2 * n + u2,
                             ends,
                             truncated and not ends,
                             False,
                         )
                     )
+        reward += self._shaping(v, v2, terminated)
         steps.append((s * n + v, reward, s2 * n + v2, terminated, truncated, True))
         for x, r, x2, done, cut, online in steps:
             while True:
@@ -660,6 +668,13 @@ class Agent:
                 if algorithm.update(algorithm.tables, x, a, r, x2, done, cut, epsilon, online) >= 0:
                     break
                 algorithm.grow()
+
+    def _shaping(self, v: int, v2: int, ends: bool) -> float:
+        """The kernels' :func:`~nmrl.agents._kernels.shaping`, in Python."""
+        phi = self._potential
+        if phi is None:
+            return 0.0
+        return (0.0 if ends else self.gamma * float(phi[v2])) - float(phi[v])
 
     def _label_index(self, info: dict[str, Any]) -> int:
         """The step's label as a column of the view (0 for a one-state view, which reads none)."""

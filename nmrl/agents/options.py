@@ -140,6 +140,13 @@ class ExplorationOptions(Options):
         Learn from each step as if taken in every state of the agent's
         automata, paid what they predict there (counterfactual experience;
         needs automata and a reward spec that gives the reward values).
+    shaping : bool
+        Add potential-based shaping from the agent's automata: a step from
+        view state ``u`` to ``u'`` is paid ``γΦ(u') - Φ(u)`` more, where
+        ``-Φ`` is the automata's own value iteration
+        (:meth:`~nmrl.automata.JointAutomaton.state_values`), the published
+        reward-machine rule; it keeps the optimal policies (needs automata
+        and the reward values, as ``counterfactual``).
     random_ties : bool
         Break ties between the best actions at random (by default the first
         wins), as the reward-machine benchmarks' agents do.
@@ -155,6 +162,7 @@ class ExplorationOptions(Options):
     epsilon_decay: float = 1e-6
     compiled: bool | None = None
     counterfactual: bool = False
+    shaping: bool = False
     random_ties: bool = False
     record_episodes: bool = False
 

@@ -2,11 +2,12 @@
 
 An agent's name is its algorithm's, then ``+`` and its source's, unless the
 source is ``vanilla`` (no automata): ``"rmax"``, ``"qlearning+oracle"``,
-``"rmax+edsm"``. An agent with automata may end with ``+crm``, which sets
-options (:data:`MODIFIERS`): ``"qlearning+oracle+crm"`` learns from
-counterfactual experience (CRM). :func:`make` builds one; :func:`kind_of`
-says what a name is made of. Every part that reads agent names (configs,
-the runner, the report, the command line) asks here.
+``"rmax+edsm"``. An agent with automata may end with ``+crm``, ``+rs`` or
+``+crm+rs``, which set options (:data:`MODIFIERS`): ``"qlearning+oracle+crm"``
+learns from counterfactual experience (CRM), ``"qlearning+oracle+rs"`` from
+rewards shaped by its automata's potential. :func:`make` builds one;
+:func:`kind_of` says what a name is made of. Every part that reads agent
+names (configs, the runner, the report, the command line) asks here.
 
 Examples
 --------
@@ -16,6 +17,8 @@ Examples
 'vanilla'
 >>> kind_of("qlearning+oracle+crm").preset
 {'counterfactual': True}
+>>> kind_of("qlearning+oracle+crm+rs").base, kind_of("qlearning+oracle+crm+rs").modifiers
+('qlearning+oracle', ('crm', 'rs'))
 >>> kind_of("rmax+edms")
 Traceback (most recent call last):
 ...
@@ -44,8 +47,12 @@ __all__ = ["AGENTS", "MODIFIERS", "AgentKind", "check_options", "kind_of", "make
 
 VANILLA = "vanilla"
 
-#: What a name's last part may add to an agent with automata, and the options it sets.
-MODIFIERS: dict[str, dict[str, Any]] = {"crm": {"counterfactual": True}}
+#: What a name's last parts may add to an agent with automata (in this
+#: order, any of them), and the options each sets.
+MODIFIERS: dict[str, dict[str, Any]] = {
+    "crm": {"counterfactual": True},
+    "rs": {"shaping": True},
+}
 
 
 @dataclass(frozen=True)
@@ -55,12 +62,17 @@ class AgentKind:
     name: str
     algorithm: type[RLAlgorithm]
     source: type[AutomatonSource]
-    modifier: str | None = None
+    modifiers: tuple[str, ...] = ()
+
+    @property
+    def base(self) -> str:
+        """The name without its modifiers."""
+        return self.name.removesuffix("".join(f"+{m}" for m in self.modifiers))
 
     @property
     def preset(self) -> dict[str, Any]:
-        """The options its modifier sets."""
-        return dict(MODIFIERS[self.modifier]) if self.modifier is not None else {}
+        """The options its modifiers set."""
+        return {k: v for m in self.modifiers for k, v in MODIFIERS[m].items()}
 
     @property
     def parts(self) -> tuple[type[Options], ...]:
@@ -80,8 +92,9 @@ class AgentKind:
         preset = self.preset
         for key, value in preset.items():
             if key in values and values[key] != value:
+                modifier = next(m for m in self.modifiers if key in MODIFIERS[m])
                 raise OptionError(
-                    f"the agent {self.name!r} has {key}={value!r}; drop +{self.modifier} "
+                    f"the agent {self.name!r} has {key}={value!r}; drop +{modifier} "
                     "from its name for another value",
                     option=key,
                 )
@@ -99,11 +112,15 @@ def _kinds() -> dict[str, AgentKind]:
         for algorithm in ALGORITHMS.values():
             name = algorithm.name if source.name == VANILLA else f"{algorithm.name}+{source.name}"
             kinds[name] = AgentKind(name, algorithm, source)
+    combinations = [
+        tuple(m for i, m in enumerate(MODIFIERS) if bits >> i & 1)
+        for bits in range(1, 1 << len(MODIFIERS))
+    ]
     for kind in list(kinds.values()):
         if kind.source.has_automata:
-            for modifier in MODIFIERS:
-                name = f"{kind.name}+{modifier}"
-                kinds[name] = AgentKind(name, kind.algorithm, kind.source, modifier)
+            for modifiers in sorted(combinations, key=len):
+                name = kind.name + "".join(f"+{m}" for m in modifiers)
+                kinds[name] = AgentKind(name, kind.algorithm, kind.source, modifiers)
     return kinds
 
 

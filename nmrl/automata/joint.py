@@ -161,5 +161,55 @@ class JointAutomaton:
         bits = int(self.fired[joint])
         return tuple(name for i, name in enumerate(self.names) if bits >> i & 1)
 
+    def state_values(self, gamma: float) -> FloatArray:
+        """Each joint state's best discounted payment, as if any label could come next.
+
+        Value iteration on the automaton alone (each label an action):
+        ``V(q) = max over labels l of paid[q'] + γ V(q')`` with ``q' = δ(q, l)``,
+        and ``V(q') = 0`` where ``q'`` ends the episode. This is the value a
+        reward machine's shaping potential is made of (Toro Icarte et al.,
+        JAIR 2022: the potential of ``q`` is ``-V(q)``).
+
+        Parameters
+        ----------
+        gamma : float
+            The discount, in [0, 1].
+
+        Raises
+        ------
+        AutomatonError
+            If ``gamma`` is outside [0, 1], or is 1 and some cycle pays a
+            positive amount (no value is finite then).
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> ends_a = DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1])
+        >>> JointAutomaton(ab, [ends_a], [1.0]).state_values(0.5).tolist()
+        [2.0, 2.0]
+        >>> JointAutomaton(ab, [ends_a], [1.0]).state_values(1.0)
+        Traceback (most recent call last):
+        ...
+        nmrl.errors.AutomatonError: with gamma = 1 a cycle of the automaton pays: no finite value
+        """
+        if not 0.0 <= gamma <= 1.0:
+            raise AutomatonError(f"gamma must be in [0, 1], not {gamma!r}")
+        delta, paid = self.delta, self.paid
+        go_on = ~self.terminal[delta]
+        values = np.zeros(self.n_states)
+        # Undiscounted, the values are those of paths of at most n steps, unless a
+        # cycle pays: one more sweep then still changes them.
+        sweeps = self.n_states + 1 if gamma == 1.0 else 100_000
+        for _ in range(sweeps):
+            new: FloatArray = np.max(
+                paid[delta] + gamma * np.where(go_on, values[delta], 0.0), axis=1
+            )
+            if np.array_equal(new, values):  # the exact fixed point
+                return new
+            values = new
+        if gamma == 1.0:
+            raise AutomatonError("with gamma = 1 a cycle of the automaton pays: no finite value")
+        return values
+
     def __repr__(self) -> str:
         return f"<JointAutomaton: {len(self.dfas)} DFAs, {self.n_states} joint states>"

@@ -175,10 +175,11 @@ class ExperimentConfig:
 def _tables(agent: str) -> tuple[str, ...]:
     """The option tables that apply to ``agent``, each overriding the one before."""
     kind = kind_of(agent)
-    if kind.modifier is not None:
-        base = agent.removesuffix(f"+{kind.modifier}")
-        return kind.algorithm.name, kind.source.name, base, agent
-    return kind.algorithm.name, kind.source.name, agent
+    named = [
+        kind.base + "".join(f"+{m}" for m in kind.modifiers[:i])
+        for i in range(len(kind.modifiers) + 1)
+    ]
+    return (kind.algorithm.name, kind.source.name, *named)
 
 
 def find_config(name: str) -> Path:

@@ -171,6 +171,11 @@ _COLOURS = {
     "EDSM": "tab:blue",
 }  # fmt: skip
 _STYLES = {"vanilla": ":", "oracle": "--", "L*": "-", "KV": "-", "EDSM": "-"}
+_MODIFIER_STYLES: dict[tuple[str, ...], Any] = {
+    ("crm",): "-.",
+    ("rs",): (0, (6, 2)),
+    ("crm", "rs"): (0, (3, 1, 1, 1, 1, 1)),
+}
 Band = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # steps, centre, low, high
 
 
@@ -206,9 +211,9 @@ def _grid(
                 x, centre, low, high = found
                 name = _KINDS.get(kind.source.name, kind.source.name)
                 colour = _COLOURS.get(name)
-                style = "-." if kind.modifier else _STYLES.get(name, "-")
-                label = f"{name} + {kind.modifier.upper()}" if kind.modifier else name
-                ax.plot(x, centre, style, color=colour, label=label, lw=1.5)
+                style = _MODIFIER_STYLES.get(kind.modifiers) or _STYLES.get(name, "-")
+                label = " + ".join([name, *(m.upper() for m in kind.modifiers)])
+                ax.plot(x, centre, ls=style, color=colour, label=label, lw=1.5)
                 ax.fill_between(x, low, high, color=colour, alpha=0.15, lw=0)
             if level is not None:
                 ax.axhline(level, color="grey", lw=0.6, ls=":")

@@ -25,7 +25,7 @@ import numpy as np
 from hypothesis import strategies as st
 from hypothesis.errors import InvalidArgument
 
-from nmrl.automata import DFA, Alphabet, Symbol
+from nmrl.automata import DFA, Alphabet, RewardMachine, Symbol
 from nmrl.spec import ast
 from nmrl.spec.parser import KEYWORDS
 
@@ -39,6 +39,7 @@ __all__ = [
     "ppltl_formulas",
     "propositional_formulas",
     "regexes",
+    "reward_machines",
     "spec_texts",
     "words",
 ]
@@ -151,6 +152,73 @@ def dfas(
         return dfa.minimize() if minimal else dfa
 
     return draw_dfa()
+
+
+def reward_machines(
+    alphabet: Alphabet | st.SearchStrategy[Alphabet] | None = None,
+    *,
+    min_states: int = 1,
+    max_states: int = 5,
+    max_types: int = 2,
+    values: Sequence[float] = (-1.0, 0.5, 1.0, 2.0),
+    terminal: bool = True,
+) -> st.SearchStrategy[RewardMachine]:
+    """Reward machines with random tables, reward types and terminal states.
+
+    Parameters
+    ----------
+    alphabet : Alphabet or strategy of alphabets, optional
+        The alphabet, or where to draw it from (default: two or three events).
+    min_states, max_states : int
+        Bounds on the number of states of the drawn table.
+    max_types : int
+        At most this many reward types (0 to 30; a transition fires any subset).
+    values : sequence of float
+        What a reward type may be worth.
+    terminal : bool
+        Whether states may be terminal.
+
+    Examples
+    --------
+    >>> from hypothesis import given
+    >>> @given(reward_machines())
+    ... def test_minimise_is_idempotent(machine):
+    ...     assert machine.minimize().minimize() == machine.minimize()
+    >>> test_minimise_is_idempotent()
+    """
+    _check_size(min_states, max_states, "states", lowest=1)
+    if not isinstance(max_types, int) or not 0 <= max_types <= 30:
+        raise InvalidArgument(f"max_types={max_types!r} must be an integer in 0..30")
+    worth = [float(v) for v in values]
+    if max_types and not worth:
+        raise InvalidArgument("values must not be empty")
+    if alphabet is None:
+        alphabet = st.sampled_from([Alphabet.events("ab"), Alphabet.events("abc")])
+    if isinstance(alphabet, Alphabet):
+        alphabet_strategy: st.SearchStrategy[Alphabet] = st.just(alphabet)
+    elif isinstance(alphabet, st.SearchStrategy):
+        alphabet_strategy = alphabet
+    else:
+        raise InvalidArgument(f"alphabet={alphabet!r} must be an Alphabet or a strategy")
+
+    @st.composite
+    def draw_machine(draw: Any) -> RewardMachine:
+        ab = draw(alphabet_strategy)
+        n, k = draw(st.integers(min_states, max_states)), len(ab)
+        types = draw(st.integers(0, max_types))
+        cells = draw(st.lists(st.integers(0, n - 1), min_size=n * k, max_size=n * k))
+        fired = draw(st.lists(st.integers(0, (1 << types) - 1), min_size=n * k, max_size=n * k))
+        ends = draw(st.lists(st.booleans(), min_size=n, max_size=n)) if terminal else [False] * n
+        return RewardMachine(
+            alphabet=ab,
+            delta=np.array(cells, dtype=np.int64).reshape(n, k),
+            fired=np.array(fired, dtype=np.int64).reshape(n, k),
+            values=draw(st.lists(st.sampled_from(worth), min_size=types, max_size=types)),
+            terminal=np.array(ends, dtype=bool),
+            initial=draw(st.integers(0, n - 1)),
+        )
+
+    return draw_machine()
 
 
 def _atom_strategy(atoms: Sequence[str]) -> st.SearchStrategy[ast.Node]:
