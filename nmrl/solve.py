@@ -152,6 +152,42 @@ def _with_view(mdp: ProductMDP, model: TabularModel, view: JointAutomaton) -> Pr
     )
 
 
+def _reachable(mdp: ProductMDP) -> tuple[ProductMDP, IntArray]:
+    """The part of ``mdp`` that some policy reaches from its initial states, and
+    each of its states' index in ``mdp``.
+
+    Its states are renumbered (so ``x = s * n_q + q`` no longer holds: only
+    what does not read the numbering runs on it). A successor outside it (of
+    a terminal state, or of probability 0) becomes state 0; nothing reads it.
+    Every value, policy's or optimal, of a state in it is the same as in
+    ``mdp``: its successors are all in it.
+    """
+    n = mdp.n_states
+    possible = mdp.probabilities > 0
+    seen = mdp.initial > 0
+    frontier = seen.copy()
+    while frontier.any():
+        live = frontier & ~mdp.terminal
+        reached = np.zeros(n, dtype=bool)
+        reached[mdp.successors[live][possible[live]]] = True
+        frontier = reached & ~seen
+        seen |= reached
+    index = np.flatnonzero(seen)
+    local = np.zeros(n, dtype=np.int64)
+    local[index] = np.arange(index.size)
+    part = ProductMDP(
+        successors=local[mdp.successors[index]],
+        probabilities=mdp.probabilities[index],
+        rewards=mdp.rewards[index],
+        terminal=mdp.terminal[index],
+        initial=mdp.initial[index],
+        horizon=mdp.horizon,
+        n_q=mdp.n_q,
+        sizes=mdp.sizes,
+    )
+    return part, index
+
+
 def _backup(mdp: ProductMDP, values: FloatArray, gamma: float) -> FloatArray:
     q: FloatArray = (mdp.probabilities * (mdp.rewards + gamma * values[mdp.successors])).sum(axis=2)
     q[mdp.terminal] = 0.0
@@ -431,11 +467,14 @@ class Evaluator:
         self._optimal_actions: IntArray | None = None
         # The true reward DFAs as one automaton, for every evaluation.
         self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values, ending=self.ending)
-        state_values, _ = value_iteration(self.mdp, self.gamma)
-        self.optimal = float(self.mdp.initial @ state_values)
-        n_actions = self.mdp.successors.shape[1]
-        uniform = np.full((self.mdp.n_states, n_actions), 1.0 / n_actions)
-        self.random = float(self.mdp.initial @ _evaluate(self.mdp, uniform, self.gamma))
+        # The states some policy reaches: all that the optimum and random play read.
+        self._part, self._index = _reachable(self.mdp)
+        part = self._part
+        state_values, self._part_q = value_iteration(part, self.gamma)
+        self.optimal = float(part.initial @ state_values)
+        n_actions = part.successors.shape[1]
+        uniform = np.full((part.n_states, n_actions), 1.0 / n_actions)
+        self.random = float(part.initial @ _evaluate(part, uniform, self.gamma))
 
     def value(self, policy: GreedyPolicy) -> float:
         """The exact expected discounted return of ``policy`` (see :func:`policy_value`)."""
@@ -489,35 +528,42 @@ class Evaluator:
         return self._optimal_payments
 
     def _pay_optimally(self) -> FloatArray:
-        mdp, horizon = self.mdp, self.horizon
+        mdp, horizon = self._part, self.horizon
         payments = np.zeros(len(self.dfas))
         if horizon is None:
             payments[:] = np.nan
             return payments
         n = mdp.n_states
-        actions = np.empty((horizon, n), dtype=np.int64)
+        # The optimal actions by the steps left; once a backup leaves the values
+        # as they were, every earlier time has the same ones.
+        by_left: list[IntArray] = []
         values = np.zeros(n)
-        for t in range(horizon - 1, -1, -1):  # at time t, horizon - t steps are left
+        for _ in range(horizon):
             q = _backup(mdp, values, self.gamma)
-            actions[t] = q.argmax(axis=1)
-            values = q.max(axis=1)
+            by_left.append(q.argmax(axis=1))
+            new = q.max(axis=1)
+            if np.array_equal(new, values):
+                break
+            values = new
         fired = self._true.fired
         rows = np.arange(n)
         mass = mdp.initial.copy()
         total, discount = 0.0, 1.0
         for t in range(horizon):
-            a = actions[t]
+            a = by_left[min(horizon - t, len(by_left)) - 1]
             flow = mass[:, None] * mdp.probabilities[rows, a]
             flow[mdp.terminal] = 0.0
             successors = mdp.successors[rows, a]
             total += discount * float((flow * mdp.rewards[rows, a]).sum())
-            bits = fired[successors % mdp.n_q]
+            bits = fired[self._index[successors] % mdp.n_q]
             for i in range(len(self.dfas)):
                 payments[i] += float(flow[(bits >> i) & 1 == 1].sum())
             mass = np.asarray(
                 np.bincount(successors.ravel(), weights=flow.ravel(), minlength=n), dtype=np.float64
             )
             discount *= self.gamma
+            if not mass.any():
+                break  # every episode ended
         if not np.isclose(total, self.optimal, rtol=1e-9, atol=1e-9):  # pragma: no cover
             raise NmrlError(f"the optimal policy's value {total} is not the optimum {self.optimal}")
         return payments
@@ -629,14 +675,16 @@ class Evaluator:
         it (as on the grid worlds).
         """
         if self._optimal_actions is None:
-            _, q = value_iteration(self.mdp, self.gamma)
-            self._optimal_actions = q.argmax(axis=1).astype(np.int64)
+            actions = np.zeros(self.mdp.n_states, dtype=np.int64)  # where no policy goes: 0
+            actions[self._index] = self._part_q.argmax(axis=1)
+            self._optimal_actions = actions
         return GreedyPolicy(self._optimal_actions, tuple(self.dfas), self.ending)
 
     def optimal_reward_per_step(self, epsilon: float = 0.1) -> RewardPerStep:
         """:meth:`reward_per_step` of :meth:`optimal_policy`, with ε = 0.1 by default
         (the reward-machine benchmarks' normalisation)."""
-        return _per_step(self.mdp, self.optimal_policy().actions, epsilon)
+        actions = self.optimal_policy().actions[self._index]
+        return _per_step(self._part, actions, epsilon)
 
     def normalised(self, policy: GreedyPolicy) -> float:
         """``policy``'s value on the scale where random play is 0 and the optimum 1

@@ -421,3 +421,32 @@ def test_a_config_s_bad_reward_machine_is_a_located_error(tmp_path):
     assert main(["run", str(config), "--check"]) == 2
     config.write_text(config.read_text().replace('"t9.txt"', '"nowhere.txt"'))
     assert main(["run", str(config), "--check"]) == 2
+
+
+def test_a_config_s_task_may_set_the_environment_s_options(tmp_path):
+    from nmrl.errors import ConfigError
+    from nmrl.experiments import load_config
+    from nmrl.experiments.runner import plans
+
+    config = tmp_path / "c.toml"
+    head = (
+        'env = "nmrl/CraftWorld-v0"\nenv_options = { map = 3 }\nagents = ["qlearning+oracle"]\n'
+        "steps = 10\neval_every = 10\nruns = 1\n[tasks]\n"
+    )
+    config.write_text(
+        head + 'm1 = { spec = "craft/t10", env_options = { map = 1 } }\nm3 = "craft/t10"\n'
+    )
+    grid = plans(load_config(config))
+    assert [(p.task, p.env_options) for p in grid] == [("m1", {"map": 1}), ("m3", {"map": 3})]
+    assert grid[0].spec_text == grid[1].spec_text  # craft's events read the file's edges
+    for task, where in [
+        ('m1 = { spec = "craft/t10", env_options = { map = 12 } }', r"tasks\.m1\.env_options: map"),
+        (
+            'm1 = { spec = "craft/t10", env_option = { map = 1 } }',
+            r"tasks\.m1\.env_option: unknown",
+        ),
+        ("m1 = { env_options = { map = 1 } }", r"tasks\.m1: a task's table needs its spec"),
+    ]:
+        config.write_text(head + task + "\n")
+        with pytest.raises(ConfigError, match=where):
+            load_config(config)

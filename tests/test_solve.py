@@ -250,3 +250,36 @@ def test_bandit_reward4_both_needs_both_automata_and_reward4_does_not():
         assert (value - evaluator.random) / (evaluator.optimal - evaluator.random) < 0.93
     equal = Evaluator(gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward4"))
     assert equal.optimal_payments.tolist() == [0.0, 6.0]  # reward 1 never pays at the optimum
+
+
+@pytest.mark.parametrize(
+    ("env_id", "spec", "options"),
+    [
+        ("nmrl/OfficeWorld-v0", "office/t3", {}),
+        ("nmrl/CraftWorld-v0", "craft/t2", {"map": 0}),
+        ("nmrl/RobotWorld-v0", "robot_world/reward4", {"layout_seed": 1}),
+    ],
+)
+def test_the_evaluator_s_reachable_part_gives_the_whole_product_s_values(env_id, spec, options):
+    from nmrl.solve import _per_step, _reachable
+
+    env = gym.make(env_id, reward_spec=spec, **options)
+    env.reset(seed=0)
+    evaluator = Evaluator(env)
+    whole = evaluator.mdp
+    part, index = _reachable(whole)
+    assert part.n_states < whole.n_states  # the automata's product has states no one reaches
+    values, q = value_iteration(whole, evaluator.gamma)
+    assert evaluator.optimal == pytest.approx(float(whole.initial @ values), rel=1e-12)
+    n_actions = whole.successors.shape[1]
+    uniform = np.full((whole.n_states, n_actions), 1.0 / n_actions)
+    random = float(whole.initial @ _evaluate(whole, uniform, evaluator.gamma))
+    assert evaluator.random == pytest.approx(random, rel=1e-12, abs=1e-12)
+    # The optimal policy acts as the whole product's greedy one wherever a policy goes.
+    actions = evaluator.optimal_policy().actions
+    assert np.array_equal(actions[index], q.argmax(axis=1)[index])
+    if evaluator.horizon is not None:
+        per_step = _per_step(whole, q.argmax(axis=1), 0.1)
+        assert evaluator.optimal_reward_per_step(0.1).per_episode == pytest.approx(
+            per_step.per_episode, rel=1e-12
+        )

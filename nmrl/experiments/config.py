@@ -22,7 +22,9 @@ The keys::
 
     [tasks]                                # name = spec (a path beside the
     reward1 = "bandit/reward1"             # config, or a shipped spec name), or
-                                           # a reward machine ("office/t3", a .txt)
+                                           # a reward machine ("office/t3", a .txt),
+    m1 = { spec = "craft/t10", env_options = { map = 1 } }  # or a table: its own
+                                           # env_options over the config's
 
     [options]                              # agent options: for every agent, then
     epsilon_decay = 1e-6                   # by RL algorithm, by automaton source
@@ -62,11 +64,12 @@ from nmrl.agents.algorithms import ALGORITHMS
 from nmrl.agents.registry import AGENTS, kind_of
 from nmrl.agents.sources import SOURCES
 from nmrl.errors import ConfigError, NmrlError, OptionError
-from nmrl.spec import Spec, load_spec, names_machine, parse_machine, resolve_spec
+from nmrl.spec import Spec, check_machine_syntax, load_spec, names_machine, resolve_spec
 
 __all__ = ["ExperimentConfig", "Task", "find_config", "load_config", "parse_config"]
 
 _TASK_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
+_TASK_KEYS = ("spec", "env_options")
 _KEYS = (
     "name",
     "description",
@@ -100,11 +103,13 @@ PROTOCOL_KEYS = (
 
 @dataclass(frozen=True)
 class Task:
-    """One reward task: a name, the spec it came from and the spec's text."""
+    """One reward task: a name, the spec it came from, the spec's text, and the
+    environment options it sets over the config's."""
 
     name: str
     spec: str
     text: str
+    env_options: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -142,6 +147,10 @@ class ExperimentConfig:
         children = np.random.SeedSequence(self.root_seed).spawn(self.runs)
         return [tuple(int(x) for x in child.generate_state(2)) for child in children]  # type: ignore[misc]
 
+    def env_for(self, task: Task) -> dict[str, Any]:
+        """The options ``gymnasium.make`` gets for ``task``: the config's, then the task's."""
+        return {**self.env_options, **task.env_options}
+
     def options_for(self, agent: str) -> dict[str, Any]:
         """The options ``agent`` gets: common, then its RL algorithm's, kind's and own."""
         merged = {k: v for k, v in self.options.items() if not isinstance(v, dict)}
@@ -157,7 +166,11 @@ class ExperimentConfig:
             "env": self.env,
             "env_options": self.env_options,
             "agents": list(self.agents),
-            "tasks": {t.name: {"spec": t.spec, "text": t.text} for t in self.tasks},
+            "tasks": {
+                t.name: {"spec": t.spec, "text": t.text}
+                | ({"env_options": t.env_options} if t.env_options else {})
+                for t in self.tasks
+            },
             "runs": self.runs,
             "root_seed": self.root_seed,
             "steps": self.steps,
@@ -294,10 +307,24 @@ def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[T
     if not table:
         raise check.fail("tasks", "must name at least one task")
     tasks = []
-    for name, spec in table.items():
+    for name, value in table.items():
         key = f"tasks.{name}"
         if not _TASK_NAME.fullmatch(name):
             raise check.fail(key, "a task name is letters, digits and . _ - (it names folders)")
+        spec, env_options = value, {}
+        if isinstance(value, dict):
+            for inner in value:
+                if inner not in _TASK_KEYS:
+                    close = difflib.get_close_matches(inner, _TASK_KEYS, n=1)
+                    hint = f" (did you mean {close[0]!r}?)" if close else ""
+                    raise check.fail(
+                        f"{key}.{inner}", f"unknown key{hint}; a task's keys are spec, env_options"
+                    )
+            if "spec" not in value:
+                raise check.fail(key, "a task's table needs its spec")
+            spec, env_options = value["spec"], value.get("env_options", {})
+            if not isinstance(env_options, dict):
+                raise check.fail(f"{key}.env_options", f"must be a table, not {env_options!r}")
         if not isinstance(spec, str) or not spec:
             raise check.fail(key, f"must be a spec file or a shipped spec name, not {spec!r}")
         path = base / spec if base is not None else None
@@ -307,16 +334,16 @@ def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[T
             # when the environment is made (checked with it, below).
             try:
                 text = read_input(resolve_spec(where, suffix=".txt"), what="reward machine file")
-                parse_machine(text, filename=where)  # its syntax, located in its file
+                check_machine_syntax(text, filename=where)  # located in its file
             except (InputError, NmrlError) as err:
                 raise check.fail(key, f"cannot load the reward machine:\n{err}") from None
-            tasks.append(Task(name=name, spec=spec, text=text))
+            tasks.append(Task(name=name, spec=spec, text=text, env_options=env_options))
             continue
         try:
             loaded: Spec = load_spec(where)
         except NmrlError as err:
             raise check.fail(key, f"cannot load the spec:\n{err}") from None
-        tasks.append(Task(name=name, spec=spec, text=loaded.source))
+        tasks.append(Task(name=name, spec=spec, text=loaded.source, env_options=env_options))
     return tuple(tasks)
 
 
@@ -457,9 +484,10 @@ def _try_agents(check: _Checker, config: ExperimentConfig) -> None:
     envs = []
     for task in config.tasks:
         try:
-            envs.append(gym.make(config.env, reward_spec=task.text, **config.env_options))
+            envs.append(gym.make(config.env, reward_spec=task.text, **config.env_for(task)))
         except NmrlError as err:
-            raise check.fail(f"tasks.{task.name}", str(err)) from None
+            where = f"tasks.{task.name}" + (".env_options" if task.env_options else "")
+            raise check.fail(where, str(err)) from None
         except TypeError as err:
             message = str(err).split(" was raised from the environment creator")[0]
             if "reward_spec" in message:
@@ -469,9 +497,8 @@ def _try_agents(check: _Checker, config: ExperimentConfig) -> None:
                     "nmrl's, or registered with an entry point that takes reward_spec "
                     "(docs/environments.md, 'Your own environment')",
                 ) from None
-            raise check.fail(
-                "env_options", f"the environment does not take them: {message}"
-            ) from None
+            where = f"tasks.{task.name}.env_options" if task.env_options else "env_options"
+            raise check.fail(where, f"the environment does not take them: {message}") from None
     env = envs[0]
     for agent in config.agents:
         options = config.options_for(agent)

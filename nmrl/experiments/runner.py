@@ -98,7 +98,7 @@ def plans(config: ExperimentConfig) -> list[RunPlan]:
             eval_episodes=config.eval_episodes,
             gamma=config.gamma,
             training_window=config.training_window,
-            env_options=config.env_options,
+            env_options=config.env_for(task),
             options=config.options_for(agent),
         )
         for task in config.tasks

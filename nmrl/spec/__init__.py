@@ -17,6 +17,7 @@ False
 from nmrl.spec import ast
 from nmrl.spec.compile import compile_body, compile_ltlf, compile_ppltl, compile_regex
 from nmrl.spec.machine_file import (
+    check_machine_syntax,
     is_machine_text,
     load_machine,
     machine_text,
@@ -33,6 +34,7 @@ __all__ = [
     "Spec",
     "ast",
     "builtin_specs",
+    "check_machine_syntax",
     "compile_body",
     "compile_ltlf",
     "compile_ppltl",

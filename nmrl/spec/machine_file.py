@@ -61,7 +61,14 @@ from nmrl.errors import AlphabetError, SpecFileError, SpecSemanticError
 from nmrl.spec.parser import syntax_error
 from nmrl.spec.specfile import resolve_spec
 
-__all__ = ["is_machine_text", "load_machine", "machine_text", "names_machine", "parse_machine"]
+__all__ = [
+    "check_machine_syntax",
+    "is_machine_text",
+    "load_machine",
+    "machine_text",
+    "names_machine",
+    "parse_machine",
+]
 
 BoolArray = npt.NDArray[np.bool_]
 
@@ -151,6 +158,36 @@ def _alphabet_of(tree: Any, text: str, filename: str) -> Alphabet:
     return Alphabet.propositions(sorted(names))
 
 
+def _tree(text: str, filename: str) -> Any:
+    parser = _parser()
+    try:
+        return parser.parse(text)
+    except lark.exceptions.UnexpectedInput as exc:
+        raise syntax_error(exc, parser, "reward_machine", text, filename) from None
+
+
+def check_machine_syntax(text: str, *, filename: str = "<string>") -> None:
+    """Check that ``text`` is in the task-file format, before the alphabet it reads is known.
+
+    What its formulas mean (their names, edges that clash) is checked by
+    :func:`parse_machine`, over the environment's labels.
+
+    Raises
+    ------
+    SpecSyntaxError
+        If it is not, with the file, line and column.
+
+    Examples
+    --------
+    >>> check_machine_syntax("0 [] (0,0,'a',ConstantRewardFunction(1))")
+    >>> check_machine_syntax("0 [] (0,0,'a',ConstantRewardFunction(1)")
+    Traceback (most recent call last):
+        ...
+    nmrl.errors.SpecSyntaxError: <string>:1:40: error: unexpected end of text; expected ')'...
+    """
+    _tree(text, filename)
+
+
 def parse_machine(
     text: str,
     *,
@@ -200,11 +237,7 @@ def parse_machine(
         alphabet is None or alphabet.kind != "events" or nothing not in alphabet.names
     ):
         raise AlphabetError(f"nothing={nothing!r} must be an event of the events alphabet given")
-    parser = _parser()
-    try:
-        tree: Any = parser.parse(text)
-    except lark.exceptions.UnexpectedInput as exc:
-        raise syntax_error(exc, parser, "reward_machine", text, filename) from None
+    tree = _tree(text, filename)
     if alphabet is None:
         alphabet = _alphabet_of(tree, text, filename)
     reader = _Reader(text, filename, alphabet, nothing)
