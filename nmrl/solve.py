@@ -327,6 +327,22 @@ def _evaluate(mdp: ProductMDP, weights: FloatArray, gamma: float) -> FloatArray:
             values = new
 
 
+def _reached(delta: IntArray, initial: int) -> tuple[IntArray, IntArray]:
+    """The states of an automaton that some word reaches from ``initial`` (it
+    first), and its transition table on them, renumbered in that order."""
+    order = [initial]
+    number = {initial: 0}
+    for state in order:  # grows as it goes: breadth first
+        for nxt in delta[state].tolist():
+            if nxt not in number:
+                number[nxt] = len(order)
+                order.append(nxt)
+    kept = np.array(order, dtype=np.int64)
+    renumber = np.zeros(delta.shape[0], dtype=np.int64)
+    renumber[kept] = np.arange(kept.size)
+    return kept, np.ascontiguousarray(renumber[delta[kept]])
+
+
 @jit
 def _forward(
     successors: IntArray,
@@ -405,6 +421,8 @@ def _forward(
         active, active_next = active_next, active
         n_active = n_next
         discount *= gamma
+        if n_active == 0:
+            break  # every episode ended
     return total
 
 
@@ -502,10 +520,16 @@ class Evaluator:
         payments = np.zeros(len(self.dfas))
         if self.horizon is not None:
             m = model
+            # The automata's states that some word reaches, renumbered: the
+            # forward pass's arrays are model states times those.
+            t_order, t_delta = _reached(true.delta, true.initial)
+            v_order, v_delta = _reached(view.delta, view.initial)
+            by_view = actions.reshape(m.n_states, n_view)[:, v_order].ravel()
             args: tuple[Any, ...] = (
                 m.successors, m.probabilities, m.rewards, m.labels, m.terminal, m.initial,
-                self.horizon, true.terminal, true.delta, true.paid, true.fired, true.initial,
-                view.delta, view.initial, actions, self.gamma, payments,
+                self.horizon, true.terminal[t_order], t_delta, true.paid[t_order],
+                true.fired[t_order], 0, v_delta, 0, np.ascontiguousarray(by_view), self.gamma,
+                payments,
             )  # fmt: skip
             return Evaluation(float(_forward(*args)), payments)
         mdp = _with_view(self.mdp, model, view)
