@@ -569,3 +569,12 @@ def test_steps_table_ranks_unreached_runs_last_and_compares_to_the_oracle():
     assert (oracle["median"], oracle["reached"], oracle["ratio"]) == (10, 3, 1.0)
     assert (edsm["median"], edsm["high"], edsm["reached"]) == (30, math.inf, 2)
     assert edsm["ratio"] == 3.0
+
+
+@pytest.mark.parametrize(
+    "path", sorted((Path(__file__).resolve().parents[1] / "specs" / "experiments").glob("*.toml"))
+)
+def test_every_shipped_config_is_valid_in_full_and_quick(path):
+    full, quick = load_config(path), load_config(path, quick=True)
+    assert full.tasks and full.agents and quick.runs <= full.runs
+    assert quick.steps <= full.steps
