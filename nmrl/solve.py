@@ -482,6 +482,7 @@ class Evaluator:
         #: The largest reward value of the task (the unit of :meth:`regret`).
         self.unit = max((abs(v) for v in self.values), default=0.0) or 1.0
         self._optimal_payments: FloatArray | None = None
+        self._optimal_per_step: dict[float, RewardPerStep] = {}
         self._optimal_actions: IntArray | None = None
         # The true reward DFAs as one automaton, for every evaluation.
         self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values, ending=self.ending)
@@ -707,8 +708,10 @@ class Evaluator:
     def optimal_reward_per_step(self, epsilon: float = 0.1) -> RewardPerStep:
         """:meth:`reward_per_step` of :meth:`optimal_policy`, with ε = 0.1 by default
         (the reward-machine benchmarks' normalisation)."""
-        actions = self.optimal_policy().actions[self._index]
-        return _per_step(self._part, actions, epsilon)
+        if epsilon not in self._optimal_per_step:
+            actions = self.optimal_policy().actions[self._index]
+            self._optimal_per_step[epsilon] = _per_step(self._part, actions, epsilon)
+        return self._optimal_per_step[epsilon]
 
     def normalised(self, policy: GreedyPolicy) -> float:
         """``policy``'s value on the scale where random play is 0 and the optimum 1

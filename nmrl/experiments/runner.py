@@ -21,6 +21,7 @@ a scheduler's address, or a local cluster of ``workers`` processes).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import os
@@ -29,6 +30,7 @@ import threading
 import time
 import traceback
 import warnings
+from collections import OrderedDict
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -122,6 +124,33 @@ def _training(agent: Any, window: int, per_step: float) -> float:
     return float((rewards / lengths).mean() / per_step)
 
 
+#: The evaluators this process made lately, by task: the runs of one task (on
+#: one layout) share its optimum, random play's value and the normaliser.
+_EVALUATORS: OrderedDict[tuple[Any, ...], Any] = OrderedDict()
+_KEEP_EVALUATORS = 4
+
+
+def _evaluator(env: Any, plan: RunPlan) -> Any:
+    """The task's :class:`~nmrl.solve.Evaluator`: made once per model, spec and discount."""
+    from nmrl.envs.contract import horizon_of
+    from nmrl.solve import Evaluator
+
+    model = env.unwrapped.tabular_model()
+    digest = hashlib.sha256()
+    for array in (model.successors, model.probabilities, model.rewards, model.labels,
+                  model.terminal, model.initial):  # fmt: skip
+        digest.update(array.tobytes())
+    key = (digest.hexdigest(), plan.spec_text, horizon_of(env), plan.gamma)
+    if key in _EVALUATORS:
+        _EVALUATORS.move_to_end(key)
+        return _EVALUATORS[key]
+    evaluator = Evaluator(env, gamma=plan.gamma)
+    _EVALUATORS[key] = evaluator
+    if len(_EVALUATORS) > _KEEP_EVALUATORS:
+        _EVALUATORS.popitem(last=False)
+    return evaluator
+
+
 def run_one(plan: RunPlan) -> dict[str, Any]:
     """Learn for ``plan.steps`` steps, evaluating the greedy policy every ``eval_every``.
 
@@ -146,7 +175,6 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
     import numpy as np
 
     from nmrl.agents import make
-    from nmrl.solve import Evaluator
 
     start = time.perf_counter()
     with warnings.catch_warnings():
@@ -156,7 +184,7 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
     window = plan.training_window
     options = {**plan.options, "record_episodes": True} if window else plan.options
     agent = make(plan.agent, env, seed=plan.agent_seed, **_with_gamma(options, plan.gamma))
-    evaluator = Evaluator(env, gamma=plan.gamma)  # after make(): its reset fixes the layout
+    evaluator = _evaluator(env, plan)  # after make(): its reset fixes the layout
     per_step = evaluator.optimal_reward_per_step(TRAINING_EPSILON).per_episode if window else 0.0
     rng = np.random.default_rng(plan.eval_seed)
     scaled = evaluator.optimal > evaluator.random  # else random play is optimal: no scale
