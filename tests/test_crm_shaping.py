@@ -195,3 +195,15 @@ def test_a_shaped_step_is_paid_its_potential_s_difference_more(world, compiled, 
         u2 = view.delta[u, label]
         after = 0.0 if ended or view.terminal[u2] else gamma * phi[u2]
         assert tables[True][s, u, a] - tables[False][s, u, a] == pytest.approx(after - phi[u])
+
+
+def test_shaping_needs_a_finite_potential():
+    from nmrl.errors import OptionError
+
+    env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t3")
+    with pytest.raises(OptionError, match="shaping=True with automata that are learned"):
+        make("qlearning+edsm+rs", env, gamma=1.0)
+    bandit = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward1")
+    with pytest.raises(OptionError, match="shaping: with gamma = 1 a cycle of the automaton pays"):
+        make("qlearning+oracle+rs", bandit, gamma=1.0)
+    assert make("qlearning+oracle+rs", env, gamma=1.0).compiled  # ends: a finite potential

@@ -374,6 +374,13 @@ class Agent:
         self._values: tuple[float, ...] | None = None
         if exploration.counterfactual or exploration.shaping:
             self._values = self._reward_values(paid_by)
+        if exploration.shaping and source.learns and self.gamma >= 1.0:
+            # A hypothesis with a paying cycle has no finite potential undiscounted.
+            raise OptionError(
+                "shaping=True with automata that are learned needs a discount below 1, "
+                f"not gamma={self.gamma}",
+                option="shaping",
+            )
         self._build()
         if self.fast is not None:
             self._episode_state[3] = self.view.initial
