@@ -178,7 +178,16 @@ def test_edsm_agents_keep_the_paper_limits_as_options():
     assert loose.store.max_length is None
 
 
-@pytest.mark.parametrize("name", [a for a in AGENTS if "+" in a and not a.endswith("+oracle")])
+# Every learning agent and every CRM agent; of the shaped ones two (shaping's
+# own path is checked for every algorithm in test_grids.py and test_crm_shaping.py).
+PATH_AGENTS = [
+    *(a for a in AGENTS if "+" in a and not a.endswith(("+oracle", "+rs"))),
+    "rmax+edsm+rs",
+    "qlearning+kv+crm+rs",
+]
+
+
+@pytest.mark.parametrize("name", PATH_AGENTS)
 @pytest.mark.parametrize(
     ("env_id", "spec"), [(BANDIT, "bandit/reward4"), ("nmrl/RobotWorld-v0", "robot_world/reward4")]
 )
