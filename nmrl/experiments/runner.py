@@ -140,7 +140,8 @@ def _evaluator(env: Any, plan: RunPlan) -> Any:
     for array in (model.successors, model.probabilities, model.rewards, model.labels,
                   model.terminal, model.initial):  # fmt: skip
         digest.update(array.tobytes())
-    key = (digest.hexdigest(), plan.spec_text, horizon_of(env), plan.gamma)
+    labels = (model.alphabet.kind, model.alphabet.names)
+    key = (digest.hexdigest(), labels, plan.spec_text, horizon_of(env), plan.gamma)
     if key in _EVALUATORS:
         _EVALUATORS.move_to_end(key)
         return _EVALUATORS[key]
