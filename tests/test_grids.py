@@ -443,7 +443,7 @@ def test_a_config_s_task_may_set_the_environment_s_options(tmp_path):
         ('m1 = { spec = "craft/t10", env_options = { map = 12 } }', r"tasks\.m1\.env_options: map"),
         (
             'm1 = { spec = "craft/t10", env_option = { map = 1 } }',
-            r"tasks\.m1\.env_option: unknown",
+            r"tasks\.m1\.env_option: unknown key \(did you mean 'env_options'\?\)",
         ),
         ("m1 = { env_options = { map = 1 } }", r"tasks\.m1: a task's table needs its spec"),
     ]:

@@ -315,11 +315,7 @@ def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[T
         if isinstance(value, dict):
             for inner in value:
                 if inner not in _TASK_KEYS:
-                    close = difflib.get_close_matches(inner, _TASK_KEYS, n=1)
-                    hint = f" (did you mean {close[0]!r}?)" if close else ""
-                    raise check.fail(
-                        f"{key}.{inner}", f"unknown key{hint}; a task's keys are spec, env_options"
-                    )
+                    raise check.unknown(inner, _TASK_KEYS, where=f"{key}.")
             if "spec" not in value:
                 raise check.fail(key, "a task's table needs its spec")
             spec, env_options = value["spec"], value.get("env_options", {})

@@ -108,6 +108,20 @@ def words(
     )
 
 
+def _alphabet_strategy(
+    alphabet: Alphabet | st.SearchStrategy[Alphabet] | None,
+    default: st.SearchStrategy[Alphabet],
+) -> st.SearchStrategy[Alphabet]:
+    """Where a strategy draws its alphabet: the one given, the strategy given, or ``default``."""
+    if alphabet is None:
+        return default
+    if isinstance(alphabet, Alphabet):
+        return st.just(alphabet)
+    if isinstance(alphabet, st.SearchStrategy):
+        return alphabet
+    raise InvalidArgument(f"alphabet={alphabet!r} must be an Alphabet or a strategy")
+
+
 def dfas(
     alphabet: Alphabet | st.SearchStrategy[Alphabet] | None = None,
     *,
@@ -127,14 +141,7 @@ def dfas(
         Return the minimised DFA (which may have fewer states than drawn).
     """
     _check_size(min_states, max_states, "states", lowest=1)
-    if alphabet is None:
-        alphabet = alphabets(kinds=("events",), max_size=3)
-    if isinstance(alphabet, Alphabet):
-        alphabet_strategy: st.SearchStrategy[Alphabet] = st.just(alphabet)
-    elif isinstance(alphabet, st.SearchStrategy):
-        alphabet_strategy = alphabet
-    else:
-        raise InvalidArgument(f"alphabet={alphabet!r} must be an Alphabet or a strategy")
+    alphabet_strategy = _alphabet_strategy(alphabet, alphabets(kinds=("events",), max_size=3))
 
     @st.composite
     def draw_dfa(draw: Any) -> DFA:
@@ -192,14 +199,9 @@ def reward_machines(
     worth = [float(v) for v in values]
     if max_types and not worth:
         raise InvalidArgument("values must not be empty")
-    if alphabet is None:
-        alphabet = st.sampled_from([Alphabet.events("ab"), Alphabet.events("abc")])
-    if isinstance(alphabet, Alphabet):
-        alphabet_strategy: st.SearchStrategy[Alphabet] = st.just(alphabet)
-    elif isinstance(alphabet, st.SearchStrategy):
-        alphabet_strategy = alphabet
-    else:
-        raise InvalidArgument(f"alphabet={alphabet!r} must be an Alphabet or a strategy")
+    alphabet_strategy = _alphabet_strategy(
+        alphabet, st.sampled_from([Alphabet.events("ab"), Alphabet.events("abc")])
+    )
 
     @st.composite
     def draw_machine(draw: Any) -> RewardMachine:
