@@ -6,10 +6,13 @@ Usage::
     python benchmarks/published_curves.py results/office-quick --figure docs/img/office_t3.png
     nmrl run specs/experiments/craft.toml --quick --out results/craft-quick
     python benchmarks/published_curves.py results/craft-quick --figure docs/img/craft_t10.png
+    nmrl run specs/experiments/office_tasks.toml --quick --out results/office-tasks-quick
+    python benchmarks/published_curves.py results/office-tasks-quick
 
 Reads a results folder whose config has a ``training_window`` (the
 ``training`` column: the benchmarks' measure; the runs of tasks that share a
-spec, such as Craft's task 10 on its ten maps, pooled), and the published curves of
+spec, such as Craft's task 10 on its ten maps, pooled), and the published
+curves (single-task, or multi-task for a config whose tasks are lists of specs) of
 ``../shared/benchmarks/reward-machines/results/`` (or ``--published``). For
 each agent it prints the first checkpoint from which the median stays at or
 above 0.95, and for those with a published counterpart (Q-learning on the
@@ -67,13 +70,18 @@ def main() -> None:
     config = json.loads((folder / "config.json").read_text())
     domain = config["env"].split("/")[1].removesuffix("World-v0").lower()
     rows = read_results(folder)
-    # Tasks with one spec (Craft's task 10 on each map) are one published curve.
-    spec_of = {name: task["spec"] for name, task in config["tasks"].items()}
+    # Tasks with one spec (Craft's task 10 on each map) are one published curve;
+    # a multi-task world's (a list of specs, one per task) the multi-task one.
+    spec_of = {
+        name: task["spec"] if isinstance(task["spec"], str) else f"{len(task['spec'])} tasks"
+        for name, task in config["tasks"].items()
+    }
+    multi = {name for name, task in config["tasks"].items() if not isinstance(task["spec"], str)}
     curves: dict[tuple[str, str], dict[int, list[float]]] = {}
     for row in rows:
         key = (spec_of[row["task"]], row["agent"])
         curves.setdefault(key, {}).setdefault(row["step"], []).append(row["training"])
-    single = len(set(spec_of.values())) == 1
+    single = not multi
     drawn = []
     print("| task | agent | runs | nmrl: median >= 0.95 from | published | within the band |")
     print("|---|---|---:|---|---|---|")

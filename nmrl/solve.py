@@ -24,7 +24,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -482,7 +482,7 @@ class Evaluator:
         #: The largest reward value of the task (the unit of :meth:`regret`).
         self.unit = max((abs(v) for v in self.values), default=0.0) or 1.0
         self._optimal_payments: FloatArray | None = None
-        self._optimal_per_step: dict[float, RewardPerStep] = {}
+        self._optimal_per_step: dict[tuple[float, int | None], RewardPerStep] = {}
         self._optimal_actions: IntArray | None = None
         # The true reward DFAs as one automaton, for every evaluation.
         self._true = JointAutomaton(self.model.alphabet, self.dfas, self.values, ending=self.ending)
@@ -705,13 +705,37 @@ class Evaluator:
             self._optimal_actions = actions
         return GreedyPolicy(self._optimal_actions, tuple(self.dfas), self.ending)
 
-    def optimal_reward_per_step(self, epsilon: float = 0.1) -> RewardPerStep:
+    def optimal_reward_per_step(
+        self, epsilon: float = 0.1, *, task: int | None = None
+    ) -> RewardPerStep:
         """:meth:`reward_per_step` of :meth:`optimal_policy`, with ε = 0.1 by default
-        (the reward-machine benchmarks' normalisation)."""
-        if epsilon not in self._optimal_per_step:
+        (the reward-machine benchmarks' normalisation); with ``task``, over the
+        episodes of that task of a multi-task world (which start in
+        ``model.cycle[task]``).
+
+        Examples
+        --------
+        >>> import gymnasium as gym
+        >>> tasks = gym.make("nmrl/OfficeWorld-v0", reward_spec=["office/t1", "office/t3"])
+        >>> single = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t3")
+        >>> by_task = Evaluator(tasks).optimal_reward_per_step(task=1).per_episode
+        >>> by_task == Evaluator(single).optimal_reward_per_step().per_episode
+        True
+        """
+        key = (epsilon, task)
+        if key not in self._optimal_per_step:
+            part = self._part
+            if task is not None:
+                cycle = self.model.cycle
+                if not 0 <= task < cycle.size:
+                    raise NmrlError(f"task {task} is not one of the world's {cycle.size} tasks")
+                start = int(cycle[task]) * self.mdp.n_q + self._true.initial
+                mass = np.zeros(part.n_states)
+                mass[np.searchsorted(self._index, start)] = 1.0
+                part = replace(part, initial=mass)
             actions = self.optimal_policy().actions[self._index]
-            self._optimal_per_step[epsilon] = _per_step(self._part, actions, epsilon)
-        return self._optimal_per_step[epsilon]
+            self._optimal_per_step[key] = _per_step(part, actions, epsilon)
+        return self._optimal_per_step[key]
 
     def normalised(self, policy: GreedyPolicy) -> float:
         """``policy``'s value on the scale where random play is 0 and the optimum 1

@@ -43,7 +43,7 @@ class Model(NamedTuple):
     rewards: FloatArray
     labels: IntArray
     terminal: BoolArray
-    initial: int
+    starts: IntArray  # episode e starts in starts[e % len]
     horizon: int  # 0: none
 
 
@@ -299,7 +299,8 @@ def run(
         if terminated or truncated:
             episode[4] += 1
             following = False
-            s, t, d, v = model.initial, 0, reward.initial, view.initial
+            s = model.starts[episode[4] % model.starts.shape[0]]
+            t, d, v = 0, reward.initial, view.initial
             x = s * n_view + v
             if (
                 mismatch

@@ -107,7 +107,7 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
         model = world.tabular_model()
     except NmrlError:
         return None
-    if model.initial_state < 0:
+    if not model.starts.size:
         _fall_back("the tabular model has several initial states")
         return None
     reward = nmr.joint if nmr is not None else JointAutomaton(model.alphabet, ())
@@ -120,7 +120,7 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
             model.rewards,
             model.labels,
             model.terminal,
-            model.initial_state,
+            model.starts,
             horizon_of(env) or 0,
         ),
         reward=reward,
@@ -365,7 +365,7 @@ class Agent:
         self._width = 4
         if self.fast is not None:
             f = self.fast
-            self._episode_state[:3] = (f.model.initial, 0, f.reward.initial)
+            self._episode_state[:3] = (f.model.starts[0], 0, f.reward.initial)
             self._width = int(f.model.successors.shape[2])  # its own outcomes: no more
         self._horizon = horizon_of(env) or 0
         self._v_max = optimistic_value(env, self.gamma)

@@ -25,7 +25,7 @@ from nmrl.automata.io import (
 )
 from nmrl.automata.joint import END, JointAutomaton
 from nmrl.automata.limits import DEFAULT_MAX_STATES, max_states, state_limit
-from nmrl.automata.machine import MAX_REWARD_TYPES, RewardMachine
+from nmrl.automata.machine import MAX_REWARD_TYPES, RewardMachine, task_union
 from nmrl.automata.operations import (
     complement,
     concatenate,
@@ -79,6 +79,7 @@ __all__ = [
     "star",
     "state_limit",
     "symmetric_difference",
+    "task_union",
     "union",
     "without_empty_word",
 ]

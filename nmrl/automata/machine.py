@@ -36,7 +36,7 @@ from nmrl.automata.dfa import DFA, Word, state_mask
 from nmrl.automata.joint import END, JointAutomaton
 from nmrl.errors import AutomatonError
 
-__all__ = ["MAX_REWARD_TYPES", "RewardMachine"]
+__all__ = ["MAX_REWARD_TYPES", "RewardMachine", "task_union"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -705,3 +705,100 @@ class RewardMachine:
             f"<RewardMachine {self.n_states} states over {len(self._alphabet)} symbols, "
             f"{len(self._names)} reward types, {int(self._terminal.sum())} terminal>"
         )
+
+
+def task_union(
+    machines: Sequence[RewardMachine],
+    alphabet: Alphabet,
+    image: Sequence[int],
+    task_of: Sequence[int],
+) -> RewardMachine:
+    """One machine for the tasks of a multi-task world, from a machine per task.
+
+    The world's first step in task ``i`` emits a label tagged with ``i``
+    (``task_of``, see :func:`~nmrl.envs.with_tasks`): read in the initial
+    state (0, where no task is known yet), it enters task ``i``'s machine,
+    taking that machine's first step on the label it stands for (``image``).
+    From there on the machine is task ``i``'s, reading every label as the
+    symbol it stands for. An untagged label leaves state 0 as it is, paying
+    nothing; a task whose machine starts in a terminal state ends on its
+    first step, paying nothing. Reward types of the same name and value are one; a name that
+    two machines give different values is tagged with its task's number.
+
+    Parameters
+    ----------
+    machines : sequence of RewardMachine
+        Task ``i``'s machine, over the alphabet that ``image`` maps into.
+    alphabet : Alphabet
+        The world's labels.
+    image : sequence of int
+        For each label, the symbol of the machines' alphabet it stands for.
+    task_of : sequence of int
+        For each label, the task whose first step it tags, or -1.
+
+    Raises
+    ------
+    AutomatonError
+        If the machines' alphabets differ, ``image`` or ``task_of`` do not fit
+        them, or the tasks tagged are not one per machine.
+
+    Examples
+    --------
+    >>> ab = Alphabet.events("ab")
+    >>> first_a = RewardMachine.from_rewards(ab, delta=[[1, 0], [1, 1]], rewards=[[1, 0], [0, 0]])
+    >>> first_b = RewardMachine.from_rewards(ab, delta=[[0, 1], [1, 1]], rewards=[[0, 2], [0, 0]])
+    >>> tagged = Alphabet.events(["a", "b", "a@1", "b@1", "a@2", "b@2"])
+    >>> both = task_union([first_a, first_b], tagged, [0, 1] * 3, [-1, -1, 0, 0, 1, 1])
+    >>> both.rewards(["b@1", "a"]), both.rewards(["b@2", "a"])
+    ((0.0, 1.0), (2.0, 0.0))
+    """
+    if not machines:
+        raise AutomatonError("a union of tasks needs at least one machine")
+    own = machines[0].alphabet
+    if any(m.alphabet != own for m in machines):
+        raise AutomatonError("the tasks' machines must have one alphabet")
+    image_ = np.asarray(image, dtype=np.int64)
+    task_ = np.asarray(task_of, dtype=np.int64)
+    m = len(alphabet)
+    if image_.shape != (m,) or task_.shape != (m,):
+        raise AutomatonError(f"image and task_of need one entry per label ({m})")
+    if image_.size and not 0 <= image_.min() <= image_.max() < len(own):
+        raise AutomatonError(f"image entries must be symbols in 0..{len(own) - 1}")
+    if sorted(set(task_[task_ >= 0].tolist())) != list(range(len(machines))):
+        raise AutomatonError(f"the labels must tag tasks 0..{len(machines) - 1}, one per machine")
+    types: dict[tuple[str, float], int] = {}
+    bits: list[list[int]] = []
+    for i, machine in enumerate(machines):
+        row = []
+        for name, value in zip(machine.names, machine.values, strict=True):
+            taken = {n for n, _ in types}
+            key = (name, value)
+            if key not in types and name in taken:
+                key = (f"{name}@{i + 1}", value)
+            row.append(types.setdefault(key, len(types)))
+        bits.append(row)
+    if len(types) > MAX_REWARD_TYPES:
+        raise AutomatonError(f"a machine has at most {MAX_REWARD_TYPES} reward types")
+    offsets = np.cumsum([1] + [machine.n_states for machine in machines])
+    delta = np.zeros((int(offsets[-1]), m), dtype=np.int64)
+    fired = np.zeros_like(delta)
+    terminal = np.zeros(delta.shape[0], dtype=bool)
+    for i, machine in enumerate(machines):
+        remapped = np.zeros_like(machine.fired)
+        for j, bit in enumerate(bits[i]):
+            remapped |= ((machine.fired >> j) & 1) << bit
+        lo, hi = int(offsets[i]), int(offsets[i + 1])
+        delta[lo:hi] = lo + machine.delta[:, image_]
+        fired[lo:hi] = remapped[:, image_]
+        terminal[lo:hi] = machine.terminal
+        tags = task_ == i
+        if machine.terminal[machine.initial]:  # the task ends at once: on its first step
+            delta[0, tags] = lo + machine.initial
+        else:
+            delta[0, tags] = lo + machine.delta[machine.initial, image_[tags]]
+            fired[0, tags] = remapped[machine.initial, image_[tags]]
+    names = [name for name, _ in types]
+    values = [value for _, value in types]
+    return RewardMachine(
+        alphabet=alphabet, delta=delta, fired=fired, values=values, names=names, terminal=terminal
+    )

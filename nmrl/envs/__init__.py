@@ -6,7 +6,7 @@ Importing :mod:`nmrl` registers the environments with gymnasium:
 - ``nmrl/RobotWorld-v0`` (:class:`RobotWorld`)
 - ``nmrl/OfficeWorld-v0`` (:class:`OfficeWorld`) and ``nmrl/CraftWorld-v0``
   (:class:`CraftWorld`, ``map=0`` to ``10``): the reward-machine benchmarks'
-  grid worlds.
+  grid worlds; given a list of specs, one per task, a multi-task world.
 
 All take ``reward_spec=`` (a spec's text, a path or a shipped name such as
 ``"robot_world/reward1"``, or a reward machine's task file such as
@@ -29,6 +29,7 @@ Examples
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -40,6 +41,7 @@ from nmrl.envs.contract import (
     ClassedLabelsEnv,
     DiscountedEnv,
     LabelledEnv,
+    MultiTaskEnv,
     TabularEnv,
     classes_of,
     discount_of,
@@ -48,7 +50,7 @@ from nmrl.envs.contract import (
 from nmrl.envs.grids import CRAFT_MAPS, GRID_ACTIONS, NOTHING, CraftWorld, GridWorld, OfficeWorld
 from nmrl.envs.labelling import Labelled, Labelling
 from nmrl.envs.robot_world import ACTIONS, RobotWorld
-from nmrl.envs.tabular import ModelEnv, TabularModel, sample_outcome
+from nmrl.envs.tabular import ModelEnv, TabularModel, sample_outcome, task_label, with_tasks
 from nmrl.envs.toy_text import ToyTextWorld, from_toy_text
 from nmrl.envs.wrappers import (
     NMRReward,
@@ -57,7 +59,9 @@ from nmrl.envs.wrappers import (
     fit_spec,
     joint_of,
     spec_from,
+    tasks_machine,
 )
+from nmrl.errors import NmrlError
 
 __all__ = [
     "ACTIONS",
@@ -75,6 +79,7 @@ __all__ = [
     "LabelledEnv",
     "Labelling",
     "ModelEnv",
+    "MultiTaskEnv",
     "NMRReward",
     "NonMarkovianBandit",
     "OfficeWorld",
@@ -96,6 +101,9 @@ __all__ = [
     "make_robot_world",
     "sample_outcome",
     "spec_from",
+    "task_label",
+    "tasks_machine",
+    "with_tasks",
 ]
 
 
@@ -111,25 +119,47 @@ def make_robot_world(reward_spec: str | None = None, **kwargs: Any) -> gym.Env[A
     return NMRReward(env, reward_spec) if reward_spec is not None else env
 
 
+def _tasks(reward_spec: str | Sequence[str] | None, tasks: int | None) -> int:
+    """How many tasks a grid world cycles through: one per spec of a sequence."""
+    if reward_spec is None or isinstance(reward_spec, str):
+        return 1 if tasks is None else tasks
+    if tasks is not None and tasks != len(reward_spec):
+        raise NmrlError(f"tasks={tasks} but {len(reward_spec)} reward specs: give one per task")
+    return len(reward_spec)
+
+
 def make_office_world(
-    reward_spec: str | None = None, *, terminate: bool = True
+    reward_spec: str | Sequence[str] | None = None,
+    *,
+    terminate: bool = True,
+    tasks: int | None = None,
 ) -> gym.Env[Any, Any]:
     """An :class:`OfficeWorld`, wrapped in :class:`NMRReward` if a spec or machine is given.
 
     A machine's terminal states end the episode unless ``terminate=False``.
+    A sequence of specs or machines makes a multi-task world of as many tasks
+    (``tasks=``, without one).
+
+    Examples
+    --------
+    >>> env = gym.make("nmrl/OfficeWorld-v0", reward_spec=["office/t1", "office/t3"])
+    >>> env.reset(seed=0)[1]["task"], env.reset()[1]["task"], env.reset()[1]["task"]
+    (0, 1, 0)
     """
-    env: gym.Env[Any, Any] = OfficeWorld()
+    env: gym.Env[Any, Any] = OfficeWorld(tasks=_tasks(reward_spec, tasks))
     return NMRReward(env, reward_spec, terminate=terminate) if reward_spec is not None else env
 
 
 def make_craft_world(
-    reward_spec: str | None = None,
+    reward_spec: str | Sequence[str] | None = None,
     *,
     map: int = 0,
     terminate: bool = True,
+    tasks: int | None = None,
 ) -> gym.Env[Any, Any]:
-    """A :class:`CraftWorld`, wrapped in :class:`NMRReward` if a spec or machine is given."""
-    env: gym.Env[Any, Any] = CraftWorld(map=map)
+    """A :class:`CraftWorld`, wrapped in :class:`NMRReward` if a spec or machine is given
+    (a sequence of them: a multi-task world, as :func:`make_office_world`)."""
+    env: gym.Env[Any, Any] = CraftWorld(map=map, tasks=_tasks(reward_spec, tasks))
     return NMRReward(env, reward_spec, terminate=terminate) if reward_spec is not None else env
 
 

@@ -10,6 +10,9 @@ An environment gives nmrl at most these, each optional:
   symbol of a coarser alphabet, in which reward specs may be written; the
   reward wrapper reads them through the map (the learners still see the
   labels themselves).
+- **tasks** (:class:`MultiTaskEnv`): the episodes go through several tasks
+  in turn, and the first step's label says which (a spec per task then
+  makes one reward machine, :func:`~nmrl.automata.task_union`).
 - **a tabular model** (:class:`TabularEnv`): its exact dynamics as a
   :class:`~nmrl.envs.TabularModel` whose state ``encode(obs)`` is the
   observation's. The solver needs it; the agents' compiled fast path needs
@@ -53,6 +56,7 @@ __all__ = [
     "ClassedLabelsEnv",
     "DiscountedEnv",
     "LabelledEnv",
+    "MultiTaskEnv",
     "TabularEnv",
     "alphabet_of",
     "classes_of",
@@ -81,6 +85,25 @@ class ClassedLabelsEnv(Protocol):
     @property
     def label_classes(self) -> tuple[Alphabet, Sequence[int]]:
         """The coarser alphabet, and for each label (by index) the symbol it stands for."""
+        ...
+
+
+@runtime_checkable
+class MultiTaskEnv(Protocol):
+    """The episodes go through ``tasks`` tasks in turn; each label either tags
+    the first step of a task or none (and its label classes give the label it
+    stands for)."""
+
+    tasks: int
+
+    @property
+    def label_tasks(self) -> Sequence[int]:
+        """For each label (by index), the task whose first step it tags, or -1."""
+        ...
+
+    @property
+    def label_classes(self) -> tuple[Alphabet, Sequence[int]]:
+        """The alphabet of the labels untagged, and for each label the one it stands for."""
         ...
 
 

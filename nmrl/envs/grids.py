@@ -26,11 +26,12 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from gymnasium import spaces
 
 from nmrl._resources import data_dir
 from nmrl.automata import Alphabet
-from nmrl.envs.tabular import ModelEnv, TabularModel, make_model
+from nmrl.envs.tabular import ModelEnv, TabularModel, make_model, with_tasks
 from nmrl.errors import NmrlError
 
 __all__ = ["GRID_ACTIONS", "NOTHING", "CraftWorld", "GridWorld", "OfficeWorld"]
@@ -61,11 +62,21 @@ class GridWorld(ModelEnv):
         The ``(x, y, action)`` moves a wall blocks.
     step : dict
         Action name → the ``(dx, dy)`` it moves by.
+    tasks : int
+        With more than one, a multi-task world (:func:`~nmrl.envs.with_tasks`):
+        the episodes go through the tasks in turn, each starting on its own
+        copy of the start cell (observations ``width * height`` onwards), and
+        the first step's label is tagged with the task (``"a@2"``); the tagged
+        labels stand for the untagged ones (``label_classes``), so a spec or
+        machine over the world's own labels reads them as those.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
     #: The discount of the benchmarks' protocol.
     default_discount = 0.9
+    # Set in a multi-task world only (``tasks`` > 1).
+    label_classes: tuple[Alphabet, tuple[int, ...]]
+    label_tasks: npt.NDArray[np.int64]
 
     def __init__(
         self,
@@ -77,6 +88,7 @@ class GridWorld(ModelEnv):
         objects: dict[str, list[tuple[int, int]]],
         blocked: set[tuple[int, int, str]],
         step: dict[str, tuple[int, int]],
+        tasks: int = 1,
     ) -> None:
         super().__init__()
         self.width, self.height = width, height
@@ -119,6 +131,13 @@ class GridWorld(ModelEnv):
             initial=initial,
             terminal=np.zeros(n),
         )
+        self.tasks = tasks
+        if tasks != 1:
+            own = self.alphabet
+            self._grid, image, self.label_tasks = with_tasks(self._grid, tasks)
+            self.alphabet = self._grid.alphabet
+            self.label_classes = (own, tuple(image.tolist()))
+            self.observation_space = spaces.Discrete(n + tasks)
 
     def cell(self, x: int, y: int) -> int:
         """The observation of the agent on cell ``(x, y)``."""
@@ -132,6 +151,8 @@ class GridWorld(ModelEnv):
         >>> OfficeWorld().position(13)
         (1, 1)
         """
+        if int(observation) >= self.width * self.height:  # a task's start
+            return self.start
         y, x = divmod(int(observation), self.width)
         return x, y
 
@@ -173,9 +194,14 @@ class OfficeWorld(GridWorld):
     ('a', 'b', 'c', 'd', 'e', 'f', 'g', 'n', 'nothing')
     >>> env.objects["f"]
     [(8, 2), (3, 6)]
+
+    Parameters
+    ----------
+    tasks : int
+        The number of tasks of a multi-task world (see :class:`GridWorld`).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, tasks: int = 1) -> None:
         layout = json.loads((data_dir("specs") / "office" / "layout.json").read_text())
         super().__init__(
             width=int(layout["width"]),
@@ -185,6 +211,7 @@ class OfficeWorld(GridWorld):
             objects=layout["objects"],
             blocked={(int(x), int(y), str(a)) for x, y, a in layout["blocked_moves"]},
             step={"up": (0, 1), "right": (1, 0), "down": (0, -1), "left": (-1, 0)},
+            tasks=tasks,
         )
 
 
@@ -207,6 +234,8 @@ class CraftWorld(GridWorld):
     ----------
     map : int
         Which map, 0–10 (the published protocol runs maps 1–10).
+    tasks : int
+        The number of tasks of a multi-task world (see :class:`GridWorld`).
 
     Examples
     --------
@@ -217,7 +246,7 @@ class CraftWorld(GridWorld):
     [(12, 7), (33, 22)]
     """
 
-    def __init__(self, map: int = 0) -> None:
+    def __init__(self, map: int = 0, tasks: int = 1) -> None:
         if isinstance(map, bool) or map not in CRAFT_MAPS:
             raise NmrlError(f"map must be one of 0..{CRAFT_MAPS[-1]}, not {map!r}")
         self.map = map
@@ -250,4 +279,5 @@ class CraftWorld(GridWorld):
             objects=objects,
             blocked=blocked,
             step=moves,
+            tasks=tasks,
         )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -13,7 +13,7 @@ import numpy.typing as npt
 from nmrl.automata import Alphabet
 from nmrl.errors import NmrlError
 
-__all__ = ["ModelEnv", "TabularModel", "sample_outcome"]
+__all__ = ["ModelEnv", "TabularModel", "sample_outcome", "with_tasks"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -71,6 +71,10 @@ class TabularModel:
     initial : float array, shape (S,)
         The distribution of the initial state.
     terminal : bool array, shape (S,)
+    cycle : int array, shape (k,)
+        Empty, or the initial states in turn: episode ``e`` starts in
+        ``cycle[e % k]`` (a multi-task world, :func:`with_tasks`). ``initial``
+        is then how often each state starts an episode.
     """
 
     alphabet: Alphabet
@@ -81,6 +85,7 @@ class TabularModel:
     effects: BoolArray
     initial: FloatArray
     terminal: BoolArray
+    cycle: IntArray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     def __post_init__(self) -> None:
         shape = self.successors.shape
@@ -102,7 +107,13 @@ class TabularModel:
             raise NmrlError(f"labels must be symbols of the alphabet, in 0..{k - 1}")
         for name in ("successors", "probabilities", "rewards", "labels", "effects"):
             getattr(self, name).setflags(write=False)
-        for array in (self.initial, self.terminal):
+        if self.cycle.size:
+            if self.cycle.ndim != 1 or not 0 <= self.cycle.min() <= self.cycle.max() < n:
+                raise NmrlError(f"cycle must be a list of states in 0..{n - 1}")
+            often = np.bincount(self.cycle, minlength=n) / self.cycle.size
+            if not np.allclose(often, self.initial):
+                raise NmrlError("with a cycle, initial must be how often each state starts")
+        for array in (self.initial, self.terminal, self.cycle):
             array.setflags(write=False)
 
     @property
@@ -148,6 +159,15 @@ class TabularModel:
         )
 
     @cached_property
+    def starts(self) -> IntArray:
+        """The initial state of each episode in turn: the cycle, or the one initial
+        state (empty if the initial state is drawn from several)."""
+        if self.cycle.size:
+            return self.cycle
+        single = self.initial_state
+        return np.array([single] if single >= 0 else [], dtype=np.int64)
+
+    @cached_property
     def initial_state(self) -> int:
         """The initial state, if there is one only; else -1."""
         states = np.flatnonzero(self.initial)
@@ -173,6 +193,92 @@ def make_model(**arrays: Any) -> TabularModel:
         effects=np.ascontiguousarray(arrays["effects"], dtype=bool),
         initial=np.ascontiguousarray(arrays["initial"], dtype=np.float64),
         terminal=np.ascontiguousarray(arrays["terminal"], dtype=bool),
+        cycle=np.ascontiguousarray(arrays.get("cycle", ()), dtype=np.int64),
+    )
+
+
+def task_label(name: str, task: int) -> str:
+    """The label of a multi-task world's first step in task ``task`` (from 0):
+    the step's own label, tagged with the task's number (from 1).
+
+    Examples
+    --------
+    >>> task_label("nothing", 0)
+    'nothing@1'
+    """
+    return f"{name}@{task + 1}"
+
+
+def with_tasks(model: TabularModel, tasks: int) -> tuple[TabularModel, IntArray, IntArray]:
+    """A multi-task version of a model with one initial state: episode ``e`` is task ``e % tasks``.
+
+    Each task gets its own copy of the initial state, appended after the
+    model's states (the observation shows the task there, and only there);
+    its steps are the initial state's, with each label tagged by the task
+    (:func:`task_label`: the alphabet gains ``tasks`` copies of each symbol,
+    after the model's own). A reward machine per task can then be one
+    machine that the first step's label enters in that task's part
+    (:func:`~nmrl.automata.task_union`), and every other state is shared by
+    the tasks, so counterfactual experience crosses them.
+
+    Returns
+    -------
+    model : TabularModel
+        The multi-task model, its ``cycle`` the tasks' initial states.
+    image : int array
+        For each label, the model's own label it stands for.
+    task_of : int array
+        For each label, the task whose first step it tags, or -1.
+
+    Raises
+    ------
+    NmrlError
+        If the model has several initial states, or an alphabet of propositions.
+
+    Examples
+    --------
+    >>> from nmrl.envs import OfficeWorld
+    >>> tasks, image, task_of = with_tasks(OfficeWorld().tabular_model(), 2)
+    >>> tasks.n_states, tasks.cycle.tolist(), tasks.alphabet.names[-1]
+    (110, [108, 109], 'nothing@2')
+    >>> int(image[-1]), int(task_of[-1]), int(task_of[0])
+    (8, 1, -1)
+    """
+    start = model.initial_state
+    if start < 0 or model.cycle.size:
+        raise NmrlError("only a model with one initial state can cycle through tasks")
+    if model.alphabet.kind != "events":
+        raise NmrlError("a multi-task world tags its events; its alphabet must be of events")
+    if isinstance(tasks, bool) or not isinstance(tasks, int) or tasks < 1:
+        raise NmrlError(f"tasks must be a positive integer, not {tasks!r}")
+    n, m = model.n_states, len(model.alphabet)
+    names = model.alphabet.names
+    alphabet = Alphabet.events(
+        [*names, *(task_label(name, t) for t in range(tasks) for name in names)]
+    )
+    image = np.tile(np.arange(m, dtype=np.int64), tasks + 1)
+    task_of = np.repeat(np.arange(-1, tasks, dtype=np.int64), m)
+    copies = np.full(tasks, start)
+    labels = np.concatenate(
+        [model.labels, model.labels[copies] + m * (1 + np.arange(tasks))[:, None, None]]
+    )
+    initial = np.zeros(n + tasks)
+    initial[n:] = 1.0 / tasks
+    return (
+        replace(
+            model,
+            alphabet=alphabet,
+            successors=np.concatenate([model.successors, model.successors[copies]]),
+            probabilities=np.concatenate([model.probabilities, model.probabilities[copies]]),
+            rewards=np.concatenate([model.rewards, model.rewards[copies]]),
+            labels=labels,
+            effects=np.concatenate([model.effects, model.effects[copies]]),
+            initial=initial,
+            terminal=np.concatenate([model.terminal, np.zeros(tasks, dtype=bool)]),
+            cycle=np.arange(n, n + tasks, dtype=np.int64),
+        ),
+        image,
+        task_of,
     )
 
 
@@ -186,7 +292,9 @@ class ModelEnv(gym.Env[Any, Any]):
     rule the agents' compiled path runs, so the two take the same steps. It
     emits ``info["label"]`` (the outcome's symbol) and ``info["effect"]``.
     Episodes end at terminal states; the step limit is gymnasium's
-    ``TimeLimit`` (``max_episode_steps``).
+    ``TimeLimit`` (``max_episode_steps``). If the model has a ``cycle``, the
+    episodes start in its states in turn (``info["task"]`` at reset says
+    which); a seeded reset starts the cycle again.
 
     Attributes
     ----------
@@ -203,6 +311,7 @@ class ModelEnv(gym.Env[Any, Any]):
     def __init__(self) -> None:
         self._model: TabularModel | None = None
         self._state = -1
+        self._episode = 0
 
     def episode_model(self) -> TabularModel:
         """The model of the episode that starts now (called by ``reset``)."""
@@ -236,8 +345,16 @@ class ModelEnv(gym.Env[Any, Any]):
     ) -> tuple[Any, dict[str, Any]]:
         super().reset(seed=seed)
         self._model = self.episode_model()
-        self._state = self._model.sample_initial(self.np_random)
-        return self.observation_of(self._state), {}
+        cycle = self._model.cycle
+        if not cycle.size:
+            self._state = self._model.sample_initial(self.np_random)
+            return self.observation_of(self._state), {}
+        if seed is not None:  # a seeded reset starts the cycle again
+            self._episode = 0
+        task = self._episode % cycle.size
+        self._episode += 1
+        self._state = int(cycle[task])
+        return self.observation_of(self._state), {"task": task}
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         model = self._model

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any, SupportsFloat, TypeVar
 
 import gymnasium as gym
 from gymnasium import spaces
 
-from nmrl.automata import DFA, JointAutomaton, RewardMachine
-from nmrl.envs.contract import alphabet_of, classes_of
+from nmrl.automata import DFA, Alphabet, JointAutomaton, RewardMachine, task_union
+from nmrl.envs.contract import MultiTaskEnv, alphabet_of, classes_of
 from nmrl.envs.grids import NOTHING
 from nmrl.envs.indexing import ObservationIndex
 from nmrl.errors import AlphabetError, NmrlError, NmrlTypeError
@@ -30,6 +31,7 @@ __all__ = [
     "joint_of",
     "machine_from",
     "spec_from",
+    "tasks_machine",
 ]
 
 
@@ -101,7 +103,10 @@ def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> Re
         return reward_spec
     if not isinstance(reward_spec, str) or "{" in reward_spec:
         return None
-    labels = alphabet_of(env)
+    return _machine_over(reward_spec, alphabet_of(env))
+
+
+def _machine_over(reward_spec: str, labels: Alphabet | None) -> RewardMachine | None:
     nothing = (
         NOTHING
         if labels is not None and labels.kind == "events" and NOTHING in labels.names
@@ -112,6 +117,55 @@ def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> Re
     if not names_machine(reward_spec):
         return None
     return load_machine(reward_spec, alphabet=labels, nothing=nothing)
+
+
+def tasks_machine(reward_specs: Sequence[str], env: gym.Env[Any, Any]) -> RewardMachine:
+    """The reward machine of a multi-task world (:class:`~nmrl.envs.MultiTaskEnv`),
+    from a spec or task file per task, in the order the episodes go through them.
+
+    Each is read over the world's labels untagged (a task file as
+    :func:`machine_from` reads it, a spec as its reward DFAs' machine) and
+    the machines become one (:func:`~nmrl.automata.task_union`).
+
+    Raises
+    ------
+    NmrlError
+        If the environment is not a multi-task world of as many tasks.
+
+    Examples
+    --------
+    >>> import nmrl
+    >>> env = gym.make("nmrl/OfficeWorld-v0", tasks=2).unwrapped
+    >>> machine = tasks_machine(["office/t1", "office/t2"], env)
+    >>> machine.n_states  # a start, then each task's four states
+    9
+    >>> machine.minimize().n_states  # after the coffee (t1) or the mail (t2): the office next
+    5
+    """
+    world = env.unwrapped
+    if not isinstance(world, MultiTaskEnv):
+        raise NmrlError(f"{type(world).__name__} is not a multi-task world: it has no tasks")
+    if len(reward_specs) != world.tasks:
+        raise NmrlError(
+            f"{len(reward_specs)} reward specs for a world of {world.tasks} tasks: "
+            "give one per task"
+        )
+    own, image = world.label_classes
+    machines = []
+    for reward_spec in reward_specs:
+        machine = _machine_over(reward_spec, own) if "{" not in reward_spec else None
+        if machine is None:
+            spec = spec_from(reward_spec)
+            if spec.alphabet != own:
+                raise AlphabetError(
+                    f"the spec {reward_spec!r} is over {spec.alphabet.describe()}, but the "
+                    f"world's labels are {own.describe()}"
+                )
+            machine = RewardMachine.from_joint(joint_of(spec))
+        machines.append(machine)
+    labels = alphabet_of(env)
+    assert labels is not None  # a multi-task world has labels
+    return task_union(machines, labels, image, world.label_tasks)
 
 
 def fit_spec(env: gym.Env[Any, Any], spec: Spec) -> Spec:
@@ -157,6 +211,23 @@ def joint_of(spec: Spec) -> JointAutomaton:
         [r.value for r in rewards],
         [r.name for r in rewards],
     )
+
+
+def _rewards_of(
+    reward_spec: str | Sequence[str] | RewardMachine, env: gym.Env[Any, Any]
+) -> tuple[RewardMachine | None, Spec | None, JointAutomaton]:
+    """What a reward wrapper runs: the machine (None for a spec), the spec (None
+    for a machine), and their joint automaton."""
+    if isinstance(reward_spec, RewardMachine):
+        return reward_spec, None, reward_spec.to_joint()
+    if not isinstance(reward_spec, str):
+        machine = tasks_machine(tuple(reward_spec), env)
+        return machine, None, machine.to_joint()
+    found = machine_from(reward_spec, env)
+    if found is not None:
+        return found, None, found.to_joint()
+    spec = fit_spec(env, spec_from(reward_spec))
+    return None, spec, joint_of(spec)
 
 
 class _Tracker:
@@ -213,9 +284,10 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
     ----------
     env : gymnasium.Env
         An environment that puts its labels in ``info["label"]``.
-    reward_spec : str
+    reward_spec : str or sequence of str
         The spec: its text, a path, or a shipped name. Kept as given, so
         ``env.spec`` records it and ``gym.make(env.spec)`` rebuilds the wrapper.
+        In a multi-task world, one per task (:func:`tasks_machine`).
     terminate : bool
         End the episode when a reward machine reaches a terminal state.
 
@@ -234,17 +306,20 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
     [(0.0, False), (0.0, True)]
     """
 
-    def __init__(self, env: gym.Env[Any, Any], reward_spec: str, *, terminate: bool = True) -> None:
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        reward_spec: str | Sequence[str] | RewardMachine,
+        *,
+        terminate: bool = True,
+    ) -> None:
+        if isinstance(reward_spec, list | tuple):
+            reward_spec = tuple(reward_spec)
         gym.utils.RecordConstructorArgs.__init__(self, reward_spec=reward_spec, terminate=terminate)
         gym.Wrapper.__init__(self, env)
         self.reward_spec = reward_spec
         self.terminate = terminate
-        self.machine = machine_from(reward_spec, env)
-        if self.machine is not None:
-            self.joint = self.machine.to_joint()
-        else:
-            self._spec = fit_spec(env, spec_from(reward_spec))
-            self.joint = joint_of(self._spec)
+        self.machine, self._spec, self.joint = _rewards_of(reward_spec, env)
         self._tracker = _Tracker(self.joint)
         self._ends = self.joint.terminal.tolist() if self.joint.ending is not None else None
         self._fired = [self.joint.fired_names(q) for q in range(self.joint.n_states)]
@@ -259,7 +334,7 @@ class NMRReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs
         NmrlError
             If the rewards come from a reward machine.
         """
-        if self.machine is not None:
+        if self._spec is None:
             raise NmrlError(
                 f"the rewards come from the reward machine {self.reward_spec!r}, not a spec: "
                 "agents and the solver take specs only so far"
@@ -308,8 +383,8 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
     ----------
     env : gymnasium.Env
         An environment that emits labels in ``info["label"]``.
-    reward_spec : str, optional
-        The spec whose DFAs to track; by default that of the
+    reward_spec : str or sequence of str, optional
+        The spec whose DFAs to track (one per task in a multi-task world); by default that of the
         :class:`NMRReward` wrapper below.
     flatten : bool
         Return one ``Discrete`` index instead of a tuple.
@@ -329,7 +404,11 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
     """
 
     def __init__(
-        self, env: gym.Env[Any, Any], reward_spec: str | None = None, *, flatten: bool = False
+        self,
+        env: gym.Env[Any, Any],
+        reward_spec: str | Sequence[str] | RewardMachine | None = None,
+        *,
+        flatten: bool = False,
     ) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, reward_spec=reward_spec, flatten=flatten)
         gym.Wrapper.__init__(self, env)
@@ -341,11 +420,7 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                     "ProductObservation needs a reward_spec, or an NMRReward wrapper below it"
                 ) from None
         self.reward_spec = reward_spec
-        self.machine = machine_from(reward_spec, env)
-        if self.machine is not None:
-            self.joint = self.machine.to_joint()
-        else:
-            self.joint = joint_of(fit_spec(env, spec_from(reward_spec)))
+        self.machine, _, self.joint = _rewards_of(reward_spec, env)
         self._tracker = _Tracker(self.joint)
         self._n_states = self.joint.n_states
         sizes = list(self.joint.sizes)

@@ -25,6 +25,8 @@ The keys::
                                            # a reward machine ("office/t3", a .txt),
     m1 = { spec = "craft/t10", env_options = { map = 1 } }  # or a table: its own
                                            # env_options over the config's
+    all = ["office/t1", "office/t2"]       # or a list: a multi-task world, one
+                                           # spec per task, episodes in turn
 
     [options]                              # agent options: for every agent, then
     epsilon_decay = 1e-6                   # by RL algorithm, by automaton source
@@ -104,12 +106,18 @@ PROTOCOL_KEYS = (
 @dataclass(frozen=True)
 class Task:
     """One reward task: a name, the spec it came from, the spec's text, and the
-    environment options it sets over the config's."""
+    environment options it sets over the config's. A multi-task world's task
+    has a spec and a text per task (tuples)."""
 
     name: str
-    spec: str
-    text: str
+    spec: str | tuple[str, ...]
+    text: str | tuple[str, ...]
     env_options: dict[str, Any] = field(default_factory=dict)
+
+
+def _plain(value: str | tuple[str, ...]) -> str | list[str]:
+    """A spec or its text as JSON data: one string, or a list of them."""
+    return value if isinstance(value, str) else list(value)
 
 
 @dataclass(frozen=True)
@@ -167,7 +175,7 @@ class ExperimentConfig:
             "env_options": self.env_options,
             "agents": list(self.agents),
             "tasks": {
-                t.name: {"spec": t.spec, "text": t.text}
+                t.name: {"spec": _plain(t.spec), "text": _plain(t.text)}
                 | ({"env_options": t.env_options} if t.env_options else {})
                 for t in self.tasks
             },
@@ -321,26 +329,37 @@ def _tasks(check: _Checker, table: dict[str, Any], base: Path | None) -> tuple[T
             spec, env_options = value["spec"], value.get("env_options", {})
             if not isinstance(env_options, dict):
                 raise check.fail(f"{key}.env_options", f"must be a table, not {env_options!r}")
-        if not isinstance(spec, str) or not spec:
-            raise check.fail(key, f"must be a spec file or a shipped spec name, not {spec!r}")
-        path = base / spec if base is not None else None
-        where = str(path) if path is not None and path.is_file() else spec
-        if names_machine(where):
-            # A reward machine's task file: read over the environment's labels
-            # when the environment is made (checked with it, below).
-            try:
-                text = read_input(resolve_spec(where, suffix=".txt"), what="reward machine file")
-                check_machine_syntax(text, filename=where)  # located in its file
-            except (InputError, NmrlError) as err:
-                raise check.fail(key, f"cannot load the reward machine:\n{err}") from None
+        if isinstance(spec, list) and spec:  # a multi-task world: one spec per task
+            texts = tuple(_spec_text(check, f"{key}[{i}]", one, base) for i, one in enumerate(spec))
+            tasks.append(Task(name=name, spec=tuple(spec), text=texts, env_options=env_options))
+        else:
+            text = _spec_text(check, key, spec, base)
             tasks.append(Task(name=name, spec=spec, text=text, env_options=env_options))
-            continue
-        try:
-            loaded: Spec = load_spec(where)
-        except NmrlError as err:
-            raise check.fail(key, f"cannot load the spec:\n{err}") from None
-        tasks.append(Task(name=name, spec=spec, text=loaded.source, env_options=env_options))
     return tuple(tasks)
+
+
+def _spec_text(check: _Checker, key: str, spec: Any, base: Path | None) -> str:
+    """The text of a task's spec or reward machine, checked (a bad one is located in its file)."""
+    if not isinstance(spec, str) or not spec:
+        raise check.fail(
+            key, f"must be a spec file or a shipped spec name, or a list of them, not {spec!r}"
+        )
+    path = base / spec if base is not None else None
+    where = str(path) if path is not None and path.is_file() else spec
+    if names_machine(where):
+        # A reward machine's task file: read over the environment's labels
+        # when the environment is made (checked with it, below).
+        try:
+            text = read_input(resolve_spec(where, suffix=".txt"), what="reward machine file")
+            check_machine_syntax(text, filename=where)  # located in its file
+        except (InputError, NmrlError) as err:
+            raise check.fail(key, f"cannot load the reward machine:\n{err}") from None
+        return text
+    try:
+        loaded: Spec = load_spec(where)
+    except NmrlError as err:
+        raise check.fail(key, f"cannot load the spec:\n{err}") from None
+    return loaded.source
 
 
 def _options(check: _Checker, options: dict[str, Any]) -> None:

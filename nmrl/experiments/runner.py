@@ -31,7 +31,7 @@ import time
 import traceback
 import warnings
 from collections import OrderedDict
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass, field
@@ -40,7 +40,7 @@ from typing import Any, Literal, Protocol
 
 from nmrl._files import parse_json, read_input, write_atomically
 from nmrl.errors import ConfigError, FormatError, NmrlError
-from nmrl.experiments.config import PROTOCOL_KEYS, ExperimentConfig, _with_gamma
+from nmrl.experiments.config import PROTOCOL_KEYS, ExperimentConfig, _plain, _with_gamma
 from nmrl.experiments.results import write_results
 
 __all__ = ["Progress", "RunPlan", "SweepSummary", "plans", "run_one", "run_sweep"]
@@ -55,7 +55,7 @@ class RunPlan:
     """Everything one run needs; picklable, and enough to redo it bit for bit."""
 
     task: str
-    spec_text: str
+    spec_text: str | tuple[str, ...]  # a tuple: one per task of a multi-task world
     env: str
     agent: str
     run: int
@@ -114,14 +114,30 @@ def plans(config: ExperimentConfig) -> list[RunPlan]:
 TRAINING_EPSILON = 0.1
 
 
-def _training(agent: Any, window: int, per_step: float) -> float:
-    """The mean reward per step of the last ``window`` finished episodes, over ``per_step``."""
-    if not window or per_step <= 0:
+def _training(agent: Any, window: int, per_step: Sequence[float]) -> float:
+    """The mean over the last ``window`` finished episodes of each one's reward per
+    step over its task's ``per_step`` (episode ``e`` is task ``e % len(per_step)``)."""
+    import numpy as np
+
+    if not window or min(per_step, default=0.0) <= 0:
         return float("nan")
-    rewards, lengths = agent.episode_rewards[-window:], agent.episode_lengths[-window:]
-    if not len(lengths):
+    rewards, lengths = agent.episode_rewards, agent.episode_lengths
+    first = max(len(lengths) - window, 0)
+    if first == len(lengths):
         return 0.0
-    return float((rewards / lengths).mean() / per_step)
+    tasks = np.arange(first, len(lengths)) % len(per_step)
+    scale = np.asarray(per_step, dtype=np.float64)[tasks]
+    return float((rewards[first:] / lengths[first:] / scale).mean())
+
+
+def _per_step_of_tasks(evaluator: Any) -> list[float]:
+    """The optimal reward per step at ε = :data:`TRAINING_EPSILON` of each task (one,
+    unless the world cycles through several)."""
+    tasks = evaluator.model.cycle.size
+    return [
+        evaluator.optimal_reward_per_step(TRAINING_EPSILON, task=task).per_episode
+        for task in (range(tasks) if tasks else [None])
+    ]
 
 
 #: The evaluators this process made lately, by task: the runs of one task (on
@@ -161,7 +177,8 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
     ``training_window``, the checkpoint also records the reward-machine
     benchmarks' measure: the mean reward per step of the last that many
     training episodes (each episode's reward over its length), over the
-    optimal policy's played with ε = 0.1 (``training``). Checkpoints are at
+    optimal policy's played with ε = 0.1 (``training``; in a multi-task world,
+    each episode over its own task's optimum). Checkpoints are at
     multiples of ``eval_every`` (and at ``steps``); agents that learn whole
     episodes may overshoot one by less than an episode (``agent_steps``).
 
@@ -186,7 +203,7 @@ def run_one(plan: RunPlan) -> dict[str, Any]:
     options = {**plan.options, "record_episodes": True} if window else plan.options
     agent = make(plan.agent, env, seed=plan.agent_seed, **_with_gamma(options, plan.gamma))
     evaluator = _evaluator(env, plan)  # after make(): its reset fixes the layout
-    per_step = evaluator.optimal_reward_per_step(TRAINING_EPSILON).per_episode if window else 0.0
+    per_step = _per_step_of_tasks(evaluator) if window else []
     rng = np.random.default_rng(plan.eval_seed)
     scaled = evaluator.optimal > evaluator.random  # else random play is optimal: no scale
     rows: list[dict[str, Any]] = []
@@ -280,7 +297,7 @@ def folder_config(out: str | Path, config: ExperimentConfig) -> dict[str, Any]:
     path = out / "config.json"
     document = {"nmrl_version": __version__, **config.to_json()}
     held: dict[str, dict[str, Any]] = {
-        "tasks": {t.name: t.text for t in config.tasks},
+        "tasks": {t.name: _plain(t.text) for t in config.tasks},
         "agent_options": {a: config.options_for(a) for a in config.agents},
     }
     if path.exists():
