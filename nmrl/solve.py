@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -58,8 +59,8 @@ FloatArray = npt.NDArray[np.float64]
 class ProductMDP:
     """A tabular model times some DFAs: state ``x = s * n_q + q``.
 
-    ``q`` numbers the DFAs' joint state in mixed radix (the first DFA most
-    significant). Rewards are the model's own plus, for each DFA, its value
+    ``q`` is the DFAs' joint state (:class:`~nmrl.automata.JointAutomaton`:
+    the tuples some word reaches). Rewards are the model's own plus, for each DFA, its value
     when the step enters an accepting state.
     """
 
@@ -286,22 +287,25 @@ class GreedyPolicy:
     """A deterministic policy on an agent's view: the model state times its automata.
 
     ``actions[s * n_q + q]`` is the action in model state ``s`` when the
-    agent's automata are in joint state ``q`` (mixed radix, as in
-    :class:`ProductMDP`). With no automata (a vanilla agent), ``n_q = 1``.
+    agent's automata are in joint state ``q`` (as in :class:`ProductMDP`).
+    With no automata (a vanilla agent), ``n_q = 1``.
     """
 
     actions: IntArray
     automata: tuple[DFA, ...] = ()
     ending: int | None = None  # which automaton ends the episode, if one does
+    reachable: bool = True  # the view's joint states: the reached tuples, or all of them
 
-    @property
+    @cached_property
     def n_q(self) -> int:
         """The number of joint states of the agent's automata."""
-        return int(np.prod([d.n_states for d in self.automata], dtype=np.int64))
+        if not self.automata:
+            return 1
+        return self.view(self.automata[0].alphabet).n_states
 
     def view(self, alphabet: Alphabet) -> JointAutomaton:
         """The agent's automata as one joint automaton (its view's numbering)."""
-        return JointAutomaton(alphabet, self.automata, ending=self.ending)
+        return JointAutomaton(alphabet, self.automata, ending=self.ending, reachable=self.reachable)
 
 
 def _evaluate(mdp: ProductMDP, weights: FloatArray, gamma: float) -> FloatArray:
@@ -725,6 +729,7 @@ class Evaluator:
         key = (epsilon, task)
         if key not in self._optimal_per_step:
             part = self._part
+            actions = self.optimal_policy().actions[self._index]
             if task is not None:
                 cycle = self.model.cycle
                 if not 0 <= task < cycle.size:
@@ -732,8 +737,9 @@ class Evaluator:
                 start = int(cycle[task]) * self.mdp.n_q + self._true.initial
                 mass = np.zeros(part.n_states)
                 mass[np.searchsorted(self._index, start)] = 1.0
-                part = replace(part, initial=mass)
-            actions = self.optimal_policy().actions[self._index]
+                # Only what this task's episodes reach: its own part of the machine.
+                part, index = _reachable(replace(part, initial=mass))
+                actions = actions[index]
             self._optimal_per_step[key] = _per_step(part, actions, epsilon)
         return self._optimal_per_step[key]
 

@@ -73,7 +73,14 @@ def test_the_oracle_source_sees_what_a_product_observation_shows(name, compiled)
     options = {"seed": 5, "epsilon_decay": 1e-4, "compiled": compiled}
     own = make(f"{name}+oracle", task(ROBOT, spec, oracle=False), **options).learn(3_000)
     shown = make(name, task(ROBOT, spec, oracle=True), **options).learn(3_000)
-    assert np.array_equal(own.q, shown.q)
+    # The oracle's view has the joint states some word reaches; the observation
+    # shows every tuple of DFA states. On the reached ones, the same values.
+    codes = own.view.codes
+    n_actions = own.q.shape[1]
+    wide = shown.q.reshape(-1, int(np.prod(own.view.sizes)), n_actions)
+    assert np.array_equal(own.q.reshape(-1, codes.size, n_actions), wide[:, codes])
+    unreached = np.setdiff1d(np.arange(wide.shape[1]), codes)
+    assert (wide[:, unreached] == wide[0, unreached][0, 0]).all()  # never touched
     assert [d.n_states for d in own.greedy_policy().automata] == [
         d.n_states for d in shown.greedy_policy().automata
     ]

@@ -97,8 +97,9 @@ def test_product_observation_tracks_the_dfas():
         NMRReward(RobotWorld(layout_seed=1), "robot_world/reward4"), flatten=True
     )
     obs, _ = flat.reset(seed=0)
-    sizes = [d.n_states for d in flat.automata]
-    assert flat.observation_space.n == 900 * int(np.prod(sizes))
+    joint = flat.joint  # the joint states that some word reaches: at most the DFAs' tuples
+    assert flat.observation_space.n == 900 * joint.n_states
+    assert joint.n_states <= int(np.prod([d.n_states for d in flat.automata]))
     assert 0 <= obs < flat.observation_space.n
     with pytest.raises(NmrlError, match="reward_spec"):
         ProductObservation(RobotWorld())

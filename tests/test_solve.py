@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
+from nmrl.automata import JointAutomaton
 from nmrl.envs import ACTIONS, NMRReward, NonMarkovianBandit, RobotWorld
 from nmrl.errors import NmrlError
 from nmrl.solve import (
@@ -189,22 +190,34 @@ def test_expected_payments_equal_a_backward_count_on_the_whole_product():
     view = tuple(evaluator.dfas)
     rng = np.random.default_rng(5)
     actions = value_iteration(evaluator.mdp, evaluator.gamma)[1].argmax(axis=1)
-    noisy = rng.random(actions.size) < 1 / 3
-    actions[noisy] = rng.integers(7, size=int(noisy.sum()))
+    # The noise drawn per tuple of DFA states, reached or not, and kept on the reached ones.
+    codes = evaluator._true.codes
+    tuples = int(np.prod(evaluator._true.sizes))
+    noisy = rng.random(evaluator.model.n_states * tuples) < 1 / 3
+    noise = np.zeros(noisy.size, dtype=np.int64)
+    noise[noisy] = rng.integers(7, size=int(noisy.sum()))
+    rows = (np.arange(evaluator.model.n_states)[:, None] * tuples + codes[None, :]).ravel()
+    actions = np.where(noisy[rows], noise[rows], actions)
     policy = GreedyPolicy(actions, view)
     silent = dataclasses.replace(evaluator.model, rewards=np.zeros_like(evaluator.model.rewards))
     evaluation = evaluator.evaluate(policy)
     assert evaluation.value == pytest.approx(evaluator.value(policy), rel=1e-15)
     n_view = policy.n_q
+    own = policy.view(evaluator.model.alphabet)
+    index = {own.states(v): v for v in range(own.n_states)}
+    both = JointAutomaton(evaluator.model.alphabet, [*view, *view])
+    # Each joint state of the doubled DFAs, as the policy's view state of its second half.
+    second = np.array([index[both.states(q)[len(view) :]] for q in range(both.n_states)])
     for i in range(len(view)):
         ones = [1.0 if j == i else 0.0 for j in range(len(view))]
         mdp = product(
             silent, [*view, *view], [*ones, *[0.0] * len(view)], horizon=evaluator.horizon
         )
+        assert mdp.n_q == both.n_states
         x = np.arange(mdp.n_states)
         s, q = np.divmod(x, mdp.n_q)
         weights = np.zeros(mdp.successors.shape[:2])
-        weights[x, actions[s * n_view + q % n_view]] = 1.0
+        weights[x, actions[s * n_view + second[q]]] = 1.0
         count = float(mdp.initial @ _evaluate(mdp, weights, 1.0))
         assert evaluation.payments[i] == pytest.approx(count, rel=1e-12, abs=1e-12)
         assert 0.05 < count < evaluator.optimal_payments[i]  # paid, but less than the optimum

@@ -222,3 +222,15 @@ all = ["office/t1", "office/t2"]
     with pytest.raises(ConfigError) as info:
         parse_config(text.replace('"office/t2"]', '"office/t9"]'), filename="c.toml")
     assert info.value.key == "tasks.all[1]"
+
+
+def test_a_multi_task_world_passes_gymnasiums_checks():
+    from gymnasium.utils.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(OfficeWorld(tasks=2), skip_render_check=True)
+        check_env(
+            gym.make("nmrl/CraftWorld-v0", map=2, reward_spec=["craft/t1", "craft/t2"]).unwrapped,
+            skip_render_check=True,
+        )

@@ -125,7 +125,7 @@ def _fast_structure(env: gym.Env[Any, Any]) -> _Fast | None:
         ),
         reward=reward,
         reward_arrays=K.automaton(reward),
-        shown=reward if product is not None else None,
+        shown=product.joint if product is not None else None,
         fired=[frozenset(reward.fired_names(q)) for q in range(reward.n_states)],
     )
 
@@ -454,8 +454,14 @@ class Agent:
         """Fresh tables on the product with the current automata, then replay."""
         names = self.rewards if len(self.rewards) == len(self._automata) else None
         # Counterfactual steps are paid what the view predicts: it has the values then.
+        # Learned automata keep every joint state: their tests consider the unreached ones.
         self.view = JointAutomaton(
-            self._view_alphabet(), self._automata, self._values, names=names, ending=self._ending
+            self._view_alphabet(),
+            self._automata,
+            self._values,
+            names=names,
+            ending=self._ending,
+            reachable=not self.source.learns,
         )
         # The compiled path shows a ProductObservation's automata as the view.
         shown = self.fast.shown if self.fast is not None else None
@@ -845,11 +851,11 @@ class Agent:
         :class:`~nmrl.envs.ProductObservation`, the ones the observation shows.
         """
         actions = np.argmax(self.algorithm.q, axis=1).astype(np.int64)
-        automata, ending = self._automata, self.view.ending
+        automata, ending, reachable = self._automata, self.view.ending, self.view.reachable
         shown = self._shown()
         if not automata and shown is not None:
-            automata, ending = shown.dfas, shown.ending
-        return GreedyPolicy(actions, tuple(automata), ending)
+            automata, ending, reachable = shown.dfas, shown.ending, shown.reachable
+        return GreedyPolicy(actions, tuple(automata), ending, reachable)
 
     def __repr__(self) -> str:
         name = self.algorithm_class.name

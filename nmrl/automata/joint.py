@@ -28,10 +28,17 @@ FloatArray = npt.NDArray[np.float64]
 
 
 class JointAutomaton:
-    """DFAs run side by side on one word; joint states in mixed radix.
+    """DFAs run side by side on one word: the joint states reachable from the start.
 
-    The joint state of DFA states ``(q1, …, qn)`` is their mixed-radix number,
-    the first DFA most significant. Entering joint state ``q`` fires the
+    The joint states are the tuples of DFA states ``(q1, …, qn)`` that some
+    word reaches, numbered in the order of their mixed-radix codes (the
+    first DFA most significant; :meth:`states` decodes one). DFAs derived
+    from one machine (a reward machine's reward types and its end) reach few
+    of their tuples: Craft's ten tasks as one machine have two DFAs of 37
+    states each, and 37 of their 1,369 tuples are reachable. With
+    ``reachable=False``, every tuple is a joint state, numbered by its code
+    (the views of agents that learn their automata: their tests of a
+    hypothesis consider joint states it does not reach). Entering joint state ``q`` fires the
     reward types whose DFA accepts there: ``fired[q]`` has bit ``i`` set for
     the ``i``-th DFA, and ``paid[q]`` is the sum of their values. With no
     DFAs the automaton has one state, which fires nothing.
@@ -50,6 +57,8 @@ class JointAutomaton:
         reward machine's step into a terminal state, as the zero-valued
         reward type :data:`END`. ``terminal[q]`` says whether joint state
         ``q`` fires it. By default no joint state ends the episode.
+    reachable : bool
+        Only the tuples some word reaches (the default), or all of them.
 
     Raises
     ------
@@ -62,14 +71,17 @@ class JointAutomaton:
     >>> ends_a = DFA(alphabet=ab, delta=[[1, 0], [1, 0]], accepting=[1])
     >>> joint = JointAutomaton(ab, [ends_a, ends_a], [1.0, 2.0])
     >>> joint.delta.tolist(), joint.paid.tolist(), joint.fired.tolist()
-    ([[3, 0], [3, 0], [3, 0], [3, 0]], [0.0, 2.0, 1.0, 3.0], [0, 2, 1, 3])
-    >>> joint.states(3), joint.fired_names(3)
+    ([[1, 0], [1, 0]], [0.0, 3.0], [0, 3])
+    >>> joint.states(1), joint.fired_names(1)
     ((1, 1), ('r0', 'r1'))
     >>> JointAutomaton(ab, [ends_a, ends_a], [1.0, 0.0], ending=1).terminal.tolist()
-    [False, True, False, True]
+    [False, True]
+    >>> JointAutomaton(ab, [ends_a, ends_a], [1.0, 2.0], reachable=False).paid.tolist()
+    [0.0, 2.0, 1.0, 3.0]
     """
 
     __slots__ = (
+        "_codes",
         "_sizes",
         "_states",
         "alphabet",
@@ -80,6 +92,7 @@ class JointAutomaton:
         "initial",
         "names",
         "paid",
+        "reachable",
         "terminal",
         "values",
     )
@@ -92,6 +105,7 @@ class JointAutomaton:
         names: Sequence[str] | None = None,
         *,
         ending: int | None = None,
+        reachable: bool = True,
     ) -> None:
         self.alphabet = alphabet
         self.dfas: tuple[DFA, ...] = tuple(dfas)
@@ -114,6 +128,20 @@ class JointAutomaton:
             paid = (paid[:, None] + value * dfa.accepting[None, :]).reshape(-1)
             fired = (fired[:, None] + (dfa.accepting[None, :].astype(np.int64) << i)).reshape(-1)
             initial = initial * n + dfa.initial
+        codes = np.arange(delta.shape[0])
+        if reachable:  # only the tuples that some word reaches, in the order of their codes
+            seen = np.zeros(delta.shape[0], dtype=bool)
+            seen[initial] = True
+            frontier = np.array([initial])
+            while frontier.size:
+                reached = np.unique(delta[frontier])
+                frontier = reached[~seen[reached]]
+                seen[frontier] = True
+            codes = np.flatnonzero(seen)
+            local = np.zeros(delta.shape[0], dtype=np.int64)
+            local[codes] = np.arange(codes.size)
+            delta, paid, fired = local[delta[codes]], paid[codes], fired[codes]
+            initial = int(local[initial])
         terminal = np.zeros(delta.shape[0], dtype=bool)
         if ending is not None:
             if not 0 <= ending < len(self.dfas):
@@ -129,6 +157,8 @@ class JointAutomaton:
         self.fired: IntArray = fired
         self.initial = int(initial)
         self._sizes = tuple(d.n_states for d in self.dfas)
+        self._codes: IntArray = codes
+        self.reachable = reachable
         self._states: list[tuple[int, ...]] | None = None
 
     @property
@@ -138,8 +168,13 @@ class JointAutomaton:
 
     @property
     def sizes(self) -> tuple[int, ...]:
-        """Each DFA's number of states: the radix of the joint numbering."""
+        """Each DFA's number of states: the radix of the joint states' codes."""
         return self._sizes
+
+    @property
+    def codes(self) -> IntArray:
+        """Each joint state's mixed-radix code: its index among all the DFAs' tuples."""
+        return self._codes
 
     def states(self, joint: int) -> tuple[int, ...]:
         """The DFAs' states in joint state ``joint``."""
@@ -151,6 +186,7 @@ class JointAutomaton:
 
     def _decode(self, joint: int) -> tuple[int, ...]:
         digits = []
+        joint = int(self._codes[joint])
         for n in reversed(self._sizes):
             joint, q = divmod(joint, n)
             digits.append(q)

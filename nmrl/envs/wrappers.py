@@ -220,9 +220,10 @@ def _rewards_of(
     for a machine), and their joint automaton."""
     if isinstance(reward_spec, RewardMachine):
         return reward_spec, None, reward_spec.to_joint()
-    if not isinstance(reward_spec, str):
+    if isinstance(reward_spec, list | tuple):
         machine = tasks_machine(tuple(reward_spec), env)
         return machine, None, machine.to_joint()
+    assert not isinstance(reward_spec, Sequence) or isinstance(reward_spec, str)
     found = machine_from(reward_spec, env)
     if found is not None:
         return found, None, found.to_joint()
@@ -377,7 +378,7 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
     episode's last, :meth:`~nmrl.automata.RewardMachine.to_joint`), or with
     ``flatten=True`` one ``Discrete`` index of the product, for a
     ``Discrete`` or ``MultiDiscrete`` inner space: ``obs_index * Q + q`` with
-    the DFA states in mixed radix.
+    the DFA states in mixed radix (every tuple of DFA states, reached or not).
 
     Parameters
     ----------
@@ -420,7 +421,14 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                     "ProductObservation needs a reward_spec, or an NMRReward wrapper below it"
                 ) from None
         self.reward_spec = reward_spec
-        self.machine, _, self.joint = _rewards_of(reward_spec, env)
+        self.machine, _, joint = _rewards_of(reward_spec, env)
+        # The observation shows each DFA's state (or their mixed-radix code): every
+        # tuple of DFA states is a joint state, numbered by its code.
+        joint = JointAutomaton(
+            joint.alphabet, joint.dfas, joint.values, joint.names, ending=joint.ending,
+            reachable=False,
+        )  # fmt: skip
+        self.joint = joint
         self._tracker = _Tracker(self.joint)
         self._n_states = self.joint.n_states
         sizes = list(self.joint.sizes)

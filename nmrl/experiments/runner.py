@@ -125,9 +125,11 @@ def _training(agent: Any, window: int, per_step: Sequence[float]) -> float:
     first = max(len(lengths) - window, 0)
     if first == len(lengths):
         return 0.0
+    ratios = rewards[first:] / lengths[first:]
+    if len(per_step) == 1:
+        return float(ratios.mean() / per_step[0])
     tasks = np.arange(first, len(lengths)) % len(per_step)
-    scale = np.asarray(per_step, dtype=np.float64)[tasks]
-    return float((rewards[first:] / lengths[first:] / scale).mean())
+    return float((ratios / np.asarray(per_step, dtype=np.float64)[tasks]).mean())
 
 
 def _per_step_of_tasks(evaluator: Any) -> list[float]:
