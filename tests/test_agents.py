@@ -57,11 +57,26 @@ def test_compiled_and_python_paths_agree_step_for_step(name, env_id, oracle):
     for chunk in (700, 1, 1299):  # chunks: state carries over between calls
         fast.learn(chunk)
         slow.learn(chunk)
-        assert np.array_equal(fast.q, slow.q)
+        assert np.array_equal(fast.q, _reached_rows(slow.q, fast))
         assert (fast.steps, fast.episodes) == (slow.steps, slow.episodes)
     if name == "rmax":
         assert fast.algorithm.plans == slow.algorithm.plans >= 1
-        assert np.array_equal(fast.algorithm.tables.visits, slow.algorithm.tables.visits)
+        visits = fast.algorithm.tables.visits
+        assert np.array_equal(visits, _reached_rows(slow.algorithm.tables.visits, fast))
+
+
+def _reached_rows(table, narrow):
+    """A table of a view of every tuple of DFA states, on the joint states of
+    ``narrow``'s view, as ``narrow`` numbers them.
+
+    A flattened ProductObservation numbers the joint states that some word
+    reaches; a tuple one shows every tuple of DFA states (their mixed-radix
+    code). With no automata both are the plain table."""
+    shown = narrow._shown()
+    if shown is None:
+        return table
+    rows = table.reshape(-1, int(np.prod(shown.sizes)), *table.shape[1:])
+    return rows[:, shown.codes].reshape(-1, *table.shape[1:])
 
 
 @pytest.mark.parametrize("name", sorted(AGENTS))
@@ -73,14 +88,7 @@ def test_the_oracle_source_sees_what_a_product_observation_shows(name, compiled)
     options = {"seed": 5, "epsilon_decay": 1e-4, "compiled": compiled}
     own = make(f"{name}+oracle", task(ROBOT, spec, oracle=False), **options).learn(3_000)
     shown = make(name, task(ROBOT, spec, oracle=True), **options).learn(3_000)
-    # The oracle's view has the joint states some word reaches; the observation
-    # shows every tuple of DFA states. On the reached ones, the same values.
-    codes = own.view.codes
-    n_actions = own.q.shape[1]
-    wide = shown.q.reshape(-1, int(np.prod(own.view.sizes)), n_actions)
-    assert np.array_equal(own.q.reshape(-1, codes.size, n_actions), wide[:, codes])
-    unreached = np.setdiff1d(np.arange(wide.shape[1]), codes)
-    assert (wide[:, unreached] == wide[0, unreached][0, 0]).all()  # never touched
+    assert np.array_equal(own.q, shown.q)  # a flattened observation: the same joint states
     assert [d.n_states for d in own.greedy_policy().automata] == [
         d.n_states for d in shown.greedy_policy().automata
     ]

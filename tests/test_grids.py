@@ -168,6 +168,8 @@ def test_a_machine_s_product_observation_appends_its_joint_automaton_s_states():
     )
     flat = ProductObservation(NMRReward(OfficeWorld(), "office/t1"), flatten=True)
     assert flat.observation_space == gym.spaces.Discrete(108 * joint.n_states)
+    # The tuple observation shows each DFA's state: every tuple is a joint state.
+    assert env.joint.n_states == int(np.prod(joint.sizes)) > joint.n_states
 
 
 def test_a_spec_over_the_grid_s_labels_works_as_a_machine_does():

@@ -378,7 +378,9 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
     episode's last, :meth:`~nmrl.automata.RewardMachine.to_joint`), or with
     ``flatten=True`` one ``Discrete`` index of the product, for a
     ``Discrete`` or ``MultiDiscrete`` inner space: ``obs_index * Q + q`` with
-    the DFA states in mixed radix (every tuple of DFA states, reached or not).
+    ``q`` the joint state (:class:`~nmrl.automata.JointAutomaton`: the tuples
+    of DFA states that some word reaches; the solver's numbering, so
+    :meth:`~nmrl.solve.Evaluator.optimal_policy`'s actions index it).
 
     Parameters
     ----------
@@ -422,12 +424,11 @@ class ProductObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstr
                 ) from None
         self.reward_spec = reward_spec
         self.machine, _, joint = _rewards_of(reward_spec, env)
-        # The observation shows each DFA's state (or their mixed-radix code): every
-        # tuple of DFA states is a joint state, numbered by its code.
-        joint = JointAutomaton(
-            joint.alphabet, joint.dfas, joint.values, joint.names, ending=joint.ending,
-            reachable=False,
-        )  # fmt: skip
+        if not flatten:  # the observation shows each DFA's state: every tuple is a state
+            joint = JointAutomaton(
+                joint.alphabet, joint.dfas, joint.values, joint.names, ending=joint.ending,
+                reachable=False,
+            )  # fmt: skip
         self.joint = joint
         self._tracker = _Tracker(self.joint)
         self._n_states = self.joint.n_states
