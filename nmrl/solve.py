@@ -33,6 +33,7 @@ import numpy.typing as npt
 
 from nmrl._jit import jit
 from nmrl.automata import DFA, Alphabet, JointAutomaton
+from nmrl.automata.joint import reached
 from nmrl.envs.contract import TabularEnv, discount_of, horizon_of
 from nmrl.envs.tabular import TabularModel
 from nmrl.envs.wrappers import NMRReward, find_wrapper
@@ -296,15 +297,20 @@ class GreedyPolicy:
     ending: int | None = None  # which automaton ends the episode, if one does
     reachable: bool = True  # the view's joint states: the reached tuples, or all of them
 
-    @cached_property
+    @property
     def n_q(self) -> int:
         """The number of joint states of the agent's automata."""
-        if not self.automata:
-            return 1
-        return self.view(self.automata[0].alphabet).n_states
+        return self._joint.n_states if self.automata else 1
+
+    @cached_property
+    def _joint(self) -> JointAutomaton:
+        alphabet = self.automata[0].alphabet
+        return JointAutomaton(alphabet, self.automata, ending=self.ending, reachable=self.reachable)
 
     def view(self, alphabet: Alphabet) -> JointAutomaton:
         """The agent's automata as one joint automaton (its view's numbering)."""
+        if self.automata and alphabet == self.automata[0].alphabet:
+            return self._joint  # made once: each evaluation reads it
         return JointAutomaton(alphabet, self.automata, ending=self.ending, reachable=self.reachable)
 
 
@@ -334,14 +340,7 @@ def _evaluate(mdp: ProductMDP, weights: FloatArray, gamma: float) -> FloatArray:
 def _reached(delta: IntArray, initial: int) -> tuple[IntArray, IntArray]:
     """The states of an automaton that some word reaches from ``initial`` (it
     first), and its transition table on them, renumbered in that order."""
-    order = [initial]
-    number = {initial: 0}
-    for state in order:  # grows as it goes: breadth first
-        for nxt in delta[state].tolist():
-            if nxt not in number:
-                number[nxt] = len(order)
-                order.append(nxt)
-    kept = np.array(order, dtype=np.int64)
+    kept = reached(delta, initial)
     renumber = np.zeros(delta.shape[0], dtype=np.int64)
     renumber[kept] = np.arange(kept.size)
     return kept, np.ascontiguousarray(renumber[delta[kept]])

@@ -17,7 +17,7 @@ from nmrl.automata.alphabet import Alphabet
 from nmrl.automata.dfa import DFA
 from nmrl.errors import AutomatonError
 
-__all__ = ["END", "JointAutomaton"]
+__all__ = ["END", "JointAutomaton", "reached"]
 
 #: The name of the reward type that a reward machine's steps into a terminal
 #: state fire (its value is 0): the end of the episode, learned like a reward.
@@ -25,6 +25,25 @@ END = "_end"
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
+
+
+def reached(delta: IntArray, initial: int) -> IntArray:
+    """The states of a transition table that some word reaches from ``initial``,
+    in breadth-first order (``initial`` first, each state's successors by symbol).
+
+    Examples
+    --------
+    >>> reached(np.array([[2, 0], [1, 1], [2, 0]]), 0).tolist()
+    [0, 2]
+    """
+    order = [initial]
+    number = {initial}
+    for state in order:  # grows as it goes: breadth first
+        for nxt in delta[state].tolist():
+            if nxt not in number:
+                number.add(nxt)
+                order.append(nxt)
+    return np.array(order, dtype=np.int64)
 
 
 class JointAutomaton:
@@ -130,14 +149,7 @@ class JointAutomaton:
             initial = initial * n + dfa.initial
         codes = np.arange(delta.shape[0])
         if reachable:  # only the tuples that some word reaches, in the order of their codes
-            seen = np.zeros(delta.shape[0], dtype=bool)
-            seen[initial] = True
-            frontier = np.array([initial])
-            while frontier.size:
-                reached = np.unique(delta[frontier])
-                frontier = reached[~seen[reached]]
-                seen[frontier] = True
-            codes = np.flatnonzero(seen)
+            codes = np.sort(reached(delta, int(initial)))
             local = np.zeros(delta.shape[0], dtype=np.int64)
             local[codes] = np.arange(codes.size)
             delta, paid, fired = local[delta[codes]], paid[codes], fired[codes]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, SupportsFloat, TypeVar
+from typing import Any, SupportsFloat, TypeVar, cast
 
 import gymnasium as gym
 from gymnasium import spaces
@@ -101,12 +101,15 @@ def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> Re
     """
     if isinstance(reward_spec, RewardMachine):
         return reward_spec
-    if not isinstance(reward_spec, str) or "{" in reward_spec:
+    if not isinstance(reward_spec, str):
         return None
     return _machine_over(reward_spec, alphabet_of(env))
 
 
 def _machine_over(reward_spec: str, labels: Alphabet | None) -> RewardMachine | None:
+    """The machine ``reward_spec`` names, read over ``labels``; None if it names a spec."""
+    if "{" in reward_spec:
+        return None
     nothing = (
         NOTHING
         if labels is not None and labels.kind == "events" and NOTHING in labels.names
@@ -153,7 +156,7 @@ def tasks_machine(reward_specs: Sequence[str], env: gym.Env[Any, Any]) -> Reward
     own, image = world.label_classes
     machines = []
     for reward_spec in reward_specs:
-        machine = _machine_over(reward_spec, own) if "{" not in reward_spec else None
+        machine = _machine_over(reward_spec, own)
         if machine is None:
             spec = spec_from(reward_spec)
             if spec.alphabet != own:
@@ -220,10 +223,12 @@ def _rewards_of(
     for a machine), and their joint automaton."""
     if isinstance(reward_spec, RewardMachine):
         return reward_spec, None, reward_spec.to_joint()
-    if isinstance(reward_spec, list | tuple):
+    if isinstance(reward_spec, list | tuple):  # one per task
         machine = tasks_machine(tuple(reward_spec), env)
         return machine, None, machine.to_joint()
-    assert not isinstance(reward_spec, Sequence) or isinstance(reward_spec, str)
+    if not isinstance(reward_spec, str):  # a Spec, or spec_from's error for the wrong type
+        spec = fit_spec(env, spec_from(cast(Any, reward_spec)))
+        return None, spec, joint_of(spec)
     found = machine_from(reward_spec, env)
     if found is not None:
         return found, None, found.to_joint()

@@ -126,7 +126,7 @@ def _training(agent: Any, window: int, per_step: Sequence[float]) -> float:
     if first == len(lengths):
         return 0.0
     ratios = rewards[first:] / lengths[first:]
-    if len(per_step) == 1:
+    if len(per_step) == 1:  # one division of the mean: the single-task rows stay bit for bit
         return float(ratios.mean() / per_step[0])
     tasks = np.arange(first, len(lengths)) % len(per_step)
     return float((ratios / np.asarray(per_step, dtype=np.float64)[tasks]).mean())
