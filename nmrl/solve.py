@@ -296,6 +296,7 @@ class GreedyPolicy:
     automata: tuple[DFA, ...] = ()
     ending: int | None = None  # which automaton ends the episode, if one does
     reachable: bool = True  # the view's joint states: the reached tuples, or all of them
+    joint: JointAutomaton | None = None  # the automata's joint automaton, if already made
 
     @property
     def n_q(self) -> int:
@@ -304,6 +305,8 @@ class GreedyPolicy:
 
     @cached_property
     def _joint(self) -> JointAutomaton:
+        if self.joint is not None:
+            return self.joint
         alphabet = self.automata[0].alphabet
         return JointAutomaton(alphabet, self.automata, ending=self.ending, reachable=self.reachable)
 

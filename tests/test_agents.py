@@ -201,3 +201,85 @@ def test_a_process_adds_its_kernels_to_a_cache_another_process_wrote(tmp_path):
         )
         assert done.returncode == 0, done.stderr[-2000:]
         assert done.stdout.strip() == "True"
+
+
+def _plan_by_full_sweeps(t):
+    """R-max's plan as first written: every swept view recomputed at every sweep."""
+    q = t.q.copy()
+    n, n_actions, m = t.successors.shape
+    visited = [int(x) for x in t.visited[: t.schedule[3]]]
+    values = [
+        0.0 if t.ends[x] else (float(q[x].max()) if t.horizon <= 0 else t.v_max) for x in range(n)
+    ]
+    if t.horizon > 0:
+        for x in visited:
+            values[x] = 0.0
+    for sweep in range(t.horizon if t.horizon > 0 else t.max_sweeps):
+        change, new_values = 0.0, list(values)
+        for x in visited:
+            best = -np.inf
+            for a in range(n_actions):
+                v = int(t.visits[x, a])
+                if v < t.known:
+                    new = t.v_max
+                else:
+                    total = 0.0
+                    for j in range(m):
+                        s = int(t.successors[x, a, j])
+                        if s < 0:
+                            break
+                        total += float(t.counts[x, a, j]) * values[s]
+                    new = (float(t.reward_sums[x, a]) + t.gamma * total) / v
+                change = max(change, abs(new - q[x, a]))
+                q[x, a] = new
+                best = max(best, new)
+            new_values[x] = 0.0 if t.ends[x] else best
+        if t.horizon > 0 and new_values == values:
+            return q, sweep + 1
+        values = new_values
+        if t.horizon <= 0 and change <= t.tolerance:
+            return q, sweep + 1
+    return q, t.horizon if t.horizon > 0 else t.max_sweeps
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_rmax_plans_as_full_sweeps_would_bit_for_bit(seed):
+    # The plan recomputes only the views whose successors changed; random
+    # models, with and without a horizon, must give the same values exactly.
+    from nmrl.agents.algorithms.rmax import RMaxTables, plan
+
+    rng = np.random.default_rng(seed)
+    n, k, width = int(rng.integers(1, 15)), int(rng.integers(1, 4)), int(rng.integers(1, 4))
+    successors = np.full((n, k, width), -1, dtype=np.int64)
+    counts = np.zeros((n, k, width), dtype=np.int64)
+    for x in range(n):
+        for a in range(k):
+            chosen = rng.choice(n, size=int(rng.integers(0, min(n, width) + 1)), replace=False)
+            successors[x, a, : chosen.size] = chosen
+            counts[x, a, : chosen.size] = rng.integers(1, 4, chosen.size)
+    visits = counts.sum(axis=2)
+    order = rng.permutation(n)[: int(rng.integers(1, n + 1))]
+    visited = np.zeros(n, dtype=np.int64)
+    visited[: order.size] = order
+    v_max = 1.0 / (1.0 - 0.9)
+    tables = RMaxTables(
+        q=rng.uniform(0.0, v_max, (n, k)),
+        successors=successors,
+        counts=counts,
+        visits=visits,
+        reward_sums=rng.uniform(-1.0, 1.0, (n, k)) * visits,
+        ends=rng.random(n) < 0.2,
+        visited=visited,
+        schedule=np.array([0, 0, 0, order.size], dtype=np.int64),
+        known=int(rng.integers(1, 4)),
+        v_max=v_max,
+        gamma=float(rng.uniform(0.5, 0.99)),
+        horizon=int(rng.choice([0, 3, 40, 1000])),
+        max_sweeps=1000,
+        tolerance=1e-9 * v_max,
+        replan_interval=1,
+    )
+    expected, expected_sweeps = _plan_by_full_sweeps(tables)
+    sweeps = plan(tables)
+    assert sweeps == expected_sweeps
+    assert np.array_equal(tables.q, expected)

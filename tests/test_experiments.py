@@ -19,6 +19,7 @@ from nmrl.experiments import (
     COLUMNS,
     interquartile_mean,
     iqm_interval,
+    iqm_intervals,
     load_config,
     parse_config,
     plans,
@@ -552,6 +553,25 @@ def test_the_bootstrap_is_stratified_by_task():
     assert iqm == 0.5 and low < 0.5 < high
     assert math.isnan(iqm_interval([[1.0]])[1])
 
+
+
+def test_curve_intervals_are_each_checkpoints_bootstrap():
+    # One bootstrap for all checkpoints: at each, the IQM is the pooled runs'
+    # and the interval holds it; a checkpoint where every run scores alike
+    # has no width; the one-checkpoint case is iqm_interval itself.
+    rng = np.random.default_rng(0)
+    a, b = rng.random((6, 5)), rng.random((4, 5))
+    b[:, 2] = a[:, 2] = 0.25
+    iqm, low, high = iqm_intervals([a, b], resamples=500, seed=1)
+    for i in range(5):
+        assert iqm[i] == pytest.approx(interquartile_mean(np.concatenate([a[:, i], b[:, i]])))
+    assert (low <= iqm + 1e-12).all() and (iqm <= high + 1e-12).all() and (low < high).sum() == 4
+    assert low[2] == high[2] == 0.25
+    one = iqm_intervals([a[:, :1], b[:, :1]], resamples=500, seed=1)
+    assert tuple(float(x[0]) for x in one) == iqm_interval(
+        [a[:, 0], b[:, 0]], resamples=500, seed=1
+    )
+    assert np.isnan(iqm_intervals([a[:1]])[1]).all()
 
 def test_steps_table_ranks_unreached_runs_last_and_compares_to_the_oracle():
     def rows(agent, curves):

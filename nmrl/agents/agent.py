@@ -852,10 +852,12 @@ class Agent:
         """
         actions = np.argmax(self.algorithm.q, axis=1).astype(np.int64)
         automata, ending, reachable = self._automata, self.view.ending, self.view.reachable
+        joint: JointAutomaton | None = self.view
         shown = self._shown()
         if not automata and shown is not None:
-            automata, ending, reachable = shown.dfas, shown.ending, shown.reachable
-        return GreedyPolicy(actions, tuple(automata), ending, reachable)
+            automata, ending, reachable, joint = shown.dfas, shown.ending, shown.reachable, shown
+        joint = joint if automata else None
+        return GreedyPolicy(actions, tuple(automata), ending, reachable, joint)
 
     def __repr__(self) -> str:
         name = self.algorithm_class.name

@@ -13,7 +13,7 @@ True
 from nmrl.experiments.config import ExperimentConfig, Task, find_config, load_config, parse_config
 from nmrl.experiments.results import COLUMNS, read_results, read_runs, write_results
 from nmrl.experiments.runner import Progress, RunPlan, SweepSummary, plans, run_one, run_sweep
-from nmrl.experiments.stats import interquartile_mean, iqm_interval, steps_to
+from nmrl.experiments.stats import interquartile_mean, iqm_interval, iqm_intervals, steps_to
 
 __all__ = [
     "COLUMNS",
@@ -25,6 +25,7 @@ __all__ = [
     "find_config",
     "interquartile_mean",
     "iqm_interval",
+    "iqm_intervals",
     "load_config",
     "parse_config",
     "plans",

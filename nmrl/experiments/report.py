@@ -37,7 +37,7 @@ from nmrl._files import parse_json, read_input, write_atomically
 from nmrl.agents.registry import kind_of
 from nmrl.errors import FormatError, NmrlError
 from nmrl.experiments.results import read_results
-from nmrl.experiments.stats import iqm_interval, steps_quantiles, steps_to
+from nmrl.experiments.stats import iqm_interval, iqm_intervals, steps_quantiles, steps_to
 
 __all__ = ["Report", "paid_fraction", "steps_table", "write_report"]
 
@@ -257,10 +257,8 @@ def _figures(rows: list[dict[str, Any]], folder: Path, title: str) -> list[Path]
         if not arrays:
             return None
         n = min(a.shape[1] for a in arrays)
-        stats = np.array(
-            [iqm_interval([a[:, i] for a in arrays], resamples=1000, seed=i) for i in range(n)]
-        )
-        return steps[(members[0], agent)][:n], stats[:, 0], stats[:, 1], stats[:, 2]
+        centre, low, high = iqm_intervals([a[:, :n] for a in arrays], resamples=1000)
+        return steps[(members[0], agent)][:n], centre, low, high
 
     figures = [
         _grid(plt, agents, tasks, mean_std, "evaluation return\n(mean ± std over runs)",

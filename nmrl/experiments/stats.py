@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["interquartile_mean", "iqm_interval", "steps_quantiles", "steps_to"]
+__all__ = ["interquartile_mean", "iqm_interval", "iqm_intervals", "steps_quantiles", "steps_to"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -116,13 +116,52 @@ def iqm_interval(
     >>> low <= iqm <= high
     True
     """
+    arrays = [np.asarray(s, dtype=float).reshape(-1, 1) for s in samples]
+    iqm, low, high = iqm_intervals(arrays, confidence=confidence, resamples=resamples, seed=seed)
+    return float(iqm[0]), float(low[0]), float(high[0])
+
+
+def iqm_intervals(
+    curves: Sequence[npt.ArrayLike],
+    *,
+    confidence: float = 0.95,
+    resamples: int = 2000,
+    seed: int | np.random.Generator | None = 0,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`iqm_interval` at every checkpoint of learning curves, in one bootstrap.
+
+    Parameters
+    ----------
+    curves : sequence of array_like
+        One array per task, of shape (runs, checkpoints); every task has the
+        same checkpoints.
+    confidence, resamples, seed
+        As for :func:`iqm_interval`. Each resample draws one set of runs
+        per task for all checkpoints.
+
+    Returns
+    -------
+    (ndarray, ndarray, ndarray)
+        The IQM at each checkpoint, and the interval's low and high ends
+        (``nan`` when some task has fewer than two runs).
+
+    Examples
+    --------
+    >>> curves = [[[0.1, 0.9], [0.2, 1.0], [0.0, 0.8], [0.1, 0.9]]]
+    >>> iqm, low, high = iqm_intervals(curves)
+    >>> iqm.round(2).tolist(), bool((low <= iqm).all() and (iqm <= high).all())
+    ([0.1, 0.9], True)
+    """
     from scipy import stats
 
     bootstrap: Any = stats.bootstrap  # its stubs do not cover several samples
-    arrays = [np.asarray(s, dtype=float).ravel() for s in samples]
-    iqm = float(interquartile_mean(np.concatenate(arrays)))
-    if any(a.size < 2 for a in arrays):
-        return iqm, math.nan, math.nan
+    # Checkpoints first, runs last: the axis the bootstrap resamples.
+    arrays = [np.atleast_2d(np.asarray(c, dtype=float)).T for c in curves]
+    iqm = np.asarray(interquartile_mean(np.concatenate(arrays, axis=-1)), dtype=float)
+    iqm = iqm.reshape(-1)
+    if any(a.shape[-1] < 2 for a in arrays):
+        nan = np.full_like(iqm, math.nan)
+        return iqm, nan, nan.copy()
 
     def statistic(*xs: FloatArray, axis: int = -1) -> FloatArray | float:
         return interquartile_mean(np.concatenate(xs, axis=axis), axis=axis)
@@ -134,7 +173,10 @@ def iqm_interval(
         confidence_level=confidence,
         method="percentile",
         vectorized=True,
+        axis=-1,
         random_state=np.random.default_rng(seed),
     )
     interval = result.confidence_interval
-    return iqm, float(interval.low), float(interval.high)
+    low = np.asarray(interval.low, dtype=float).reshape(-1)
+    high = np.asarray(interval.high, dtype=float).reshape(-1)
+    return iqm, low, high

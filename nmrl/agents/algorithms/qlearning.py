@@ -8,7 +8,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from nmrl._jit import jit
+from nmrl._jit import inline_jit, jit
 from nmrl.agents import _kernels as K
 from nmrl.agents.algorithms import Context
 from nmrl.agents.options import Options
@@ -48,7 +48,7 @@ class QTables(NamedTuple):
     bootstrap_truncated: bool
 
 
-@jit
+@inline_jit
 def q_update(
     tables: QTables,
     x: int,

@@ -9,7 +9,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from nmrl._jit import jit
+from nmrl._jit import inline_jit, jit
 from nmrl.agents import _kernels as K
 from nmrl.agents.algorithms import Context
 from nmrl.agents.options import Options
@@ -86,24 +86,58 @@ def plan(t: RMaxTables) -> int:
     acted in are swept; the others keep their optimistic values. Unknown
     pairs are worth ``v_max``; views reached by a terminating step are worth
     0. Returns the sweeps done.
+
+    Each sweep after the first recomputes only the views with a successor
+    whose value the last sweep changed: the others would get the same
+    numbers again, so the result is that of full sweeps, bit for bit.
     """
     q, successors, counts, visits = t.q, t.successors, t.counts, t.visits
     ends, visited, reward_sums = t.ends, t.visited, t.reward_sums
     known, v_max, gamma, tolerance = t.known, t.v_max, t.gamma, t.tolerance
-    n_actions, m = successors.shape[1], successors.shape[2]
+    n, n_actions, m = successors.shape[0], successors.shape[1], successors.shape[2]
     horizon, n_visited = t.horizon, t.schedule[3]
-    values = np.empty(successors.shape[0])
-    for x in range(successors.shape[0]):
+    values = np.empty(n)
+    for x in range(n):
         values[x] = 0.0 if ends[x] else (q[x].max() if horizon <= 0 else v_max)
     if horizon > 0:
         for i in range(n_visited):
             values[visited[i]] = 0.0
-    sweeps = horizon if horizon > 0 else t.max_sweeps
+    # Who reads whom: the swept views that have each view as a known successor.
+    start = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n_visited):
+        x = visited[i]
+        for a in range(n_actions):
+            if visits[x, a] >= known:
+                for j in range(m):
+                    s = successors[x, a, j]
+                    if s < 0:
+                        break
+                    start[s + 1] += 1
+    for x in range(n):
+        start[x + 1] += start[x]
+    readers = np.empty(start[n], dtype=np.int64)
+    filled = start[:n].copy()
+    for i in range(n_visited):
+        x = visited[i]
+        for a in range(n_actions):
+            if visits[x, a] >= known:
+                for j in range(m):
+                    s = successors[x, a, j]
+                    if s < 0:
+                        break
+                    readers[filled[s]] = x
+                    filled[s] += 1
+    todo = visited[:n_visited].copy()
+    n_todo = n_visited
     new_values = values.copy()
+    changed = np.empty(n_visited, dtype=np.int64)
+    queued = np.zeros(n, dtype=np.bool_)
+    sweeps = horizon if horizon > 0 else t.max_sweeps
     for sweep in range(sweeps):
         change = 0.0
-        for i in range(n_visited):
-            x = visited[i]
+        n_changed = 0
+        for i in range(n_todo):
+            x = todo[i]
             best = -np.inf
             for a in range(n_actions):
                 v = visits[x, a]
@@ -124,21 +158,29 @@ def plan(t: RMaxTables) -> int:
                 if new > best:
                     best = new
             new_values[x] = 0.0 if ends[x] else best
-        if horizon > 0:
-            same = True
-            for i in range(n_visited):
-                if new_values[visited[i]] != values[visited[i]]:
-                    same = False
-                    break
-            if same:  # a fixed point: every later sweep gives these same values
-                return sweep + 1
-        values[:] = new_values
+            if new_values[x] != values[x]:
+                changed[n_changed] = x
+                n_changed += 1
+        if horizon > 0 and n_changed == 0:
+            return sweep + 1  # a fixed point: every later sweep gives these same values
+        n_todo = 0
+        for i in range(n_changed):
+            x = changed[i]
+            values[x] = new_values[x]
+            for r in range(start[x], start[x + 1]):
+                y = readers[r]
+                if not queued[y]:
+                    queued[y] = True
+                    todo[n_todo] = y
+                    n_todo += 1
+        for i in range(n_todo):
+            queued[todo[i]] = False
         if horizon <= 0 and change <= tolerance:
             return sweep + 1
     return sweeps
 
 
-@jit
+@inline_jit
 def rmax_update(
     t: RMaxTables,
     x: int,
@@ -152,7 +194,10 @@ def rmax_update(
 ) -> int:
     """Count the step; online, replan (batched: once ``replan_interval`` steps
     have passed since the last plan and some pair has become known since)."""
+    # Every array is taken out of the tables here, none in a branch: an
+    # array read out of a tuple inside a branch costs about 100 ns compiled.
     successors, counts, visits, schedule = t.successors, t.counts, t.visits, t.schedule
+    visited, reward_sums, ends = t.visited, t.reward_sums, t.ends
     for j in range(successors.shape[2]):
         if successors[x, a, j] == x2:
             counts[x, a, j] += 1
@@ -164,12 +209,12 @@ def rmax_update(
     else:
         return -1
     if visits[x].sum() == 0:
-        t.visited[schedule[3]] = x
+        visited[schedule[3]] = x
         schedule[3] += 1
     visits[x, a] += 1
-    t.reward_sums[x, a] += reward
+    reward_sums[x, a] += reward
     if terminated:
-        t.ends[x2] = True
+        ends[x2] = True
     if online:
         if visits[x, a] == t.known:
             schedule[0] += 1

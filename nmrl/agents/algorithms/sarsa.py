@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from nmrl._jit import jit
+from nmrl._jit import inline_jit, jit
 from nmrl.agents import _kernels as K
 from nmrl.agents._kernels import greedy
 from nmrl.agents.algorithms.qlearning import QLearningAlgorithm, QLearningOptions, QTables
@@ -25,7 +25,7 @@ class ExpectedSarsaOptions(QLearningOptions):
     ``initial_value``, ``bootstrap_truncated``)."""
 
 
-@jit
+@inline_jit
 def expected_sarsa_update(
     tables: QTables,
     x: int,
