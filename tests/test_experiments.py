@@ -554,7 +554,6 @@ def test_the_bootstrap_is_stratified_by_task():
     assert math.isnan(iqm_interval([[1.0]])[1])
 
 
-
 def test_curve_intervals_are_each_checkpoints_bootstrap():
     # One bootstrap for all checkpoints: at each, the IQM is the pooled runs'
     # and the interval holds it; a checkpoint where every run scores alike
@@ -572,6 +571,7 @@ def test_curve_intervals_are_each_checkpoints_bootstrap():
         [a[:, 0], b[:, 0]], resamples=500, seed=1
     )
     assert np.isnan(iqm_intervals([a[:1]])[1]).all()
+
 
 def test_steps_table_ranks_unreached_runs_last_and_compares_to_the_oracle():
     def rows(agent, curves):
