@@ -11,8 +11,24 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nmrl.automata import END, Alphabet, JointAutomaton, RewardMachine
-from nmrl.errors import AutomatonError, SpecFileError, SpecSemanticError, SpecSyntaxError
-from nmrl.spec import load_machine, machine_text, parse_machine
+from nmrl.errors import (
+    AlphabetError,
+    AutomatonError,
+    SpecFileError,
+    SpecSemanticError,
+    SpecSyntaxError,
+)
+from nmrl.spec import (
+    is_machine_text,
+    is_nmr_machine_text,
+    load_machine,
+    load_spec,
+    machine_path,
+    machine_text,
+    names_machine,
+    nmr_machine_text,
+    parse_machine,
+)
 from nmrl.testing import reward_machines
 
 BENCHMARKS = (
@@ -338,3 +354,125 @@ def test_a_joint_automaton_and_its_machine_agree_on_the_bandit() -> None:
     machine = RewardMachine.from_joint(joint)
     assert machine.n_states == joint.n_states
     assert np.array_equal(machine.paid, joint.paid[joint.delta])
+
+
+# Machines in nmrl's own syntax (`.nmr` files: nmrl.spec.nmr_machine).
+
+OFFICE_T1_NMR = """\
+# Office task 1 written as a machine: coffee, then the office; a plant ends it.
+alphabet events { a b c d e f g n nothing }
+reward delivered = 1
+machine {
+    initial start
+    terminal done
+    start -> start   : !f & !n
+    start -> coffee  : f          # the coffee machine
+    coffee -> coffee : !g & !n
+    coffee -> done   : g / delivered
+}
+"""
+
+
+def test_an_nmr_machine_pays_as_the_task_file_it_transcribes() -> None:
+    written = parse_machine(OFFICE_T1_NMR)
+    assert written.names == ("delivered",) and written.alphabet == OFFICE
+    task = load_machine("office/t1", alphabet=OFFICE, nothing="nothing")
+    # The same machine but for the reward type's name (the task file names it by value).
+    renamed = RewardMachine(
+        alphabet=OFFICE,
+        delta=written.delta,
+        fired=written.fired,
+        values=written.values,
+        names=["1"],
+        terminal=written.terminal,
+        initial=written.initial,
+    )
+    assert renamed.minimize() == task.minimize()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_nmr_machine_text_reads_back_as_the_same_machine(data: st.DataObject) -> None:
+    alphabet = data.draw(
+        st.sampled_from(
+            [Alphabet.events("ab"), Alphabet.events("abc"), Alphabet.propositions(["p", "q"])]
+        )
+    )
+    machine = data.draw(machines(alphabet))
+    text = nmr_machine_text(machine)
+    assert is_machine_text(text) and is_nmr_machine_text(text)
+    back = parse_machine(text)
+    assert back.names == machine.names and back.values == machine.values
+    assert back.minimize() == machine.minimize()
+
+
+def test_an_nmr_machine_is_read_over_labels_in_another_order() -> None:
+    reordered = Alphabet.events(["nothing", *"gfedcbna"])
+    rm = parse_machine(OFFICE_T1_NMR, alphabet=reordered)
+    assert rm.alphabet == reordered
+    assert rm.rewards(["nothing", "f", "a", "g", "a"]) == (0.0, 0.0, 0.0, 1.0)
+    with pytest.raises(AlphabetError, match="over events"):
+        parse_machine(OFFICE_T1_NMR, alphabet=Alphabet.events("ab"))
+
+
+def test_an_nmr_machine_file_is_a_machine_not_a_spec(tmp_path: Path) -> None:
+    path = tmp_path / "coffee.nmr"
+    path.write_text(OFFICE_T1_NMR)
+    assert names_machine(path) and machine_path(path) == path
+    assert load_machine(path) == parse_machine(OFFICE_T1_NMR)
+    spec = tmp_path / "spec.nmr"
+    spec.write_text("alphabet events { a machine }\nreward r = 1 regex { machine{2} }\n")
+    assert not names_machine(spec) and machine_path(spec) is None
+    with pytest.raises(SpecSemanticError, match="a reward machine, not a spec") as caught:
+        load_spec(path)
+    assert (caught.value.line, caught.value.column) == (4, 1)
+
+
+@pytest.mark.parametrize(
+    ("text", "error", "where", "message"),
+    [
+        ("machine {\n  initial 0\n  0 -> 1 : a &\n}", SpecSyntaxError, (4, 1), "'}'"),
+        ("machine {\n  initial 0\n  0 -> 1 : x\n}", SpecSemanticError, (3, 12), "'x' is not"),
+        ("machine {\n  0 -> 1 : a\n}", SpecSemanticError, (1, 1), "no initial state"),
+        ("machine {\n  initial 0\n  initial 1\n}", SpecSemanticError, (3, 11), "second initial"),
+        ("machine {\n  initial 0\n  0 -> 1 : a / paid\n}", SpecSemanticError, (3, 16), "'paid'"),
+        (
+            "machine {\n  initial 0\n  terminal 1\n  1 -> 0 : a\n}",
+            SpecSemanticError,
+            (4, 3),
+            "state 1 is terminal",
+        ),
+        (
+            "machine {\n  initial 0\n  0 -> 1 : a | b\n  0 -> 0 : !b\n}",
+            SpecSemanticError,
+            (4, 3),
+            "line 5 both leave state 0 on a",  # line 5 of the file
+        ),
+    ],
+)
+def test_a_bad_nmr_machine_is_a_located_error(
+    text: str, error: type[Exception], where: tuple[int, int], message: str
+) -> None:
+    head = "alphabet events { a b c }\nreward r = 1\n"
+    with pytest.raises(error, match=message) as caught:
+        parse_machine(head + text, filename="m.nmr")
+    line, column = where
+    assert (caught.value.line, caught.value.column) == (line + 2, column)  # type: ignore[attr-defined]
+
+
+def test_an_environment_takes_an_nmr_machine_as_its_reward_spec(tmp_path: Path) -> None:
+    import gymnasium as gym
+
+    import nmrl  # noqa: F401
+    from nmrl.envs.wrappers import machine_from
+
+    path = tmp_path / "coffee.nmr"
+    path.write_text(OFFICE_T1_NMR)
+    for reward_spec in (OFFICE_T1_NMR, str(path)):
+        env = gym.make("nmrl/OfficeWorld-v0", reward_spec=reward_spec)
+        task = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1")
+        mine = machine_from(reward_spec, env)
+        theirs = machine_from("office/t1", task)
+        assert mine is not None and theirs is not None
+        assert mine.minimize().delta.tolist() == theirs.minimize().delta.tolist()
+        assert mine.minimize().paid.tolist() == theirs.minimize().paid.tolist()

@@ -84,11 +84,12 @@ def spec_from(reward_spec: str | Spec) -> Spec:
 def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> RewardMachine | None:
     """The reward machine that ``reward_spec`` names, or None if it names a spec.
 
-    A machine is a task file in the benchmarks' format: its text
-    (:func:`nmrl.spec.is_machine_text`), a path ending in ``.txt``, or a
-    shipped one's name (``"office/t1"``, :func:`nmrl.spec.names_machine`).
-    It is read over the environment's labels; the label ``nothing`` of an
-    events alphabet is the step on which no proposition holds (see
+    A machine is a task file in the benchmarks' format or a ``.nmr`` file
+    in nmrl's machine syntax: its text (:func:`nmrl.spec.is_machine_text`),
+    its path, or a shipped one's name (``"office/t1"``,
+    :func:`nmrl.spec.names_machine`). It is read over the environment's
+    labels; in a task file, the label ``nothing`` of an events alphabet is
+    the step on which no proposition holds (see
     :func:`nmrl.spec.parse_machine`).
 
     Examples
@@ -108,8 +109,6 @@ def machine_from(reward_spec: str | RewardMachine, env: gym.Env[Any, Any]) -> Re
 
 def _machine_over(reward_spec: str, labels: Alphabet | None) -> RewardMachine | None:
     """The machine ``reward_spec`` names, read over ``labels``; None if it names a spec."""
-    if "{" in reward_spec:
-        return None
     nothing = (
         NOTHING
         if labels is not None and labels.kind == "events" and NOTHING in labels.names
@@ -117,7 +116,7 @@ def _machine_over(reward_spec: str, labels: Alphabet | None) -> RewardMachine | 
     )
     if is_machine_text(reward_spec):
         return parse_machine(reward_spec, alphabet=labels, nothing=nothing)
-    if not names_machine(reward_spec):
+    if "{" in reward_spec or not names_machine(reward_spec):
         return None
     return load_machine(reward_spec, alphabet=labels, nothing=nothing)
 

@@ -66,7 +66,14 @@ from nmrl.agents.algorithms import ALGORITHMS
 from nmrl.agents.registry import AGENTS, kind_of
 from nmrl.agents.sources import SOURCES
 from nmrl.errors import ConfigError, NmrlError, OptionError
-from nmrl.spec import Spec, check_machine_syntax, load_spec, names_machine, resolve_spec
+from nmrl.spec import (
+    Spec,
+    check_machine_syntax,
+    load_spec,
+    machine_path,
+    names_machine,
+    resolve_spec,
+)
 
 __all__ = ["ExperimentConfig", "Task", "find_config", "load_config", "parse_config"]
 
@@ -347,10 +354,11 @@ def _spec_text(check: _Checker, key: str, spec: Any, base: Path | None) -> str:
     path = base / spec if base is not None else None
     where = str(path) if path is not None and path.is_file() else spec
     if names_machine(where):
-        # A reward machine's task file: read over the environment's labels
-        # when the environment is made (checked with it, below).
+        # A reward machine's file: read over the environment's labels when
+        # the environment is made (checked with it, below).
         try:
-            text = read_input(resolve_spec(where, suffix=".txt"), what="reward machine file")
+            found = machine_path(where) or resolve_spec(where, suffix=".txt")
+            text = read_input(found, what="reward machine file")
             check_machine_syntax(text, filename=where)  # located in its file
         except (InputError, NmrlError) as err:
             raise check.fail(key, f"cannot load the reward machine:\n{err}") from None

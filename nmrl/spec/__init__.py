@@ -20,10 +20,12 @@ from nmrl.spec.machine_file import (
     check_machine_syntax,
     is_machine_text,
     load_machine,
+    machine_path,
     machine_text,
     names_machine,
     parse_machine,
 )
+from nmrl.spec.nmr_machine import is_nmr_machine_text, nmr_machine_text, parse_nmr_machine
 from nmrl.spec.parser import KEYWORDS, parse_body
 from nmrl.spec.semantics import in_language, ltlf_holds, paid_steps, ppltl_holds, regex_matches
 from nmrl.spec.specfile import Reward, Spec, builtin_specs, load_spec, parse_spec, resolve_spec
@@ -41,14 +43,18 @@ __all__ = [
     "compile_regex",
     "in_language",
     "is_machine_text",
+    "is_nmr_machine_text",
     "load_machine",
     "load_spec",
     "ltlf_holds",
+    "machine_path",
     "machine_text",
     "names_machine",
+    "nmr_machine_text",
     "paid_steps",
     "parse_body",
     "parse_machine",
+    "parse_nmr_machine",
     "parse_spec",
     "ppltl_holds",
     "regex_matches",

@@ -54,10 +54,11 @@ import numpy as np
 import numpy.typing as npt
 
 from nmrl._files import InputError, read_input
-from nmrl._resources import data_dir, grammar_path
+from nmrl._resources import grammar_path
 from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet
 from nmrl.automata.machine import RewardMachine, value_name
 from nmrl.errors import AlphabetError, SpecFileError, SpecSemanticError
+from nmrl.spec.nmr_machine import is_nmr_machine_text, parse_nmr_machine
 from nmrl.spec.parser import syntax_error
 from nmrl.spec.specfile import resolve_spec
 
@@ -65,9 +66,11 @@ __all__ = [
     "check_machine_syntax",
     "is_machine_text",
     "load_machine",
+    "machine_path",
     "machine_text",
     "names_machine",
     "parse_machine",
+    "read_over",
 ]
 
 BoolArray = npt.NDArray[np.bool_]
@@ -185,6 +188,9 @@ def check_machine_syntax(text: str, *, filename: str = "<string>") -> None:
         ...
     nmrl.errors.SpecSyntaxError: <string>:1:40: error: unexpected end of text; expected ')'...
     """
+    if is_nmr_machine_text(text):
+        parse_nmr_machine(text, filename=filename)  # its own alphabet: checked in full
+        return
     _tree(text, filename)
 
 
@@ -237,6 +243,9 @@ def parse_machine(
         alphabet is None or alphabet.kind != "events" or nothing not in alphabet.names
     ):
         raise AlphabetError(f"nothing={nothing!r} must be an event of the events alphabet given")
+    if is_nmr_machine_text(text):
+        machine = parse_nmr_machine(text, filename=filename)
+        return machine if alphabet is None else read_over(machine, alphabet, filename)
     tree = _tree(text, filename)
     if alphabet is None:
         alphabet = _alphabet_of(tree, text, filename)
@@ -293,20 +302,64 @@ def parse_machine(
     )
 
 
-def is_machine_text(text: str) -> bool:
-    """Whether ``text`` is a reward machine's task-file text, not a spec's or a name.
+def read_over(machine: RewardMachine, alphabet: Alphabet, filename: str) -> RewardMachine:
+    """``machine`` read over ``alphabet``, which must have the same names (in any order).
 
-    A task file starts with its initial state, a number, and holds its list
-    of terminal states and its edges; a spec file starts with ``alphabet``
-    (comments aside, in both).
+    Raises
+    ------
+    AlphabetError
+        If the names differ.
 
     Examples
     --------
+    >>> text = "alphabet events { a b } reward r = 1 machine { initial 0  0 -> 0 : a / r }"
+    >>> rm = parse_machine(text)
+    >>> over = read_over(rm, Alphabet.events("ba"), "<string>")
+    >>> over.alphabet.names, over.rewards("aab")
+    (('b', 'a'), (1.0, 1.0, 0.0))
+    """
+    if alphabet == machine.alphabet:
+        return machine
+    own = machine.alphabet
+    if alphabet.kind != own.kind or set(alphabet.names) != set(own.names):
+        raise AlphabetError(
+            f"the reward machine {filename} is over {own.describe()}, but the "
+            f"environment's labels are {alphabet.describe()}"
+        )
+    image = np.array(
+        [own.index(alphabet.propositions_of(i)) for i in range(len(alphabet))], dtype=np.int64
+    )
+    return RewardMachine(
+        alphabet=alphabet,
+        delta=machine.delta[:, image],
+        fired=machine.fired[:, image],
+        values=machine.values,
+        names=machine.names,
+        terminal=machine.terminal,
+        initial=machine.initial,
+    )
+
+
+def is_machine_text(text: str) -> bool:
+    """Whether ``text`` is a reward machine's text, not a spec's or a name.
+
+    A task file starts with its initial state, a number, and holds its list
+    of terminal states and its edges; a spec file starts with ``alphabet``
+    (comments aside, in both), and so does a machine in nmrl's syntax, whose
+    rewards are followed by ``machine {`` (:mod:`nmrl.spec.nmr_machine`).
+
+    Examples
+    --------
+    >>> from nmrl._resources import data_dir
     >>> is_machine_text((data_dir("specs") / "office" / "t1.txt").read_text())
     True
     >>> is_machine_text("office/t1"), is_machine_text("alphabet events { a }")
     (False, False)
+    >>> is_machine_text("alphabet events { a } machine { initial 0 }")
+    True
     """
+    if is_nmr_machine_text(text):
+        return True
     for line in text.splitlines():
         line = line.strip()
         if line and not line.startswith("#"):
@@ -314,28 +367,55 @@ def is_machine_text(text: str) -> bool:
     return False
 
 
+def machine_path(name: str | Path) -> Path | None:
+    """The reward machine file ``name`` gives, or None if it names none.
+
+    A machine file is a task file (a path ending in ``.txt``, or a shipped
+    one's name such as ``"office/t1"``) or a ``.nmr`` file whose text is a
+    machine in nmrl's syntax.
+
+    Raises
+    ------
+    SpecFileError
+        If ``name`` ends in ``.txt`` and no such file exists.
+
+    Examples
+    --------
+    >>> machine_path("office/t1").name, machine_path("bandit/reward1")
+    ('t1.txt', None)
+    """
+    path = Path(name)
+    if path.suffix == ".txt" or not path.exists():
+        try:
+            return resolve_spec(path, suffix=".txt")
+        except SpecFileError:
+            if path.suffix == ".txt":
+                raise
+    try:
+        found = resolve_spec(path, suffix=".nmr")
+        head = found.read_text(encoding="utf-8", errors="replace")
+    except (SpecFileError, OSError):
+        return None
+    return found if is_nmr_machine_text(head) else None
+
+
 def names_machine(name: str | Path) -> bool:
-    """Whether ``name`` names a reward machine's task file: a path ending in
-    ``.txt``, or a shipped one's name (``"office/t1"``), not a spec.
+    """Whether ``name`` names a reward machine's file (:func:`machine_path`), not a spec.
 
     Examples
     --------
     >>> names_machine("office/t1"), names_machine("my/t1.txt"), names_machine("bandit/reward1")
     (True, True, False)
     """
-    path = Path(name)
-    if path.suffix == ".txt":
+    if Path(name).suffix == ".txt":
         return True
-    if path.exists():
-        return False
-    shipped = data_dir("specs") / path.as_posix().removeprefix("specs/")
-    return shipped.with_name(shipped.name + ".txt").is_file()
+    return machine_path(name) is not None
 
 
 def load_machine(
     path: str | Path, *, alphabet: Alphabet | None = None, nothing: str | None = None
 ) -> RewardMachine:
-    """Read a reward machine from a task file: a path, or a shipped one's name.
+    """Read a reward machine from its file (:func:`machine_path`): a path, or a shipped one's name.
 
     The shipped machines are the benchmarks' tasks: ``office/t1`` to
     ``office/t4``, ``craft/t1`` to ``craft/t10``, ``water/t1`` to
@@ -355,7 +435,8 @@ def load_machine(
     """
     filename = str(path)
     try:
-        text = read_input(resolve_spec(path, suffix=".txt"), what="reward machine file")
+        found = machine_path(path)
+        text = read_input(found or resolve_spec(path, suffix=".txt"), what="reward machine file")
     except InputError as exc:
         raise SpecFileError(
             exc.message, source=exc.text, filename=filename, line=exc.line, column=exc.column

@@ -201,6 +201,19 @@ def _collector_paused() -> Iterator[None]:
 
 
 def _parse_spec(text: str, filename: str, max_states: int | None) -> Spec:
+    from nmrl.spec.nmr_machine import machine_keyword_at
+
+    found = machine_keyword_at(text)
+    if found is not None:
+        raise SpecSemanticError(
+            "this is a reward machine, not a spec of reward DFAs: read it with "
+            "nmrl.spec.load_machine or parse_machine, or give it to an environment as its "
+            "reward_spec",
+            source=text,
+            filename=filename,
+            line=found[0],
+            column=found[1],
+        )
     parsed = parse_spec_tree(text, filename=filename)
 
     def error(message: str, pos: ast.Position) -> SpecSemanticError:
