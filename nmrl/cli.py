@@ -27,7 +27,7 @@ from nmrl._files import (
     write_atomically,
 )
 from nmrl._resources import data_dir
-from nmrl.automata import DEFAULT_MAX_STATES, DFA, Alphabet
+from nmrl.automata import DEFAULT_MAX_STATES, DFA, Alphabet, RewardMachine
 from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError, SpecWarning, shorten
 from nmrl.spec import Spec, builtin_specs, load_spec
 
@@ -151,10 +151,62 @@ def _size(text: str) -> int:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
+def _machine_summary(out: TextIO, name: str, machine: RewardMachine) -> None:
+    ab = machine.alphabet
+    minimal = machine.minimize()
+    types = ", ".join(f"{n} = {v:g}" for n, v in zip(machine.names, machine.values, strict=True))
+    out.write(
+        f"{name}: reward machine over {ab.kind} {{{' '.join(ab.names)}}} ({len(ab)} symbols), "
+        f"{machine.n_states} states ({minimal.n_states} minimal, "
+        f"{int(minimal.terminal.sum())} terminal); reward types: {types or 'none'}\n"
+    )
+
+
+def _machine_formats(args: argparse.Namespace, out: TextIO, name: str, machine: Any) -> None:
+    """Write a machine (a machine file's, or a spec's rewards as one) as --format asks."""
+    from nmrl.spec import machine_text, nmr_machine_text
+
+    if args.format == "nmr":
+        out.write(nmr_machine_text(machine.minimize()))
+    elif args.format == "task":
+        out.write(machine_text(machine.minimize()))
+    elif args.format in ("summary", "table"):
+        _machine_summary(out, name, machine)
+        if args.format == "table":
+            out.write(nmr_machine_text(machine.minimize()))
+    else:
+        raise FormatError(
+            f"--format {args.format} is for specs' DFAs; a reward machine is written with "
+            "--format summary, table, nmr or task",
+            where=name,
+        )
+
+
 def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
+    from nmrl.spec import load_machine, names_machine
+
     files = _spec_files(args.spec)
     limit = args.max_states
+    machines = [name for name in files if names_machine(name)]
+    for name in machines:
+        if args.reward is not None:
+            raise FormatError(
+                "--reward selects a spec's reward; this is a reward machine", where=name
+            )
+        _machine_formats(args, out, name, load_machine(name))
+    files = [name for name in files if name not in machines]
     specs = [(name, load_spec(name, max_states=limit)) for name in files]
+    if args.format in ("nmr", "task"):
+        from nmrl.automata import RewardMachine
+        from nmrl.envs.wrappers import joint_of
+
+        for name, spec in specs:
+            if args.reward is not None and args.reward not in spec.rewards:
+                raise FormatError(
+                    f"no reward {args.reward!r} (rewards: {', '.join(spec.rewards)})", where=name
+                )
+            _machine_formats(args, out, name, RewardMachine.from_joint(joint_of(spec)))
+        return 0
     for name, spec in specs:
         if args.reward is not None and args.reward not in spec.rewards:
             raise FormatError(
@@ -535,16 +587,20 @@ def _parser() -> argparse.ArgumentParser:
     compile_ = commands.add_parser(
         "compile",
         parents=[reads],
-        help="compile spec files to minimal DFAs",
-        description="Compile spec files (paths, folders or shipped spec names) to minimal DFAs.",
+        help="compile spec files to minimal DFAs (and reward machines to minimal machines)",
+        description="Compile spec files (paths, folders or shipped spec names) to minimal DFAs, "
+        "and reward machine files to minimal machines.",
     )
     compile_.add_argument("spec", nargs="+", help="spec file, folder of specs, or shipped name")
     compile_.add_argument(
         "--format",
-        choices=("summary", "table", "json", "dot"),
+        choices=("summary", "table", "json", "dot", "nmr", "task"),
         default="summary",
         help="summary (default): each reward and its DFA size; table: also the "
-        "transition tables; json: the DFAs; dot: Graphviz drawings",
+        "transition tables; json: the DFAs; dot: Graphviz drawings; nmr: the rewards as "
+        "one minimal reward machine in nmrl's syntax; task: the same in the reward-machine "
+        "benchmarks' task-file format. Reward machine files (.txt task files, .nmr "
+        "machines) are compiled too: summary, table, nmr or task",
     )
     compile_.add_argument("--reward", help="only this reward")
     compile_.add_argument("--max-states", type=_at_least(1), help=_MAX_STATES_HELP)

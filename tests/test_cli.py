@@ -54,6 +54,41 @@ def test_compile_folder_with_tables(capsys):
     assert "->" in out and "*" in out
 
 
+
+def test_compile_reward_machines_and_specs_as_machines(capsys, tmp_path):
+    from nmrl.spec import load_machine, load_spec, parse_machine
+
+    status, out, _ = run(capsys, "compile", "office/t1")
+    assert status == 0
+    assert out.startswith("office/t1: reward machine over propositions {f g n} (8 symbols)")
+    assert "(3 minimal, 1 terminal); reward types: 1 = 1" in out
+    # nmrl's machine syntax and the task-file format, each read back as the same machine.
+    task = load_machine("office/t1").minimize()
+    for form in ("nmr", "task"):
+        status, out, _ = run(capsys, "compile", "office/t1", "--format", form)
+        assert status == 0
+        back = parse_machine(out, alphabet=task.alphabet).minimize()
+        assert back.delta.tolist() == task.delta.tolist()
+        assert back.paid.tolist() == task.paid.tolist()
+    path = tmp_path / "t1.nmr"
+    path.write_text(run(capsys, "compile", "office/t1", "--format", "nmr")[1])
+    status, out, _ = run(capsys, "compile", str(path))
+    assert status == 0 and "reward machine" in out
+    # A spec's rewards as one machine: it pays what the spec pays.
+    status, out, _ = run(capsys, "compile", "bandit/reward4", "--format", "nmr")
+    assert status == 0
+    machine, spec = parse_machine(out), load_spec("bandit/reward4")
+    word = "a1 a1 a1 a1 a3 a3 a3 a2 a1 a1 a1 a1 a3".split()
+    paid = [0.0] * len(word)
+    for step, _, value in spec.paid(word):
+        paid[step - 1] += value
+    assert list(machine.rewards(word)) == paid
+    # What a machine cannot be written as is a located error, exit 2.
+    status, _, err = run(capsys, "compile", "office/t1", "--format", "dot")
+    assert status == 2 and "office/t1: --format dot is for specs' DFAs" in err
+    status, _, err = run(capsys, "compile", "office/t1", "--reward", "x")
+    assert status == 2 and "this is a reward machine" in err
+
 def test_compile_one_reward(capsys):
     status, out, _ = run(
         capsys, "compile", "bandit/reward4", "--reward", "three_three_two", "--format", "json"
