@@ -54,7 +54,6 @@ def test_compile_folder_with_tables(capsys):
     assert "->" in out and "*" in out
 
 
-
 def test_compile_reward_machines_and_specs_as_machines(capsys, tmp_path):
     from nmrl.spec import load_machine, load_spec, parse_machine
 
@@ -88,6 +87,7 @@ def test_compile_reward_machines_and_specs_as_machines(capsys, tmp_path):
     assert status == 2 and "office/t1: --format dot is for specs' DFAs" in err
     status, _, err = run(capsys, "compile", "office/t1", "--reward", "x")
     assert status == 2 and "this is a reward machine" in err
+
 
 def test_compile_one_reward(capsys):
     status, out, _ = run(
