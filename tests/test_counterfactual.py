@@ -75,3 +75,50 @@ def test_a_new_automaton_knows_what_the_old_one_knew():
     plain = make("rmax+edsm", _bandit(), seed=1, replan_interval=500).learn(20_000)
     alone = plain.algorithm.tables.visits.reshape(-1, plain.view.n_states, plain.n_actions)
     assert not (alone == alone[:, :1]).all()  # without them, states of the view know less
+
+
+def test_novelty_plans_reach_untried_actions_and_unmet_contexts():
+    # States 0 and 1, then 2 behind a step that ends the episode; label 0 is
+    # blank, label 1 ("b") is met on the ending step. Rows: [s, a, label, s2, end, ...].
+    from nmrl.agents.sources.novelty import Novelty
+
+    def rows(*steps):
+        return np.array([[*step, 0, 0] for step in steps], dtype=np.int64)
+
+    novelty = Novelty(n_states=3, n_actions=2, n_symbols=2, memory=1, horizon=10, blank=[0])
+    assert novelty.plan(0) == ((0,), (-1,))  # nothing known: try an action
+    # right to 1, left to 0, right, right to 2: "b", and the episode ends.
+    met = novelty.observe(rows([0, 1, 0, 1, 0], [1, 0, 0, 0, 0], [0, 1, 0, 1, 0], [1, 1, 1, 2, 2]))
+    assert met == 3  # the first label; blank after it; "b" after it
+    # Left from 0 was never tried: the plan goes there at once.
+    assert novelty.plan(0) == ((0,), (-1,))
+    novelty.observe(rows([0, 0, 0, 0, 0], [0, 1, 0, 1, 0], [1, 1, 1, 2, 2]))
+    # Every action of 0 and 1 tried, and 2 lies past the end: nothing new.
+    assert novelty.plan(0) is None
+    # The same world where "b" does not end the episode: 2's actions can be tried,
+    # and the plan walks there by the model (right, right), then tries one.
+    novelty = Novelty(n_states=3, n_actions=2, n_symbols=2, memory=1, horizon=10, blank=[0])
+    novelty.observe(rows([0, 0, 0, 0, 0], [0, 1, 0, 1, 0], [1, 0, 0, 0, 0], [0, 1, 0, 1, 0],
+                         [1, 1, 1, 2, 1]))  # fmt: skip
+    actions, labels = novelty.plan(0)
+    assert actions[:2] == (1, 1) and labels[:2] == (0, 1) and labels[2] == -1
+
+
+@pytest.mark.parametrize("name", ["qlearning+edsm", "rmax+edsm"])
+def test_exploring_edsm_agents_learn_alike_on_both_paths_and_meet_new_contexts(name):
+    env = gym.make("nmrl/OfficeWorld-v0", reward_spec="office/t1")
+    kw = {"replan_interval": 50} if name.startswith("rmax") else {}
+    runs = {}
+    for compiled in (True, False):
+        agent = make(name, env, seed=4, explore=True, counterfactual=True,
+                     compiled=compiled, **kw).learn(4000)  # fmt: skip
+        runs[compiled] = agent
+    fast, python = runs[True], runs[False]
+    assert np.array_equal(fast.q, python.q) and fast.steps == python.steps
+    assert fast.source.novelty.plans == python.source.novelty.plans > 10
+    # The plans are followed: exploring pays more often early than not exploring.
+    plain = make(name, env, seed=4, counterfactual=True, record_episodes=True, **kw)
+    exploring = make(name, env, seed=4, counterfactual=True, record_episodes=True,
+                     explore=True, **kw)  # fmt: skip
+    paid = [a.learn(4000).episode_rewards.sum() for a in (plain, exploring)]
+    assert paid[1] > paid[0]

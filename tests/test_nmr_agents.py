@@ -383,9 +383,9 @@ def test_probes_deviate_from_an_episode_of_the_greedy_policy():
     seen: list[tuple[bool, tuple[int, ...] | None, tuple[int, ...]]] = []
     run = agent._segment
 
-    def segment(steps, target=None, greedy=False):
+    def segment(steps, target=None, greedy=False, actions=None):
         before = agent.source._last_word
-        run(steps, target, greedy)
+        run(steps, target, greedy, actions)
         seen.append((greedy, target, before))
 
     agent._segment = segment
@@ -414,8 +414,8 @@ def test_probes_come_less_often_while_they_find_the_automata_right():
     seen: list[tuple[int, int]] = []  # (interval between probes, automata changes so far)
     run = agent._segment
 
-    def segment(steps, target=None, greedy=False):
-        run(steps, target, greedy)
+    def segment(steps, target=None, greedy=False, actions=None):
+        run(steps, target, greedy, actions)
         seen.append((agent.source._interval, agent.hypothesis_changes))
 
     agent._segment = segment

@@ -27,6 +27,7 @@ from gymnasium import spaces
 from nmrl.agents import _kernels as K
 from nmrl.agents.algorithms import Context, RLAlgorithm
 from nmrl.agents.options import ExplorationOptions, Options
+from nmrl.agents.sources import Plan
 from nmrl.automata import DFA, END, Alphabet, JointAutomaton
 from nmrl.envs.contract import ActingEnv, LabelledEnv, TabularEnv, discount_of, horizon_of
 from nmrl.envs.indexing import ObservationIndex
@@ -343,8 +344,11 @@ class Agent:
         self.label_actions = np.array(
             [-1 if (a := self.action_for(name)) is None else a for name in names], dtype=np.int64
         )
-        # The environment's state before each step of the last episode.
+        # The environment's state before each step of the last episode, and the
+        # log rows ([state, action, label, next state, end, ...]) of the episodes
+        # since the source last saw one.
         self.last_states = np.zeros(0, dtype=np.int64)
+        self.last_rows = np.zeros((0, 7), dtype=np.int64)
         self._chunks: deque[_Chunk] = deque()
         self._pending: list[_Chunk] = []  # kept, not yet joined into a chunk
         self._pending_steps = 0
@@ -561,13 +565,23 @@ class Agent:
             return self
         end = self.steps + total_steps
         while self.steps < end:
-            target = self.source.target()
+            wanted = self.source.target()
+            target: tuple[int, ...] | None = wanted  # type: ignore[assignment]
+            actions = None
+            if isinstance(wanted, Plan):  # the actions are given, not the labels' own
+                target, actions = wanted.labels, wanted.actions
             greedy = target is None and self.source.greedy_next()
             if self.fast is not None:
-                self._segment(end - self.steps, target, greedy)
+                self._segment(end - self.steps, target, greedy, actions)
             else:
-                self._episode(target, greedy)
+                self._episode(target, greedy, actions)
         return self
+
+    def start_state(self) -> int:
+        """The environment state (the agent's numbering) the next episode starts in."""
+        if self.fast is not None:
+            return int(self._episode_state[0])
+        return int(self.indexer(self._observation))
 
     def _exploration(self, greedy: bool = False) -> K.Exploration:
         """The exploration schedule: the agent's, or for a greedy episode a
@@ -719,9 +733,16 @@ class Agent:
             v = v_next
         self._episode_state[3] = v
 
-    def _segment(self, steps: int, target: tuple[int, ...] | None, greedy: bool) -> None:
+    def _segment(
+        self,
+        steps: int,
+        target: tuple[int, ...] | None,
+        greedy: bool,
+        actions: tuple[int, ...] | None = None,
+    ) -> None:
         """Episodes on the compiled path, up to the next point the automata may
-        change; with a ``target``, one episode that tries to act it out; with
+        change; with a ``target``, one episode that tries to act it out (with
+        ``actions``, by taking those while the labels are the target's); with
         ``greedy``, one episode of the greedy policy (at the final exploration
         rate)."""
         assert self.fast is not None
@@ -733,7 +754,12 @@ class Agent:
         follow = K.NO_FOLLOW
         if target is not None:
             followed = np.array(target, dtype=np.int64)
-            follow = K.Follow(self.label_actions[followed], followed)
+            taken = (
+                self.label_actions[followed]
+                if actions is None
+                else np.array(actions, dtype=np.int64)
+            )
+            follow = K.Follow(taken, followed)
         steps = min(steps, _SEGMENT_STEPS)  # bounds the log's memory
         if episodes > 0:
             steps = min(steps, episodes * horizon)
@@ -777,14 +803,21 @@ class Agent:
         word = tuple(labels.tolist())
         last = int(ends[-2]) if ends.size > 1 else 0
         self.last_states = rows[last : ends[-1], 0].copy()
+        self.last_rows = rows[: ends[-1]]
         if target is not None and word[: len(target)] != target:
             self.source.failed(target)
         if finished:
             self.source.after_episode(word, paid)
 
-    def _episode(self, target: tuple[int, ...] | None, greedy: bool = False) -> None:
+    def _episode(
+        self,
+        target: tuple[int, ...] | None,
+        greedy: bool = False,
+        actions: tuple[int, ...] | None = None,
+    ) -> None:
         """One episode on the Python path (through ``env.step``), acting out
-        ``target``, or following the greedy policy."""
+        ``target`` (with ``actions``, as :meth:`_segment`), or following the
+        greedy policy."""
         assert self.alphabet is not None and self.store is not None
         if self.fast is not None:  # keep the compiled path's state in step
             self._episode_state[4] += 1
@@ -802,7 +835,10 @@ class Agent:
         while True:
             action = None
             if following and target is not None and len(labels) < len(target):
-                action = self.action_for(self.alphabet.names[target[len(labels)]])
+                if actions is not None:
+                    action = actions[len(labels)] if actions[len(labels)] >= 0 else None
+                else:
+                    action = self.action_for(self.alphabet.names[target[len(labels)]])
                 if action is None:
                     following = False
             if action is None:
@@ -836,6 +872,7 @@ class Agent:
         if self._recorded is not None:
             self._recorded.add(np.array([row[4] > 0 for row in rows]), np.array(rewards))
         self.last_states = np.array([row[0] for row in rows], dtype=np.int64)
+        self.last_rows = np.array(rows, dtype=np.int64).reshape(-1, 7)
         if learns:
             self._keep(_Chunk(np.array(rows, dtype=np.int64), np.array(rewards), 1))
         self._observation = self.env.reset()[0]

@@ -393,7 +393,10 @@ def machine_path(name: str | Path) -> Path | None:
                 raise
     try:
         found = resolve_spec(path, suffix=".nmr")
-        head = found.read_text(encoding="utf-8", errors="replace")
+        if not found.is_file():  # a folder, a pipe, a device: not read here
+            return None
+        with found.open("rb") as file:  # the head says it: alphabet, rewards, machine
+            head = file.read(1 << 16).decode("utf-8", errors="replace")
     except (SpecFileError, OSError):
         return None
     return found if is_nmr_machine_text(head) else None

@@ -94,6 +94,8 @@ def _uncommented(text: str) -> str:
 def machine_keyword_at(text: str) -> tuple[int, int] | None:
     """The line and column of a machine text's ``machine`` keyword, or None if
     ``text`` is no machine in nmrl's syntax."""
+    if not isinstance(text, str):
+        return None
     plain = _uncommented(text)  # the same lines, and columns up to each comment
     found = _HEAD.match(plain)
     if found is None:
@@ -113,7 +115,7 @@ def is_nmr_machine_text(text: str) -> bool:
     >>> is_nmr_machine_text("alphabet events { a } reward r = 1 regex { a }")
     False
     """
-    return _HEAD.match(_uncommented(text)) is not None
+    return machine_keyword_at(text) is not None
 
 
 class _Reader:

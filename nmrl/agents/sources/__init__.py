@@ -18,7 +18,7 @@ is the protocol; :data:`SOURCES` names the sources agent names may use:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 from nmrl.agents.options import Options
 from nmrl.automata import DFA
@@ -26,7 +26,15 @@ from nmrl.automata import DFA
 if TYPE_CHECKING:
     from nmrl.agents.agent import Agent
 
-__all__ = ["SOURCES", "AutomatonSource", "Backoff", "LearningOptions"]
+__all__ = ["SOURCES", "AutomatonSource", "Backoff", "LearningOptions", "Plan"]
+
+
+class Plan(NamedTuple):
+    """An episode to act out by its actions: take ``actions[t]`` while every
+    label so far was the one ``labels`` expects (-1: unknown; the plan ends there)."""
+
+    actions: tuple[int, ...]
+    labels: tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -108,8 +116,9 @@ class AutomatonSource(Protocol):
         """Bind to ``agent``; the initial automata."""
         ...
 
-    def target(self) -> tuple[int, ...] | None:
-        """A word (symbol indices) for the next episode to act out, or None."""
+    def target(self) -> tuple[int, ...] | Plan | None:
+        """A word (symbol indices) for the next episode to act out, a plan of
+        actions to follow, or None."""
         ...
 
     def greedy_next(self) -> bool:

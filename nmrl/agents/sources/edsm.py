@@ -10,7 +10,8 @@ import numpy as np
 import numpy.typing as npt
 
 from nmrl.agents.options import Options
-from nmrl.agents.sources import Backoff, LearningOptions
+from nmrl.agents.sources import Backoff, LearningOptions, Plan
+from nmrl.agents.sources.novelty import Novelty
 from nmrl.automata import DFA
 from nmrl.errors import LearningError, OptionError
 from nmrl.learn import Sample, edsm
@@ -76,6 +77,14 @@ class EDSMOptions(LearningOptions):
         Whether the RL algorithm learns from the greedy episodes before
         probes; by default as the algorithm prefers (R-max does, Q-learning
         does not).
+    explore : bool
+        Episodes follow plans, in a model of the environment learned from
+        the steps seen, to label contexts not yet met
+        (:mod:`nmrl.agents.sources.novelty`), for as long as any is reachable.
+    explore_memory : int
+        The label changes a context remembers, besides the episode's first label.
+    explore_blank : tuple of str
+        Labels on which nothing happens: no change of context.
     """
 
     relearn: Literal["on_mismatch", "always"] = "on_mismatch"
@@ -96,9 +105,13 @@ class EDSMOptions(LearningOptions):
     chain_tests: bool = True
     max_test_states: int = 32
     learn_from_greedy: bool | None = None
+    explore: bool = False
+    explore_memory: int = 2
+    explore_blank: tuple[str, ...] = ("nothing",)
 
     def validate(self) -> None:
         super().validate()
+        self.require(0 <= self.explore_memory <= 4, "explore_memory", "must be in 0..4")
         self.require(self.relearn_every >= 1, "relearn_every", "must be at least 1")
         most = self.max_relearn_every
         self.require(
@@ -224,7 +237,27 @@ class EDSMSource:
         self._actionable = frozenset(
             i for i, name in enumerate(self.alphabet.names) if agent.action_for(name) is not None
         )
+        self.novelty: Novelty | None = None
+        if self.options.explore:
+            self.novelty = Novelty(
+                n_states=agent.indexer.n,
+                n_actions=agent.n_actions,
+                n_symbols=len(self.alphabet),
+                memory=self.options.explore_memory,
+                horizon=agent._horizon or 1000,
+                blank=[
+                    i
+                    for i, name in enumerate(self.alphabet.names)
+                    if name in self.options.explore_blank
+                ],
+            )
+        self._explored_at = 0  # the last episode that followed an exploration plan
         return tuple(DFA.empty(self.alphabet) for _ in agent.rewards)
+
+    @property
+    def _exploring(self) -> bool:
+        """Whether exploration plans were found lately (then every episode asks for one)."""
+        return self.novelty is not None and self.agent.episodes - self._explored_at < 20
 
     def queries(self) -> tuple[int, int]:
         """No queries: EDSM learns from the stored traces."""
@@ -257,13 +290,19 @@ class EDSMSource:
             return min(2, probe_every)
         return self._probe_gap.episodes
 
-    def target(self) -> tuple[int, ...] | None:
-        """A probe, when one is due: tests of the automata along the greedy
+    def target(self) -> tuple[int, ...] | Plan | None:
+        """A plan to label contexts not met yet (with ``explore``); otherwise a
+        probe, when one is due: tests of the automata along the greedy
         episode's word, or its shortest deviation that no stored trace shows."""
         self._running_greedy = False
         self._probe_running = False
         self._refutes = False
         agent = self.agent
+        if self.novelty is not None:
+            plan = self.novelty.plan(agent.start_state())
+            if plan is not None:
+                self._explored_at = agent.episodes
+                return Plan(*plan)
         if not self._probing or self._last_word is None or agent.episodes % self._interval:
             return None
         probe = None
@@ -330,6 +369,8 @@ class EDSMSource:
         # learned until the automata are seen wrong, up to the first episode
         # they get wrong.
         agent = self.agent
+        if self._exploring:
+            return 1, False  # one episode: the next may have a plan
         to_probe = 0
         if self._probing:
             to_probe = self._interval - agent.episodes % self._interval
@@ -342,6 +383,8 @@ class EDSMSource:
 
     def after_episode(self, labels: tuple[int, ...], paid: list[frozenset[str]]) -> None:
         agent, o = self.agent, self.options
+        if self.novelty is not None:
+            self.novelty.observe(agent.last_rows)
         if self._running_greedy or not self._greedy_probes:
             self._last_word = labels
             self._path_states = agent.last_states
