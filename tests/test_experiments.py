@@ -598,3 +598,19 @@ def test_every_shipped_config_is_valid_in_full_and_quick(path):
     full, quick = load_config(path), load_config(path, quick=True)
     assert full.tasks and full.agents and quick.runs <= full.runs
     assert quick.steps <= full.steps
+
+
+def test_a_config_sets_an_optional_option_to_none_with_the_string_none(tmp_path):
+    from nmrl.agents.registry import make
+
+    path = tmp_path / "c.toml"
+    path.write_text(TINY + '\n[options.edsm]\nlength_factor = "none"\n')
+    config = load_config(path)
+    options = config.options_for("rmax+edsm")
+    assert options["length_factor"] == "none"
+    env = gym.make("nmrl/NonMarkovianBandit-v0", reward_spec="bandit/reward1")
+    agent = make("rmax+edsm", env, **options)
+    assert agent.source.options.length_factor is None
+    path.write_text(TINY + '\n[options.edsm]\nlength_factor = "never"\n')
+    with pytest.raises(ConfigError, match=r'length_factor.*"none" in a config'):
+        load_config(path)

@@ -139,6 +139,7 @@ def test_make_knows_every_agent():
         ("rmax", {"known_threshold": 2.5}, "known_threshold: must be an integer, not 2.5"),
         ("rmax+edsm", {"probe": "random"}, "probe: must be one of 'tests', 'deviation'"),
         ("rmax+edsm", {"max_negatives": "many"}, "max_negatives: must be an integer or None"),
+        ("rmax+edsm", {"max_negatives": "None"}, "max_negatives: must be an integer or None"),
         ("qlearning+oracle", {"probe_every": 4}, "probe_every: unknown option"),
         ("rmax", {"alpha": 0.5}, "alpha: unknown option"),
         ("qlearning+edsm", {"epsilon_start": 1.5}, r"epsilon_start: must be in \[0, 1\]"),

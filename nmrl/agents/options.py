@@ -57,8 +57,8 @@ def _check(name: str, value: Any, kind: Any) -> Any:
     origin = typing.get_origin(kind)
     if origin in (typing.Union, types.UnionType):
         arms = typing.get_args(kind)
-        if value is None and type(None) in arms:
-            return None
+        if type(None) in arms and (value is None or (value == "none" and str not in arms)):
+            return None  # "none": TOML has no null
         errors = []
         for arm in arms:
             if arm is type(None):
@@ -67,7 +67,10 @@ def _check(name: str, value: Any, kind: Any) -> Any:
                 return _check(name, value, arm)
             except OptionError as err:
                 errors.append(err.message.removeprefix("must be ").split(", not ")[0])
-        raise OptionError(f"must be {' or '.join([*errors, 'None'])}, not {value!r}", option=name)
+        raise OptionError(
+            f'must be {" or ".join([*errors, "None"])} ("none" in a config), not {value!r}',
+            option=name,
+        )
     if origin is Literal:
         choices = typing.get_args(kind)
         if value not in choices:
