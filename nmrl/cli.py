@@ -262,27 +262,60 @@ def _cmd_agents(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
+def _machine_paid(machine: RewardMachine, indices: Sequence[int]) -> list[tuple[int, str, float]]:
+    """Every (step, reward type, value) a machine pays along a trace, up to its end."""
+    paid = []
+    u = machine.initial
+    for t, i in enumerate(indices, start=1):
+        if machine.terminal[u]:
+            break
+        bits = int(machine.fired[u, i])
+        types = zip(machine.names, machine.values, strict=True)
+        paid += [(t, n, v) for j, (n, v) in enumerate(types) if bits >> j & 1]
+        u = int(machine.delta[u, i])
+    return paid
+
+
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
-    spec = load_spec(args.spec, max_states=args.max_states)
-    indices = parse_trace(args.trace, spec.alphabet)
-    word = spec.alphabet.decode(indices)
-    paid = spec.paid(word)
+    from nmrl.spec import load_machine, names_machine
+
+    ended: int | None = None
+    if names_machine(args.spec):
+        machine = load_machine(args.spec)
+        alphabet = machine.alphabet
+        indices = parse_trace(args.trace, alphabet)
+        paid = _machine_paid(machine, indices)
+        u = machine.initial
+        for t, i in enumerate(indices, start=1):
+            u = int(machine.delta[u, i])
+            if machine.terminal[u]:
+                ended = t
+                break
+    else:
+        spec = load_spec(args.spec, max_states=args.max_states)
+        alphabet = spec.alphabet
+        indices = parse_trace(args.trace, alphabet)
+        paid = spec.paid(alphabet.decode(indices))
     by_step: dict[int, list[str]] = {}
     for step, name, value in paid:
         by_step.setdefault(step, []).append(f"{name} (+{value:g})")
     if args.format == "json":
-        rows = [
-            {"step": t, "symbol": spec.alphabet.to_json()[i], "paid": [
+        rows: list[dict[str, Any]] = [
+            {"step": t, "symbol": alphabet.to_json()[i], "paid": [
                 n for s, n, _ in paid if s == t]}
             for t, i in enumerate(indices, start=1)
         ]  # fmt: skip
+        if ended is not None:
+            rows[ended - 1]["ends"] = True
         out.write(json.dumps(rows, indent=2) + "\n")
         return 0
-    width = max([len("symbol"), *(len(spec.alphabet.display(i)) for i in indices)])
+    width = max([len("symbol"), *(len(alphabet.display(i)) for i in indices)])
     out.write(f"step  {'symbol'.ljust(width)}  paid\n")
     for t, i in enumerate(indices, start=1):
         rewards = ", ".join(by_step.get(t, [])) or "-"
-        out.write(f"{t:>4}  {spec.alphabet.display(i).ljust(width)}  {rewards}\n")
+        if t == ended:
+            rewards += " (the machine's episode ends)"
+        out.write(f"{t:>4}  {alphabet.display(i).ljust(width)}  {rewards}\n")
     total = sum(value for _, _, value in paid)
     out.write(f"total {total:g} over {len(indices)} step(s)\n")
     return 0

@@ -190,3 +190,15 @@ def test_agents_lists_the_registry_and_one_agents_options(capsys):
     assert "alpha" not in out  # Q-learning's, not R-max's
     status, _, err = run(capsys, "agents", "rmax+edms")
     assert status == 2 and "did you mean 'rmax+edsm'" in err
+
+
+def test_check_runs_a_trace_through_a_reward_machine(capsys):
+    status, out, _ = run(capsys, "check", "office/t1", "--trace", "{} {f} {} {g} {}")
+    assert status == 0
+    assert "   4  {g}     1 (+1) (the machine's episode ends)" in out
+    assert out.endswith("total 1 over 5 step(s)\n")
+    status, out, _ = run(capsys, "check", "office/t1", "--trace", "{f} {n} {g}", "--format", "json")
+    rows = json.loads(out)
+    assert rows[1]["ends"] and all(row["paid"] == [] for row in rows)  # a plant: no pay after
+    status, _, err = run(capsys, "check", "office/t1", "--trace", "{x}")
+    assert status == 2 and "x" in err
