@@ -388,6 +388,36 @@ class RewardMachine:
         fired[ends] = 0
         return delta, fired
 
+    def preimage(self, alphabet: Alphabet, image: npt.ArrayLike) -> RewardMachine:
+        """The same machine read through a letter-to-letter map from another alphabet.
+
+        Symbol ``i`` of ``alphabet`` stands for symbol ``image[i]`` of this
+        machine's (as :meth:`nmrl.automata.DFA.preimage`): on a word over
+        ``alphabet`` the result pays and ends as this machine does on its
+        image. States and reward types are this machine's.
+
+        Examples
+        --------
+        >>> rm = RewardMachine(alphabet=Alphabet.events("ab"), delta=[[0, 0]],
+        ...                    fired=[[1, 0]], values=[1.0], names=["on_a"])
+        >>> rm.preimage(Alphabet.events(["b", "a1", "a2"]), [1, 0, 0]).rewards(["a2", "b"])
+        (1.0, 0.0)
+        """
+        to = np.asarray(image, dtype=np.int64)
+        if to.shape != (len(alphabet),):
+            raise AutomatonError(f"image must have one entry per symbol: shape ({len(alphabet)},)")
+        if to.size and not 0 <= to.min() <= to.max() < len(self._alphabet):
+            raise AutomatonError(f"image entries must be symbols in 0..{len(self._alphabet) - 1}")
+        return RewardMachine._make(
+            alphabet,
+            np.ascontiguousarray(self._delta[:, to]),
+            np.ascontiguousarray(self._fired[:, to]),
+            self._values,
+            self._names,
+            self._terminal.copy(),
+            self._initial,
+        )
+
     def minimize(self) -> RewardMachine:
         """The minimal machine of the same behaviour, canonically numbered.
 

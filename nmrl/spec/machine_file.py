@@ -58,6 +58,7 @@ from nmrl._resources import grammar_path
 from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet
 from nmrl.automata.machine import RewardMachine, value_name
 from nmrl.errors import AlphabetError, SpecFileError, SpecSemanticError
+from nmrl.spec._edges import guard_text, place_edge
 from nmrl.spec.nmr_machine import is_nmr_machine_text, parse_nmr_machine
 from nmrl.spec.parser import syntax_error
 from nmrl.spec.specfile import resolve_spec
@@ -278,19 +279,14 @@ def parse_machine(
     owner = np.full((n + 1, k), -1, dtype=np.int64)
     for index, (source, target, mask, value) in enumerate(parsed):
         u, v = number_of[int(source)], number_of[target]
-        taken = mask & (owner[u] >= 0)
-        clash = taken & ((delta[u] != v) | (rewards[u] != value))
-        if clash.any():
-            other = parsed[int(owner[u][np.flatnonzero(clash)[0]])][0]
-            symbol = alphabet.display(int(np.flatnonzero(clash)[0]))
+        clash = place_edge(delta, rewards, owner, u, v, mask, value, index)
+        if clash is not None:
+            other, symbol = parsed[clash[0]][0], alphabet.display(clash[1])
             raise reader.error(
                 f"this edge and the one on line {other.line} both leave state {source.value} "
                 f"on {symbol}, to different states or with different rewards",
                 source,
             )
-        delta[u, mask] = v
-        rewards[u, mask] = value
-        owner[u, mask & ~taken] = index
     if not (delta[:n] == n).any():
         delta, rewards, terminal = delta[:n], rewards[:n], terminal[:n]
     return RewardMachine.from_rewards(
@@ -326,18 +322,8 @@ def read_over(machine: RewardMachine, alphabet: Alphabet, filename: str) -> Rewa
             f"the reward machine {filename} is over {own.describe()}, but the "
             f"environment's labels are {alphabet.describe()}"
         )
-    image = np.array(
-        [own.index(alphabet.propositions_of(i)) for i in range(len(alphabet))], dtype=np.int64
-    )
-    return RewardMachine(
-        alphabet=alphabet,
-        delta=machine.delta[:, image],
-        fired=machine.fired[:, image],
-        values=machine.values,
-        names=machine.names,
-        terminal=machine.terminal,
-        initial=machine.initial,
-    )
+    image = [own.index(alphabet.propositions_of(i)) for i in range(len(alphabet))]
+    return machine.preimage(alphabet, image)
 
 
 def is_machine_text(text: str) -> bool:
@@ -447,45 +433,6 @@ def load_machine(
     return parse_machine(text, alphabet=alphabet, nothing=nothing, filename=filename)
 
 
-def _events_formula(alphabet: Alphabet, mask: BoolArray, nothing: str | None) -> str:
-    names = alphabet.names
-    inside = [names[i] for i in np.flatnonzero(mask)]
-    outside = [names[i] for i in np.flatnonzero(~mask)]
-    forms = []
-    if nothing not in inside:
-        forms.append("|".join(inside))
-    if nothing not in outside:
-        forms.append("&".join(f"!{name}" for name in outside))
-    return min(forms, key=len)
-
-
-def _cubes(mask: BoolArray, names: tuple[str, ...]) -> list[list[str]]:
-    """A disjoint cover of the valuations in ``mask`` by conjunctions of literals.
-
-    ``mask`` is over the valuations of ``names`` in binary counting (bit ``i``
-    for the ``i``-th name); the cover follows a decision tree on the names,
-    last name first, skipping a name where both branches are equal.
-    """
-    if mask.all():
-        return [[]]
-    if not mask.any():
-        return []
-    half = mask.size // 2
-    low, high = mask[:half], mask[half:]
-    last, rest = names[-1], names[:-1]
-    if np.array_equal(low, high):
-        return _cubes(low, rest)
-    return [[*c, f"!{last}"] for c in _cubes(low, rest)] + [[*c, last] for c in _cubes(high, rest)]
-
-
-def _formula(alphabet: Alphabet, mask: BoolArray, nothing: str | None) -> str:
-    if mask.all():
-        return "True"
-    if alphabet.kind == "events":
-        return _events_formula(alphabet, mask, nothing)
-    return "|".join("&".join(cube) or "True" for cube in _cubes(mask, alphabet.names))
-
-
 def machine_text(machine: RewardMachine, *, nothing: str | None = None) -> str:
     """The task-file text of a machine, which :func:`parse_machine` reads back.
 
@@ -528,6 +475,6 @@ def machine_text(machine: RewardMachine, *, nothing: str | None = None) -> str:
                 continue
             mask = np.zeros(len(machine.alphabet), dtype=bool)
             mask[symbols] = True
-            formula = _formula(machine.alphabet, mask, nothing)
+            formula = guard_text(machine.alphabet, mask, nothing=nothing, true="True", spaced=False)
             lines.append(f"({u},{v},'{formula}',{_REWARD_FUNCTION}({value_name(value)}))")
     return "\n".join(lines) + "\n"

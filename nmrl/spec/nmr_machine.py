@@ -59,6 +59,7 @@ import numpy.typing as npt
 from nmrl.automata.alphabet import Alphabet
 from nmrl.automata.machine import RewardMachine
 from nmrl.errors import AlphabetError, SpecSemanticError
+from nmrl.spec._edges import guard_text, place_edge
 from nmrl.spec.parser import syntax_error
 
 __all__ = ["is_nmr_machine_text", "nmr_machine_text", "parse_nmr_machine"]
@@ -269,19 +270,14 @@ def parse_nmr_machine(text: str, *, filename: str = "<string>") -> RewardMachine
                 source,
             )
         u, v = states[source.value], states[target.value]
-        taken = mask & (owner[u] >= 0)
-        clash = taken & ((delta[u] != v) | (fired_table[u] != fired))
-        if clash.any():
-            other = edges[int(owner[u][np.flatnonzero(clash)[0]])][0]
-            symbol = alphabet.display(int(np.flatnonzero(clash)[0]))
+        clash = place_edge(delta, fired_table, owner, u, v, mask, fired, index)
+        if clash is not None:
+            other, symbol = edges[clash[0]][0], alphabet.display(clash[1])
             raise reader.error(
                 f"this edge and the one on line {other.line} both leave state {source.value} "
                 f"on {symbol}, to different states or paying differently",
                 source,
             )
-        delta[u, mask] = v
-        fired_table[u, mask] = fired
-        owner[u, mask & ~taken] = index
     terminal = np.zeros(n + 1, dtype=bool)
     terminal[[states[name] for name in terminal_names]] = True
     terminal[n] = True  # where unmatched symbols lead
@@ -301,24 +297,6 @@ def parse_nmr_machine(text: str, *, filename: str = "<string>") -> RewardMachine
         terminal=terminal,
         initial=states[initial.value],
     )
-
-
-def _guard(alphabet: Alphabet, mask: BoolArray) -> str:
-    """A guard for the symbols of ``mask``: over events a disjunction of
-    names (or a conjunction of negated ones, if shorter), over propositions a
-    disjunction of conjunctions of literals."""
-    from nmrl.spec.machine_file import _cubes
-
-    if mask.all():
-        return "true"
-    if alphabet.kind == "events":
-        names = alphabet.names
-        held = [names[i] for i in np.flatnonzero(mask)]
-        missed = [names[i] for i in np.flatnonzero(~mask)]
-        if len(missed) < len(held):
-            return " & ".join(f"!{name}" for name in missed)
-        return " | ".join(held)
-    return " | ".join(" & ".join(cube) for cube in _cubes(mask, alphabet.names))
 
 
 def nmr_machine_text(machine: RewardMachine) -> str:
@@ -370,7 +348,8 @@ def nmr_machine_text(machine: RewardMachine) -> str:
             mask = (delta[u] == target) & (fired[u] == bits)
             pays = [names[j] for j in range(len(names)) if bits >> j & 1]
             paid = f" / {', '.join(pays)}" if pays else ""
-            lines.append(f"    u{u} -> u{target} : {_guard(alphabet, mask)}{paid}")
+            guard = guard_text(alphabet, mask, nothing=None, true="true", spaced=True)
+            lines.append(f"    u{u} -> u{target} : {guard}{paid}")
     lines.append("}")
     return "\n".join(lines) + "\n"
 
