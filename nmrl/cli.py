@@ -162,7 +162,9 @@ def _machine_summary(out: TextIO, name: str, machine: RewardMachine) -> None:
     )
 
 
-def _machine_formats(args: argparse.Namespace, out: TextIO, name: str, machine: Any) -> None:
+def _machine_formats(
+    args: argparse.Namespace, out: TextIO, name: str, machine: RewardMachine
+) -> None:
     """Write a machine (a machine file's, or a spec's rewards as one) as --format asks."""
     from nmrl.spec import machine_text, nmr_machine_text
 
@@ -262,18 +264,21 @@ def _cmd_agents(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
-def _machine_paid(machine: RewardMachine, indices: Sequence[int]) -> list[tuple[int, str, float]]:
-    """Every (step, reward type, value) a machine pays along a trace, up to its end."""
+def _machine_paid(
+    machine: RewardMachine, indices: Sequence[int]
+) -> tuple[list[tuple[int, str, float]], int | None]:
+    """Every (step, reward type, value) a machine pays along a trace, and the
+    step at which it ends the episode (None if it does not)."""
     paid = []
     u = machine.initial
     for t, i in enumerate(indices, start=1):
-        if machine.terminal[u]:
-            break
         bits = int(machine.fired[u, i])
         types = zip(machine.names, machine.values, strict=True)
         paid += [(t, n, v) for j, (n, v) in enumerate(types) if bits >> j & 1]
         u = int(machine.delta[u, i])
-    return paid
+        if machine.terminal[u]:
+            return paid, t
+    return paid, None
 
 
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
@@ -284,13 +289,7 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
         machine = load_machine(args.spec)
         alphabet = machine.alphabet
         indices = parse_trace(args.trace, alphabet)
-        paid = _machine_paid(machine, indices)
-        u = machine.initial
-        for t, i in enumerate(indices, start=1):
-            u = int(machine.delta[u, i])
-            if machine.terminal[u]:
-                ended = t
-                break
+        paid, ended = _machine_paid(machine, indices)
     else:
         spec = load_spec(args.spec, max_states=args.max_states)
         alphabet = spec.alphabet

@@ -566,10 +566,11 @@ class Agent:
         end = self.steps + total_steps
         while self.steps < end:
             wanted = self.source.target()
-            target: tuple[int, ...] | None = wanted  # type: ignore[assignment]
-            actions = None
-            if isinstance(wanted, Plan):  # the actions are given, not the labels' own
-                target, actions = wanted.labels, wanted.actions
+            target, actions = (
+                (wanted.labels, wanted.actions)  # the actions are given, not the labels' own
+                if isinstance(wanted, Plan)
+                else (wanted, None)
+            )
             greedy = target is None and self.source.greedy_next()
             if self.fast is not None:
                 self._segment(end - self.steps, target, greedy, actions)

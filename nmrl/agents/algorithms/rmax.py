@@ -102,8 +102,11 @@ def plan(t: RMaxTables) -> int:
     if horizon > 0:
         for i in range(n_visited):
             values[visited[i]] = 0.0
-    # Who reads whom: the swept views that have each view as a known successor.
-    start = np.zeros(n + 1, dtype=np.int64)
+    # Who reads whom: the known (view, successor) edges, then for each view
+    # the swept views that have it as a known successor (readers[start[s]:start[s + 1]]).
+    edge_from = np.empty(n_visited * n_actions * m, dtype=np.int64)
+    edge_to = np.empty_like(edge_from)
+    n_edges = 0
     for i in range(n_visited):
         x = visited[i]
         for a in range(n_actions):
@@ -112,21 +115,18 @@ def plan(t: RMaxTables) -> int:
                     s = successors[x, a, j]
                     if s < 0:
                         break
-                    start[s + 1] += 1
+                    edge_from[n_edges], edge_to[n_edges] = x, s
+                    n_edges += 1
+    start = np.zeros(n + 1, dtype=np.int64)
+    for e in range(n_edges):
+        start[edge_to[e] + 1] += 1
     for x in range(n):
         start[x + 1] += start[x]
-    readers = np.empty(start[n], dtype=np.int64)
+    readers = np.empty(n_edges, dtype=np.int64)
     filled = start[:n].copy()
-    for i in range(n_visited):
-        x = visited[i]
-        for a in range(n_actions):
-            if visits[x, a] >= known:
-                for j in range(m):
-                    s = successors[x, a, j]
-                    if s < 0:
-                        break
-                    readers[filled[s]] = x
-                    filled[s] += 1
+    for e in range(n_edges):
+        readers[filled[edge_to[e]]] = edge_from[e]
+        filled[edge_to[e]] += 1
     todo = visited[:n_visited].copy()
     n_todo = n_visited
     new_values = values.copy()

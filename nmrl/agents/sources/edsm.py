@@ -13,6 +13,7 @@ from nmrl.agents.options import Options
 from nmrl.agents.sources import Backoff, LearningOptions, Plan
 from nmrl.agents.sources.novelty import Novelty
 from nmrl.automata import DFA
+from nmrl.envs.contract import horizon_of
 from nmrl.errors import LearningError, OptionError
 from nmrl.learn import Sample, edsm
 from nmrl.learn.coverage import TransitionTests
@@ -23,6 +24,11 @@ if TYPE_CHECKING:
 __all__ = ["EDSMOptions", "EDSMSource", "edsm_retrying"]
 
 log = logging.getLogger(__name__)
+
+#: Exploring, a plan is at most this long without a step limit.
+_PLAN_STEPS = 1000
+#: Exploring, every episode asks for a plan until this many have passed since one had one.
+_PLANLESS_EPISODES = 20
 
 
 @dataclass(frozen=True)
@@ -244,7 +250,7 @@ class EDSMSource:
                 n_actions=agent.n_actions,
                 n_symbols=len(self.alphabet),
                 memory=self.options.explore_memory,
-                horizon=agent._horizon or 1000,
+                horizon=horizon_of(agent.env) or _PLAN_STEPS,
                 blank=[
                     i
                     for i, name in enumerate(self.alphabet.names)
@@ -257,7 +263,8 @@ class EDSMSource:
     @property
     def _exploring(self) -> bool:
         """Whether exploration plans were found lately (then every episode asks for one)."""
-        return self.novelty is not None and self.agent.episodes - self._explored_at < 20
+        recent = self.agent.episodes - self._explored_at < _PLANLESS_EPISODES
+        return self.novelty is not None and recent
 
     def queries(self) -> tuple[int, int]:
         """No queries: EDSM learns from the stored traces."""
