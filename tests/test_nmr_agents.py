@@ -78,7 +78,8 @@ def test_lstar_agents_learn_any_drawn_reward_in_the_rl_loop(text):
 @given(text=spec_texts(BANDIT_ALPHABET, max_rewards=2, max_leaves=4))
 def test_edsm_agents_fit_their_traces_for_any_drawn_reward(text):
     env = gym.make(BANDIT, reward_spec=text)
-    agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-4).learn(5_000)
+    agent = make("qlearning+edsm", env, seed=0, epsilon_decay=1e-4, keep_samples=True)
+    agent.learn(5_000)
     for reward, automaton in zip(agent.rewards, agent.automata, strict=True):
         if reward in agent.source.samples:
             assert agent.source.samples[reward].inconsistency(automaton) is None
@@ -155,7 +156,8 @@ def test_options_are_checked_by_name_and_type(name, options, message):
 @pytest.mark.parametrize("i", range(1, 5))
 def test_edsm_agents_learn_automata_consistent_with_their_traces(name, i):
     env = gym.make(BANDIT, reward_spec=f"bandit/reward{i}")
-    agent = make(name, env, seed=0, epsilon_decay=2e-5, relearn_every=50, min_positive=5)
+    options = {"relearn_every": 50, "min_positive": 5, "keep_samples": True}
+    agent = make(name, env, seed=0, epsilon_decay=2e-5, **options)
     agent.learn(40_000)
     assert agent.hypothesis_changes >= 1
     for reward, automaton in zip(agent.rewards, agent.automata, strict=True):
@@ -213,7 +215,13 @@ def test_compiled_and_python_paths_agree_for_learning_agents(name, env_id, spec)
 def test_relearning_only_on_a_mismatch():
     env_id, spec = BANDIT, "bandit/reward3"
     options = {"seed": 1, "epsilon_decay": 1e-4, "relearn_every": 20, "min_positive": 2}
-    lazy = make("rmax+edsm", gym.make(env_id, reward_spec=spec), relearn="on_mismatch", **options)
+    lazy = make(
+        "rmax+edsm",
+        gym.make(env_id, reward_spec=spec),
+        relearn="on_mismatch",
+        keep_samples=True,
+        **options,
+    )
     slow = make(
         "rmax+edsm",
         gym.make(env_id, reward_spec=spec),

@@ -173,13 +173,29 @@ class _Episodes:
         return np.array(self._lengths, dtype=np.int64)
 
 
+#: The columns of a logged row that replay reads (state, action, label, next
+#: state, end: :class:`nmrl.agents._kernels.Log`).
+_REPLAYED = 5
+
+
 @dataclass
 class _Chunk:
-    """Stored steps for replay: rows as :func:`nmrl.agents._kernels.run` logs them."""
+    """Stored steps for replay: the replayed columns of the rows
+    :func:`nmrl.agents._kernels.run` logs, in int32 (20 bytes a step and 8 for
+    the reward, against the log's 64)."""
 
-    log: IntArray
+    log: npt.NDArray[np.int32]
     rewards: npt.NDArray[np.float64]
     episodes: int
+
+    @classmethod
+    def of(cls, rows: IntArray, rewards: npt.NDArray[np.float64], episodes: int) -> _Chunk:
+        """The chunk of logged ``rows`` (copied)."""
+        return cls(rows[:, :_REPLAYED].astype(np.int32), rewards.copy(), episodes)
+
+    def as_log(self) -> K.Log:
+        """The steps as the kernels read them."""
+        return K.Log(self.log.astype(np.int64), self.rewards)
 
 
 def _no_action(label: str) -> int | None:
@@ -497,9 +513,8 @@ class Agent:
         return Alphabet.events(["-"])  # no labels are read: one state, one column
 
     def _replay(self, chunk: _Chunk, view: K.Automaton, epsilon: float) -> bool:
-        a = self.algorithm
-        log_ = K.Log(chunk.log, chunk.rewards)
-        return bool(a.replay(a.tables, log_, view, self.exploration.counterfactual, epsilon) == 0)
+        a, counterfactual = self.algorithm, self.exploration.counterfactual
+        return bool(a.replay(a.tables, chunk.as_log(), view, counterfactual, epsilon) == 0)
 
     def switch(self, automata: tuple[DFA, ...]) -> None:
         """Move to the product with new automata (if any changed)."""
@@ -800,7 +815,7 @@ class Agent:
             paid = [f.fired[r] for r in reward_states.tolist()]
             self.store.add_indices(labels.tolist(), paid)
         if learns:
-            self._keep(_Chunk(rows[: ends[-1]].copy(), rewards[: ends[-1]].copy(), finished))
+            self._keep(_Chunk.of(rows[: ends[-1]], rewards[: ends[-1]], finished))
         word = tuple(labels.tolist())
         last = int(ends[-2]) if ends.size > 1 else 0
         self.last_states = rows[last : ends[-1], 0].copy()
@@ -875,7 +890,7 @@ class Agent:
         self.last_states = np.array([row[0] for row in rows], dtype=np.int64)
         self.last_rows = np.array(rows, dtype=np.int64).reshape(-1, 7)
         if learns:
-            self._keep(_Chunk(np.array(rows, dtype=np.int64), np.array(rewards), 1))
+            self._keep(_Chunk.of(self.last_rows, np.array(rewards), 1))
         self._observation = self.env.reset()[0]
         self.store.add_indices(labels, paid)
         if target is not None and tuple(labels[: len(target)]) != target:

@@ -35,16 +35,16 @@ EDSM, RPNI = 0, 1
 
 
 @jit
-def preorder(parent: IntArray) -> tuple[IntArray, IntArray]:
+def preorder(parent: Int32Array) -> tuple[Int32Array, Int32Array]:
     """For a tree numbered level by level, siblings in order (a
     :class:`~nmrl.learn.Sample`'s): each node's preorder number, and the size
     of the tree under it (indexed by the old number)."""
     n = parent.size
-    size = np.ones(n, dtype=np.int64)
+    size = np.ones(n, dtype=np.int32)  # a sample has fewer than 2**31 nodes
     for v in range(n - 1, 0, -1):
         size[parent[v]] += size[v]
-    pre = np.empty(n, dtype=np.int64)
-    after = np.empty(n, dtype=np.int64)  # where a node's next child goes
+    pre = np.empty(n, dtype=np.int32)
+    after = np.empty(n, dtype=np.int32)  # where a node's next child goes
     pre[0], after[0] = 0, 1
     for v in range(1, n):  # parents first, siblings in order
         p = parent[v]
@@ -56,7 +56,7 @@ def preorder(parent: IntArray) -> tuple[IntArray, IntArray]:
 
 @inline_jit
 def _tree_child(
-    q: int, a: int, head: Int32Array, extra: Int32Array, size: IntArray, symbol: IntArray
+    q: int, a: int, head: Int32Array, extra: Int32Array, size: Int32Array, symbol: Int32Array
 ) -> int:
     """The child by symbol ``a`` of ``q``, a node that is not red, or -1."""
     e = head[q]
@@ -80,8 +80,8 @@ def _children(
     p: int,
     head: Int32Array,
     extra: Int32Array,
-    size: IntArray,
-    symbol: IntArray,
+    size: Int32Array,
+    symbol: Int32Array,
     gather: Int32Array,
 ) -> int:
     """Put ``p``'s children (symbol, node), tree and extra, in symbol order
@@ -165,8 +165,8 @@ def _fold(
     head: Int32Array,
     extra: Int32Array,
     n_extra: int,
-    size: IntArray,
-    symbol: IntArray,
+    size: Int32Array,
+    symbol: Int32Array,
     red: int,
     blue: int,
     stack: Int32Array,
@@ -262,7 +262,7 @@ def _weight(
     neg: IntArray,
     head: Int32Array,
     extra: Int32Array,
-    size: IntArray,
+    size: Int32Array,
     stack: Int32Array,
     weighted: bool,
 ) -> int:
@@ -308,9 +308,9 @@ def _outdate(e: int, dep: Int32Array, version: Int32Array) -> int:
 
 @jit
 def blue_fringe(
-    size: IntArray,
-    symbol: IntArray,
-    rank: IntArray,
+    size: Int32Array,
+    symbol: Int32Array,
+    rank: Int32Array,
     pos: IntArray,
     neg: IntArray,
     k: int,
@@ -530,10 +530,11 @@ def blue_fringe(
 
 def warm_up() -> None:
     """Compile the kernels (or load them from numba's cache) on a tiny input."""
-    _, size = preorder(np.array([-1, 0]))
+    _, size = preorder(np.array([-1, 0], dtype=np.int32))
+    tree = np.array([0, 0], dtype=np.int32), np.array([0, 1], dtype=np.int32)
     blue_fringe(
-        size, np.array([0, 0]), np.array([0, 1]), np.array([0, 1]), np.array([1, 0]),
-        2, EDSM, True, 10, GREEDY, False, MOST_DEPS,
+        size, *tree, np.array([0, 1]), np.array([1, 0]), 2, EDSM, True, 10, GREEDY, False,
+        MOST_DEPS,
     )  # fmt: skip
 
 

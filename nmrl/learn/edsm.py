@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -189,17 +189,19 @@ def _run(
     ``check`` and ``most_deps``: see :func:`~nmrl.learn._merging.blue_fringe`."""
     pre, size = _merging.preorder(sample.parent)
 
-    def laid_out(values: np.ndarray) -> np.ndarray:
-        out = np.empty_like(values)
+    def laid_out(values: np.ndarray, dtype: type[np.signedinteger[Any]]) -> np.ndarray:
+        out = np.empty(values.shape, dtype=dtype)
         out[pre] = values
         return out
 
+    # The tree as int32 (28 bytes a node with the counts); the counts int64,
+    # since merging adds them up.
     _, delta, positive = _merging.blue_fringe(
-        laid_out(size),
-        laid_out(sample.symbol),
-        laid_out(np.arange(sample.n_nodes)),
-        laid_out(sample.positive),
-        laid_out(sample.negative),
+        laid_out(size, np.int32),
+        laid_out(sample.symbol, np.int32),
+        laid_out(np.arange(sample.n_nodes, dtype=np.int32), np.int32),
+        laid_out(sample.positive, np.int64),
+        laid_out(sample.negative, np.int64),
         len(sample.alphabet),
         order,
         weighted,

@@ -15,6 +15,10 @@ from nmrl.errors import LearningError
 __all__ = ["Sample"]
 
 IntArray = npt.NDArray[np.int64]
+#: A sample's node arrays: int32 (its counts int64 only if they must be).
+NodeArray = npt.NDArray[np.int32]
+#: Above this, counts are int64.
+_INT32_MAX = int(np.iinfo(np.int32).max)
 
 
 def _readonly(array: npt.NDArray[Any]) -> npt.NDArray[Any]:
@@ -26,7 +30,8 @@ class Sample:
     """A weighted, labelled sample: a prefix tree with positive and negative counts.
 
     The constructor takes the tree as arrays (``parent`` before child; node 0
-    the root with parent -1).
+    the root with parent -1). The sample keeps them as int32 arrays, 20 bytes
+    a node (counts above 2**31 - 1 make its counts int64).
 
     Node 0 is the empty word; nodes are numbered in length-lexicographic order
     of the words they stand for (shorter first, then by symbol index), so the
@@ -69,19 +74,26 @@ class Sample:
         positive: npt.ArrayLike,
         negative: npt.ArrayLike,
     ) -> None:
-        par = np.asarray(parent, dtype=np.int64)
-        sym = np.asarray(symbol, dtype=np.int64)
-        pos = np.asarray(positive, dtype=np.int64)
-        neg = np.asarray(negative, dtype=np.int64)
+        par, sym, pos, neg = (
+            _integers(values, name)
+            for values, name in (
+                (parent, "parent"),
+                (symbol, "symbol"),
+                (positive, "positive"),
+                (negative, "negative"),
+            )
+        )
         if not (par.shape == sym.shape == pos.shape == neg.shape) or par.ndim != 1 or not par.size:
             raise LearningError("a sample's node arrays must be one-dimensional, of one length")
-        if par[0] != -1 or (par[1:] < 0).any() or (par[1:] >= np.arange(1, par.size)).any():
+        if par.size > _INT32_MAX:
+            raise LearningError(f"a sample holds at most {_INT32_MAX:,} nodes, not {par.size:,}")
+        if not _parents_first(par):
             raise LearningError("node 0 must be the root and every parent must precede its child")
         self._alphabet = alphabet
         self._parent, self._symbol, self._depth, self._positive, self._negative = _compact(
             par, sym, pos, neg
         )
-        self._first: IntArray | None = None  # the first child of each node (and one past)
+        self._first: NodeArray | None = None  # the first child of each node (and one past)
 
     @classmethod
     def from_words(
@@ -141,27 +153,27 @@ class Sample:
         return int(self._parent.size)
 
     @property
-    def parent(self) -> IntArray:
+    def parent(self) -> NodeArray:
         """``parent[v]``: the node of the word without its last symbol (-1 for the root)."""
         return self._parent
 
     @property
-    def symbol(self) -> IntArray:
+    def symbol(self) -> NodeArray:
         """``symbol[v]``: the index of the last symbol of node ``v``'s word."""
         return self._symbol
 
     @property
-    def depth(self) -> IntArray:
+    def depth(self) -> NodeArray:
         """``depth[v]``: the length of node ``v``'s word."""
         return self._depth
 
     @property
-    def positive(self) -> IntArray:
+    def positive(self) -> npt.NDArray[np.signedinteger[Any]]:
         """How often each node's word was labelled positive (paid)."""
         return self._positive
 
     @property
-    def negative(self) -> IntArray:
+    def negative(self) -> npt.NDArray[np.signedinteger[Any]]:
         """How often each node's word was labelled negative (not paid)."""
         return self._negative
 
@@ -173,9 +185,8 @@ class Sample:
         nothing of size nodes × symbols is built.
         """
         if self._first is None:
-            self._first = _readonly(
-                np.searchsorted(self._parent[1:], np.arange(self.n_nodes + 1)) + 1
-            )
+            first = np.searchsorted(self._parent[1:], np.arange(self.n_nodes + 1)) + 1
+            self._first = _readonly(first.astype(np.int32))
         lo, hi = int(self._first[node]), int(self._first[node + 1])
         at = lo + int(np.searchsorted(self._symbol[lo:hi], symbol))
         return at if at < hi and int(self._symbol[at]) == symbol else -1
@@ -291,40 +302,68 @@ def _node_label(pos: int, neg: int, sample: Sample, node: int) -> bool | None:
     return None
 
 
+def _integers(values: npt.ArrayLike, name: str) -> npt.NDArray[np.signedinteger[Any]]:
+    """``values`` as int32, or as int64 if they do not fit."""
+    array = np.asarray(values)
+    if array.size and array.dtype.kind not in "iub":
+        raise LearningError(f"a sample's {name} array holds integers, not {array.dtype}")
+    if array.dtype.kind in "iu" and array.dtype.itemsize <= 4 and array.dtype != np.uint32:
+        return array  # fits: kept as it is (a trace store's int8 symbols, int32 links)
+    if array.size and (int(array.max()) > _INT32_MAX or int(array.min()) < -_INT32_MAX):
+        return array.astype(np.int64)
+    return array.astype(np.int32)
+
+
+@jit
+def _parents_first(parent: npt.NDArray[Any]) -> bool:  # pragma: no cover - compiled
+    """Whether node 0 is the root and every other node's parent comes before it."""
+    if parent[0] != -1:
+        return False
+    for v in range(1, parent.size):
+        if parent[v] < 0 or parent[v] >= v:
+            return False
+    return True
+
+
 def _compact(
-    parent: IntArray, symbol: IntArray, positive: IntArray, negative: IntArray
-) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray]:
+    parent: npt.NDArray[Any],
+    symbol: npt.NDArray[Any],
+    positive: npt.NDArray[Any],
+    negative: npt.NDArray[Any],
+) -> tuple[npt.NDArray[Any], ...]:
     """Keep the nodes with a labelled node at or below them; renumber length-lex.
 
     The input needs only parents before children; the output is numbered level
     by level, siblings by symbol, so equal sets of words give equal arrays.
-    Returns parent, symbol, depth, positive and negative.
+    Returns parent, symbol, depth (int32), positive and negative (int32 if
+    they fit).
     """
     old, new_parent, depth = _breadth_first(parent, symbol, (positive > 0) | (negative > 0))
-    arrays = (new_parent, symbol[old], depth, positive[old], negative[old])
-    arrays[1][0] = 0
-    return tuple(_readonly(np.ascontiguousarray(a, dtype=np.int64)) for a in arrays)  # type: ignore[return-value]
+    sym = symbol[old].astype(np.int32)
+    sym[0] = 0
+    arrays = (new_parent, sym, depth, _integers(positive[old], ""), _integers(negative[old], ""))
+    return tuple(_readonly(np.ascontiguousarray(a)) for a in arrays)
 
 
 @jit
 def _breadth_first(
-    parent: IntArray, symbol: IntArray, keep: npt.NDArray[np.bool_]
-) -> tuple[IntArray, IntArray, IntArray]:
+    parent: npt.NDArray[Any], symbol: npt.NDArray[Any], keep: npt.NDArray[np.bool_]
+) -> tuple[NodeArray, NodeArray, NodeArray]:
     """The kept nodes (those with a ``keep`` node at or below them, and the
     root) in breadth-first order, siblings by symbol: each one's old number,
-    new parent and depth."""
+    new parent and depth (int32: a sample has fewer than 2**31 nodes)."""
     n = parent.size
     keep[0] = True
     for v in range(n - 1, 0, -1):  # children after parents: a kept node keeps its parent
         if keep[v]:
             keep[parent[v]] = True
-    start = np.zeros(n + 1, dtype=np.int64)
+    start = np.zeros(n + 1, dtype=np.int32)
     for v in range(1, n):
         if keep[v]:
             start[parent[v] + 1] += 1
     for v in range(n):
         start[v + 1] += start[v]
-    child = np.empty(start[n], dtype=np.int64)
+    child = np.empty(start[n], dtype=np.int32)
     fill = start[:n].copy()
     for v in range(1, n):
         if keep[v]:
@@ -343,9 +382,9 @@ def _breadth_first(
                 j -= 1
             child[j] = c
     m = start[n] + 1
-    old = np.empty(m, dtype=np.int64)
-    new_parent = np.empty(m, dtype=np.int64)
-    depth = np.empty(m, dtype=np.int64)
+    old = np.empty(m, dtype=np.int32)
+    new_parent = np.empty(m, dtype=np.int32)
+    depth = np.empty(m, dtype=np.int32)
     old[0], new_parent[0], depth[0] = 0, -1, 0
     tail = 1
     for head in range(m):

@@ -91,6 +91,10 @@ class EDSMOptions(LearningOptions):
         The label changes a context remembers, besides the episode's first label.
     explore_blank : tuple of str
         Labels on which nothing happens: no change of context.
+    keep_samples : bool
+        Keep, per reward type, the sample its automaton was learned from
+        (``samples``), to inspect. It holds up to the whole store's prefixes
+        again, 20 bytes each, so it is off by default.
     """
 
     relearn: Literal["on_mismatch", "always"] = "on_mismatch"
@@ -114,6 +118,7 @@ class EDSMOptions(LearningOptions):
     explore: bool = False
     explore_memory: int = 2
     explore_blank: tuple[str, ...] = ("nothing",)
+    keep_samples: bool = False
 
     def validate(self) -> None:
         super().validate()
@@ -178,7 +183,8 @@ class EDSMSource:
     probes : int
         Probe episodes so far.
     samples : dict of str to Sample
-        Per reward type, the sample the current automaton was learned from.
+        Per reward type, the sample the current automaton was learned from
+        (with the option ``keep_samples``; else empty).
     failures : int
         Attempts that needed more than ``max_hypothesis_states`` states.
 
@@ -450,12 +456,13 @@ class EDSMSource:
         agent.switch(tuple(automata))
 
     def _learn(self, reward: str) -> DFA | None:
-        """EDSM with the retry policy; remembers the sample that succeeded."""
+        """EDSM with the retry policy (``keep_samples``: remember the sample that succeeded)."""
         o = self.options
         learned = edsm_retrying(
             self.store.sample(reward), reward, o.max_hypothesis_states, o.retries, o.search
         )
         if learned is None:
             return None
-        self.samples[reward] = learned[1]
+        if o.keep_samples:
+            self.samples[reward] = learned[1]
         return learned[0]
