@@ -569,3 +569,14 @@ def test_lstar_with_passive_answers_reaches_the_optimum_on_robot_world():
     assert agent.source.guessed > 100
     assert agent.automata[0].n_states <= 6
     assert Evaluator(env, gamma=0.999999).normalised(agent.greedy_policy()) >= 0.95
+
+
+def test_edsm_agents_bound_their_positive_traces():
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    agent = make("rmax+edsm", env, seed=0, epsilon_decay=1e-4, max_positives=40)
+    agent.learn(20_000)
+    assert agent.store.max_positives == 40
+    assert 0 < agent.store.n_positive_traces <= 40
+    assert agent.source.learned
+    with pytest.raises(OptionError, match="max_positives"):
+        make("rmax+edsm", gym.make(BANDIT, reward_spec="bandit/reward3"), max_positives=-1)

@@ -74,6 +74,24 @@ def test_fifo_cap_on_negative_traces():
     assert store.sample("r").find(("b", "b")) == -1
 
 
+def test_fifo_cap_on_positive_traces():
+    store = TraceStore(AB, max_positives=1)
+    store.add("aa", [None, "r"])
+    store.add("b", [None])  # negative: no bound on these
+    store.add("ab", ["r", "q"])  # pushes out "aa" and what it was paid
+    assert store.n_traces == 2 and store.n_positive_traces == 1
+    assert store.counts("aa", "r") == (0, 0) and store.counts("a", "r") == (1, 0)
+    assert store.counts("ab", "q") == (1, 0)
+    assert store.sample("r").find("aa") == -1
+    assert store.shortest_positive_prefix == 1  # of every trace stored, removed ones too
+    unbounded = TraceStore(AB)
+    unbounded.add("aa", [None, "r"])
+    with pytest.raises(LearningError, match="1 positive traces it cannot take out"):
+        unbounded.max_positives = 5
+    with pytest.raises(LearningError, match="max_positives must be >= 0"):
+        TraceStore(AB, max_positives=-1)
+
+
 def test_max_length_and_dropping_steps_without_effect():
     store = TraceStore(AB, max_length=2, drop_no_effect=True)
     store.add("abab", [None, None, "r", None], effective=[True, False, True, True])
@@ -143,8 +161,9 @@ def test_store_inconsistency_is_a_shortest_wrong_word(target, hypothesis, traces
 class _Reference:
     """The trace store's meaning, written plainly: a dict of prefixes to counts."""
 
-    def __init__(self, max_negatives=None):
+    def __init__(self, max_negatives=None, max_positives=None):
         self.visits, self.paid, self.negatives, self.max_negatives = {}, {}, [], max_negatives
+        self.positives, self.max_positives = [], max_positives
 
     def add(self, word, paid):
         prefixes = [tuple(word[: t + 1]) for t in range(len(word))]
@@ -157,6 +176,14 @@ class _Reference:
             if self.max_negatives is not None and len(self.negatives) > self.max_negatives:
                 for p in self.negatives.pop(0):
                     self.visits[p] -= 1
+        else:
+            self.positives.append((prefixes, paid))
+            if self.max_positives is not None and len(self.positives) > self.max_positives:
+                old, old_paid = self.positives.pop(0)
+                for p, r in zip(old, old_paid, strict=True):
+                    self.visits[p] -= 1
+                    if r:
+                        self.paid[p] -= 1
 
     def unseen_deviation(self, word, k):
         for t in range(len(word)):
@@ -172,16 +199,17 @@ class _Reference:
     k=st.sampled_from([2, 3, 200]),
     data=st.data(),
     max_negatives=st.none() | st.integers(0, 3),
+    max_positives=st.none() | st.integers(0, 3),
 )
-def test_compact_store_matches_a_plain_model(k, data, max_negatives):
+def test_compact_store_matches_a_plain_model(k, data, max_negatives, max_positives):
     symbols = st.integers(0, k - 1) if k < 10 else st.sampled_from([0, 1, 7, 150, 199])
     episodes = data.draw(
         st.lists(st.lists(st.tuples(symbols, st.booleans()), min_size=0, max_size=7), max_size=12)
     )
     alphabet = Alphabet.events([f"s{i}" for i in range(k)])
     store, plain = (
-        TraceStore(alphabet, ["r"], max_negatives=max_negatives),
-        _Reference(max_negatives),
+        TraceStore(alphabet, ["r"], max_negatives=max_negatives, max_positives=max_positives),
+        _Reference(max_negatives, max_positives),
     )
     for episode in episodes:
         word, paid = [a for a, _ in episode], ["r" if p else None for _, p in episode]
@@ -195,6 +223,17 @@ def test_compact_store_matches_a_plain_model(k, data, max_negatives):
         )
     probe = data.draw(st.lists(symbols, max_size=6))
     assert store.unseen_deviation(probe) == plain.unseen_deviation(probe, k)
+    # The sample holds exactly the prefixes some kept trace passes through.
+    sample = store.sample("r")
+    kept = {p for p, v in plain.visits.items() if v > 0}
+    assert sample.n_nodes == len(kept) + 1
+    for prefix in kept:
+        node = sample.find(alphabet.decode(prefix))
+        assert node > 0
+        assert (int(sample.positive[node]), int(sample.negative[node])) == (
+            plain.paid.get(prefix, 0),
+            plain.visits[prefix] - plain.paid.get(prefix, 0),
+        )
 
 
 def test_counts_widen_to_int64_before_they_could_overflow(monkeypatch):

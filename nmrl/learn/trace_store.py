@@ -167,7 +167,13 @@ class TraceStore:
         are added then (their earlier traces count as negatives).
     max_negatives : int, optional
         Keep at most this many negative traces (traces in which no reward was
-        paid), dropping the oldest first. Positive traces are always kept.
+        paid), dropping the oldest first.
+    max_positives : int, optional
+        Keep at most this many positive traces (traces in which some reward
+        was paid), dropping the oldest first (None: keep them all). With both
+        bounds the learners read a sample of bounded size however long the
+        agent runs; the tree's arrays still hold every prefix ever stored
+        (a dropped trace's prefixes are counted zero and left out of samples).
     max_length : int, optional
         Store only the first ``max_length`` steps of each trace. May be changed
         later; it applies to traces added from then on.
@@ -194,14 +200,17 @@ class TraceStore:
         rewards: Iterable[str] = (),
         *,
         max_negatives: int | None = None,
+        max_positives: int | None = None,
         max_length: int | None = None,
         drop_no_effect: bool = False,
     ) -> None:
-        if max_negatives is not None and max_negatives < 0:
-            raise LearningError(f"max_negatives must be >= 0, not {max_negatives}")
+        for name, bound in (("max_negatives", max_negatives), ("max_positives", max_positives)):
+            if bound is not None and bound < 0:
+                raise LearningError(f"{name} must be >= 0, not {bound}")
         self._alphabet = alphabet
         self._k = len(alphabet)
         self._max_negatives = max_negatives
+        self._max_positives = max_positives
         self.max_length = max_length
         self.drop_no_effect = drop_no_effect
         # The tree as arrays with room to grow: node 0 is the empty word. Node
@@ -219,6 +228,9 @@ class TraceStore:
         # The paths of the negative traces, oldest first: kept only with a
         # bound on them, to take the oldest out again.
         self._negative_traces: deque[Int32Array] = deque()
+        # With a bound on them, the positive traces' paths and, per reward
+        # type paid, the nodes it was paid at.
+        self._positive_traces: deque[tuple[Int32Array, dict[str, Int32Array]]] = deque()
         self._n_traces = 0
         self._added = 0
         self._n_positive_traces = 0
@@ -245,6 +257,23 @@ class TraceStore:
                 f"traces it cannot take out again: give max_negatives when making it"
             )
         self._max_negatives = value
+
+    @property
+    def max_positives(self) -> int | None:
+        """The bound on stored positive traces (None: no bound)."""
+        return self._max_positives
+
+    @max_positives.setter
+    def max_positives(self, value: int | None) -> None:
+        if value is not None and value < 0:
+            raise LearningError(f"max_positives must be >= 0, not {value}")
+        unrecorded = self._n_positive_traces - len(self._positive_traces)
+        if value is not None and unrecorded:
+            raise LearningError(
+                f"this store was made without max_positives and holds {unrecorded} positive "
+                f"traces it cannot take out again: give max_positives when making it"
+            )
+        self._max_positives = value
 
     def _reward_counts(self, reward: str) -> npt.NDArray[Any]:
         counts = self._paid.get(reward)
@@ -355,11 +384,13 @@ class TraceStore:
         )  # fmt: skip
         self._added += 1
         positive = False
+        paid_at: dict[str, list[int]] = {}
         for step, rewards in enumerate(paid, start=1):
             if not rewards:
                 continue
             for reward in sorted(rewards):
                 self._reward_counts(reward)[path[step - 1]] += 1
+                paid_at.setdefault(reward, []).append(int(path[step - 1]))
             positive = True
             if self._first_paid is None or step < self._first_paid:
                 self._first_paid = step
@@ -368,6 +399,16 @@ class TraceStore:
             self._n_positive_traces += 1
             if self._shortest_positive is None or len(path) < self._shortest_positive:
                 self._shortest_positive = len(path)
+            if self._max_positives is not None:
+                nodes = {r: np.array(v, dtype=np.int32) for r, v in paid_at.items()}
+                self._positive_traces.append((path, nodes))
+                while len(self._positive_traces) > self._max_positives:
+                    old, old_paid = self._positive_traces.popleft()
+                    np.subtract.at(self._visits, old, 1)
+                    for reward, at in old_paid.items():
+                        np.subtract.at(self._paid[reward], at, 1)
+                    self._n_traces -= 1
+                    self._n_positive_traces -= 1
         elif self._max_negatives is not None:
             self._negative_traces.append(path)
             while len(self._negative_traces) > self._max_negatives:
@@ -388,22 +429,24 @@ class TraceStore:
 
     @property
     def n_traces(self) -> int:
-        """The number of traces stored (after FIFO removal of negatives)."""
+        """The number of traces stored (after FIFO removal)."""
         return self._n_traces
 
     @property
     def n_positive_traces(self) -> int:
-        """The number of stored traces in which some reward was paid."""
+        """The number of stored traces in which some reward was paid (after FIFO removal)."""
         return self._n_positive_traces
 
     @property
     def shortest_positive(self) -> int | None:
-        """The length of the shortest stored trace in which a reward was paid."""
+        """The length of the shortest trace stored in which a reward was paid
+        (removed ones included)."""
         return self._shortest_positive
 
     @property
     def shortest_positive_prefix(self) -> int | None:
-        """The earliest step at which any stored trace was paid a reward."""
+        """The earliest step at which any stored trace was paid a reward (removed
+        ones included)."""
         return self._first_paid
 
     @property
@@ -415,7 +458,10 @@ class TraceStore:
     def nbytes(self) -> int:
         """The memory the store's arrays take (what is reserved, resident or not)."""
         arrays = (self._parent, self._symbol, self._first, self._after, self._visits)
-        paths = sum(path.nbytes for path in self._negative_traces)
+        paths = sum(path.nbytes for path in self._negative_traces) + sum(
+            path.nbytes + sum(at.nbytes for at in nodes.values())
+            for path, nodes in self._positive_traces
+        )
         return sum(a.nbytes for a in arrays) + sum(c.nbytes for c in self._paid.values()) + paths
 
     def _find(self, indices: Iterable[int]) -> int:

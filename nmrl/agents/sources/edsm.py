@@ -53,6 +53,9 @@ class EDSMOptions(LearningOptions):
         Attempts with halved negative lengths after a failure.
     max_negatives : int, optional
         The FIFO bound on stored negative traces.
+    max_positives : int, optional
+        The FIFO bound on stored positive traces (None: none). With it, EDSM
+        reads a sample of bounded size however long the agent runs.
     length_factor : float, optional
         Cut stored traces at this multiple of the shortest paid prefix.
     search : int
@@ -104,6 +107,7 @@ class EDSMOptions(LearningOptions):
     max_hypothesis_states: int = 20
     retries: int = 20
     max_negatives: int | None = 5000
+    max_positives: int | None = None
     length_factor: float | None = 2.0
     search: int = 0
     extend_length: bool = True
@@ -135,6 +139,8 @@ class EDSMOptions(LearningOptions):
         self.require(self.retries >= 0, "retries", "must be >= 0")
         negatives = self.max_negatives
         self.require(negatives is None or negatives >= 0, "max_negatives", "must be >= 0")
+        positives = self.max_positives
+        self.require(positives is None or positives >= 0, "max_positives", "must be >= 0")
         factor = self.length_factor
         self.require(factor is None or factor > 0.0, "length_factor", "must be > 0")
         self.require(self.search >= 0, "search", "must be >= 0")
@@ -246,6 +252,7 @@ class EDSMSource:
             )
         self.learn_from_greedy = choice
         self.store.max_negatives = self.options.max_negatives
+        self.store.max_positives = self.options.max_positives
         self._actionable = frozenset(
             i for i, name in enumerate(self.alphabet.names) if agent.action_for(name) is not None
         )
