@@ -124,7 +124,7 @@ def _cover(
     after: npt.NDArray[np.int32],
     start: int,
     n: int,
-    states: IntArray,
+    states: npt.NDArray[np.signedinteger[Any]],
     delta: IntArray,
     first: IntArray,
     order: IntArray,
@@ -197,7 +197,12 @@ class TransitionTests:
         self._longest = int(self.length.max(initial=0))
         n, k = self.delta.shape
         self.tested = np.zeros((n, k, n), dtype=np.bool_)
-        self._states = np.zeros(64, dtype=np.int64)
+        # The hypothesis state of every stored node, in the smallest type
+        # that holds them (one byte a node up to 127 states).
+        self._dtype: type[np.signedinteger[Any]] = next(
+            t for t in (np.int8, np.int16, np.int32) if n - 1 <= np.iinfo(t).max
+        )
+        self._states: npt.NDArray[np.signedinteger[Any]] = np.zeros(64, dtype=self._dtype)
         self._states[0] = self.initial
         self._done = 1
         self.update()
@@ -207,7 +212,7 @@ class TransitionTests:
         s = self.store
         n = s.n_nodes
         if n > self._states.size:
-            grown = np.zeros(max(n, 2 * self._states.size), dtype=np.int64)
+            grown = np.zeros(max(n, 2 * self._states.size), dtype=self._dtype)
             grown[: self._done] = self._states[: self._done]
             self._states = grown
         parent, symbol, first_child, after = s.tree()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -89,11 +89,37 @@ class Sample:
             raise LearningError(f"a sample holds at most {_INT32_MAX:,} nodes, not {par.size:,}")
         if not _parents_first(par):
             raise LearningError("node 0 must be the root and every parent must precede its child")
+        keep = (pos > 0) | (neg > 0)
+        self._set(alphabet, _compact(par, sym, keep, lambda old: (pos[old], neg[old])))
+
+    def _set(self, alphabet: Alphabet, arrays: tuple[npt.NDArray[Any], ...]) -> None:
         self._alphabet = alphabet
-        self._parent, self._symbol, self._depth, self._positive, self._negative = _compact(
-            par, sym, pos, neg
-        )
+        self._parent, self._symbol, self._depth, self._positive, self._negative = arrays
         self._first: NodeArray | None = None  # the first child of each node (and one past)
+
+    @classmethod
+    def _of_counts(
+        cls,
+        alphabet: Alphabet,
+        parent: npt.NDArray[Any],
+        symbol: npt.NDArray[Any],
+        visits: npt.NDArray[Any],
+        paid: npt.NDArray[Any] | None,
+        keep: npt.NDArray[np.bool_],
+    ) -> Sample:
+        """The sample of a trace store's tree (trusted: parents first), its
+        ``keep`` nodes counted ``paid`` positive and the rest of their
+        ``visits`` negative; no array of the tree's size is copied but
+        ``keep``, which this takes over."""
+        sample = cls.__new__(cls)
+
+        def counts(old: NodeArray) -> tuple[npt.NDArray[Any], npt.NDArray[Any]]:
+            seen = visits[old]
+            positive = paid[old] if paid is not None else np.zeros_like(seen)
+            return positive, seen - positive
+
+        sample._set(alphabet, _compact(parent, symbol, keep, counts))
+        return sample
 
     @classmethod
     def from_words(
@@ -328,20 +354,23 @@ def _parents_first(parent: npt.NDArray[Any]) -> bool:  # pragma: no cover - comp
 def _compact(
     parent: npt.NDArray[Any],
     symbol: npt.NDArray[Any],
-    positive: npt.NDArray[Any],
-    negative: npt.NDArray[Any],
+    keep: npt.NDArray[np.bool_],
+    counts: Callable[[NodeArray], tuple[npt.NDArray[Any], npt.NDArray[Any]]],
 ) -> tuple[npt.NDArray[Any], ...]:
-    """Keep the nodes with a labelled node at or below them; renumber length-lex.
+    """Keep the nodes with a ``keep`` (labelled) node at or below them;
+    renumber length-lex.
 
     The input needs only parents before children; the output is numbered level
     by level, siblings by symbol, so equal sets of words give equal arrays.
-    Returns parent, symbol, depth (int32), positive and negative (int32 if
-    they fit).
+    ``counts(old)`` gives the positive and negative counts of the kept nodes
+    (by their old numbers). Returns parent, symbol, depth (int32), positive
+    and negative (int32 if they fit).
     """
-    old, new_parent, depth = _breadth_first(parent, symbol, (positive > 0) | (negative > 0))
+    old, new_parent, depth = _breadth_first(parent, symbol, keep)
     sym = symbol[old].astype(np.int32)
     sym[0] = 0
-    arrays = (new_parent, sym, depth, _integers(positive[old], ""), _integers(negative[old], ""))
+    positive, negative = counts(old)
+    arrays = (new_parent, sym, depth, _integers(positive, ""), _integers(negative, ""))
     return tuple(_readonly(np.ascontiguousarray(a)) for a in arrays)
 
 

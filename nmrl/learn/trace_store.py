@@ -99,9 +99,9 @@ def _insert(
 
 
 @jit
-def _depths(parent: Int32Array, n: int) -> IntArray:  # pragma: no cover - compiled
+def _depths(parent: Int32Array, n: int) -> Int32Array:  # pragma: no cover - compiled
     """Each node's depth, in one pass (parents are stored before their children)."""
-    depth = np.zeros(n, dtype=np.int64)
+    depth = np.zeros(n, dtype=np.int32)
     for v in range(1, n):
         depth[v] = depth[parent[v]] + 1
     return depth
@@ -614,14 +614,12 @@ class TraceStore:
         n = self._n
         visits = self._visits[:n]
         paid = self._paid.get(reward)
-        positive = paid[:n].copy() if paid is not None else np.zeros_like(visits)
-        negative = visits - positive
+        keep = visits > 0
         if max_length is not None:
-            deep = _depths(self._parent, n) > max_length
-            positive[deep] = 0
-            negative[deep] = 0
+            keep &= _depths(self._parent, n) <= max_length
         parent, symbol = self._parent[:n], self._symbol[:n]
-        sample = Sample(self._alphabet, parent, symbol, positive, negative)
+        counts = paid[:n] if paid is not None else None
+        sample = Sample._of_counts(self._alphabet, parent, symbol, visits, counts, keep)
         if max_negative_length is not None:
             sample = sample.restricted(max_negative_length=max_negative_length)
         return sample
