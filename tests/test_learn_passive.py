@@ -313,8 +313,9 @@ def weighted_samples(draw):
     mode=st.sampled_from([("edsm", True), ("edsm", False), ("rpni", False)]),
     max_red=st.integers(1, 8),
     plan=st.lists(st.integers(0, 2), max_size=3),
+    room=st.sampled_from([1, 2, 1 << 12]),
 )
-def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, plan):
+def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, plan, room):
     import numpy as np
 
     from nmrl.learn import _merging
@@ -324,8 +325,9 @@ def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, pl
     expected = reference_merging(sample, order, weighted, max_red, plan)
     code = _merging.EDSM if order == "edsm" else _merging.RPNI
     delta, positive = _run(
-        sample, code, weighted, max_red, np.array(plan, dtype=np.int8), check=True
-    )  # every score the kernel keeps from round to round is folded again and compared
+        sample, code, weighted, max_red, np.array(plan, dtype=np.int8), check=True, room=room
+    )  # every score the kernel keeps from round to round is folded again and compared;
+    # a small room makes folds fill the undo log and the stack, and fold again
     if expected is None:
         assert positive.size == 0
     else:
@@ -369,6 +371,8 @@ def test_the_scores_the_merging_kernel_keeps_are_those_a_fold_gives(
         kept = _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, True, most_deps)
         afresh = _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, True, 0)
         assert [x.tolist() for x in kept] == [x.tolist() for x in afresh]
+        cramped = _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, True, most_deps, 1)
+        assert [x.tolist() for x in cramped] == [x.tolist() for x in kept]
 
 
 def test_the_kept_scores_hold_on_an_agents_own_samples(monkeypatch):

@@ -181,9 +181,10 @@ def _fold(
 ) -> tuple[int, int, int, int, int]:
     """Fold the tree hanging at ``blue`` into the automaton from ``red``.
 
-    Returns the evidence score (-1 on a conflict), the log's length, the
-    number of extras, the number of nodes folded and the number of
-    dependencies; :func:`_undo` takes the fold back. ``blue``'s part is a
+    Returns the evidence score (-1 on a conflict, :data:`NO_ROOM` when the
+    log or the stack is full: take the fold back, grow them, fold again),
+    the log's length, the number of extras, the number of nodes folded and
+    the number of dependencies; :func:`_undo` takes the fold back. ``blue``'s part is a
     tree (the blue-fringe invariant) that nothing else reaches once it is
     detached, so each of its nodes is folded at most once, its counts never
     change, and no other merge is forced. With ``merge`` (a fold that stays),
@@ -219,6 +220,8 @@ def _fold(
             score += min(pq, pp) if weighted else 1
         if nq > 0 and np_ > 0:
             score += min(nq, np_) if weighted else 1
+        if (pp > 0 or np_ > 0) and n_log == log.shape[0]:
+            return NO_ROOM, n_log, n_extra, folded, n_deps  # everything so far is logged
         if pp > 0 or np_ > 0:
             pos[q] = pq + pp
             neg[q] = nq + np_
@@ -239,10 +242,14 @@ def _fold(
                 key = _key(i, a, k) if d < 0 and i >= 0 else _key(q if d < 0 else d, -1, k)
                 n_deps = _record(deps, n_deps, key)
             if d >= 0:
+                if top == stack.shape[0]:
+                    return NO_ROOM, n_log, n_extra, folded, n_deps
                 stack[top, 0] = d
                 stack[top, 1] = c
                 top += 1
                 continue
+            if n_log == log.shape[0]:
+                return NO_ROOM, n_log, n_extra, folded, n_deps
             if i >= 0:
                 rows[i, a] = c
                 log[n_log, 0], log[n_log, 1], log[n_log, 2] = _RED, i, a
@@ -267,7 +274,8 @@ def _weight(
     weighted: bool,
 ) -> int:
     """The most evidence a merge of ``blue`` can score: over its tree, the
-    sum of the counts (weighted), or the number of labels."""
+    sum of the counts (weighted), or the number of labels; -1 if ``stack``
+    has no room for the walk."""
     total = 0
     stack[0, 0] = blue
     top = 1
@@ -281,6 +289,8 @@ def _weight(
                 total += (pos[x] > 0) + (neg[x] > 0)
             e = head[x]
             while e >= 0:
+                if top == stack.shape[0]:
+                    return -1  # no room: grow the stack and ask again
                 stack[top, 0] = extra[e, 1]
                 top += 1
                 e = extra[e, 2]
@@ -289,6 +299,11 @@ def _weight(
 
 #: A score not folded yet (a conflict is -1).
 _UNKNOWN = -2
+#: What a fold returns when its log or stack is full.
+NO_ROOM = -3
+#: The first room of the undo log (in entries) and of the fold stack: they
+#: double as a fold needs, instead of being sized for folding every node.
+FIRST_ROOM = 1 << 12
 #: The most dependencies a kept fold has: one that reads more (a blue tree of
 #: tens of thousands of nodes) is folded again each round, as tracking it
 #: would cost about as much, and its buffer would be of size nodes.
@@ -306,6 +321,51 @@ def _outdate(e: int, dep: Int32Array, version: Int32Array) -> int:
     return -1
 
 
+@inline_jit
+def _fold_in_room(
+    pos: IntArray,
+    neg: IntArray,
+    red_of: Int32Array,
+    rows: Int32Array,
+    head: Int32Array,
+    extra: Int32Array,
+    n_extra: int,
+    size: Int32Array,
+    symbol: Int32Array,
+    red: int,
+    blue: int,
+    stack: Int32Array,
+    log: Int32Array,
+    gather: Int32Array,
+    weighted: bool,
+    weight: IntArray,
+    slot_at: Int32Array,
+    version: Int32Array,
+    merge: bool,
+    deps: Int32Array,
+) -> tuple[int, int, int, int, int, Int32Array, Int32Array]:
+    """:func:`_fold`, taken back and done again with twice the room for as
+    long as its log or stack fills; also returns the stack and log used.
+    (A fold that stays and is done again has dropped some weights and moved
+    on some versions twice: that only makes scores be folded again.)"""
+    while True:
+        score, n_log, n_extra, folded, n_deps = _fold(
+            pos, neg, red_of, rows, head, extra, n_extra, size, symbol, red, blue,
+            stack, log, gather, weighted, weight, slot_at, version, merge, deps,
+        )  # fmt: skip
+        if score != NO_ROOM:
+            return score, n_log, n_extra, folded, n_deps, stack, log
+        n_extra = _undo(pos, neg, rows, head, extra, log, n_log, n_extra)
+        stack, log = _doubled(stack), _doubled(log)
+
+
+@inline_jit
+def _doubled(array: Int32Array) -> Int32Array:
+    """A table of twice the rows of ``array``, unset: a fold that found no
+    room is taken back and done again from its start, so nothing is copied."""
+    return np.empty((2 * array.shape[0], array.shape[1]), dtype=np.int32)
+
+
 @jit
 def blue_fringe(
     size: Int32Array,
@@ -320,6 +380,7 @@ def blue_fringe(
     plan: LogKinds,
     check: bool = False,
     most_deps: int = MOST_DEPS,
+    room: int = FIRST_ROOM,
 ) -> tuple[IntArray, IntArray, IntArray]:
     """Red/blue state merging on a prefix tree; ``pos`` and ``neg`` are modified.
 
@@ -342,7 +403,8 @@ def blue_fringe(
     moves of the search in :func:`nmrl.learn.edsm`. With ``check`` (for
     tests) every score kept from an earlier round is folded again, and a
     difference raises AssertionError; a fold that reads more than
-    ``most_deps`` things a merge could change is not kept.
+    ``most_deps`` things a merge could change is not kept. The undo log and
+    the fold stack start with ``room`` entries and double as needed.
     """
     n = pos.size
     # Sized by what can be needed: red gets at most max_red + 1 states (the
@@ -350,6 +412,9 @@ def blue_fringe(
     # distinct children of red ones; a fold logs at most two entries per
     # node (the counts it adds, the transition that hangs it on) and hangs
     # at most one extra per node it reaches, which no earlier merge folded.
+    # The log and the stack start at ``room`` and double when a fold fills
+    # them (most folds are small: sized for the worst, they were 32 bytes a
+    # node).
     n_rows = min(n, max_red + 2)
     red = np.empty(n_rows, dtype=np.int64)
     rows = np.full((n_rows, k), -1, dtype=np.int32)
@@ -358,8 +423,8 @@ def blue_fringe(
     extra = np.empty((n + 1, 3), dtype=np.int32)
     n_extra = 0
     alive = n  # nodes not folded into others: a fold hangs at most this many
-    stack = np.empty((n + 1, 2), dtype=np.int32)
-    log = np.empty((2 * n + 2, 3), dtype=np.int32)
+    stack = np.empty((min(n + 1, room), 2), dtype=np.int32)
+    log = np.empty((min(2 * n + 2, room), 3), dtype=np.int32)
     gather = np.empty((k, 2), dtype=np.int32)
     weight = np.full(n, -1, dtype=np.int64)  # of blue trees, while they stay as they are
     most_blue = min(n, n_rows * k) + 1
@@ -421,8 +486,10 @@ def blue_fringe(
             # (A plan may take the second-best merge: then every score counts.)
             bounded = order == EDSM and best_score >= 0 and decision >= plan.size
             if bounded:
-                if weight[b] < 0:
+                while weight[b] < 0:
                     weight[b] = _weight(b, pos, neg, head, extra, size, stack, weighted)
+                    if weight[b] < 0:
+                        stack = _doubled(stack)
                 bounded = weight[b] <= best_score
             slot = slot_at[i_parent * k + a]
             if slot < 0:
@@ -444,7 +511,7 @@ def blue_fringe(
                 score = cache[slot, i]
                 if score == _UNKNOWN or check:
                     rows[i_parent, a] = r  # try the merge, then take it back
-                    fresh, n_log, n_extra, _, n_deps = _fold(
+                    fresh, n_log, n_extra, _, n_deps, stack, log = _fold_in_room(
                         pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
                         r, b, stack, log, gather, weighted, weight, slot_at, version, False, deps,
                     )  # fmt: skip
@@ -504,7 +571,7 @@ def blue_fringe(
         )
         if promote < 0:
             rows[i_parent, a] = best_red
-            _, n_log, n_extra, folded, _ = _fold(
+            _, n_log, n_extra, folded, _, stack, log = _fold_in_room(
                 pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
                 best_red, b, stack, log, gather, weighted, weight, slot_at, version, True, deps,
             )  # fmt: skip

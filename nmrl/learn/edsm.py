@@ -183,10 +183,11 @@ def _run(
     plan: np.ndarray,
     check: bool = False,
     most_deps: int = _merging.MOST_DEPS,
+    room: int = _merging.FIRST_ROOM,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The red states' transitions (red indices, -1 where none) and positive
     counts, in promotion order; empty arrays if ``bound`` states do not do.
-    ``check`` and ``most_deps``: see :func:`~nmrl.learn._merging.blue_fringe`."""
+    ``check``, ``most_deps`` and ``room``: see :func:`~nmrl.learn._merging.blue_fringe`."""
     pre, size = _merging.preorder(sample.parent)
 
     def laid_out(values: np.ndarray, dtype: type[np.signedinteger[Any]]) -> np.ndarray:
@@ -209,6 +210,7 @@ def _run(
         plan,
         check,
         most_deps,
+        room,
     )
     return delta, positive
 
