@@ -204,9 +204,8 @@ class TraceStore:
         max_length: int | None = None,
         drop_no_effect: bool = False,
     ) -> None:
-        for name, bound in (("max_negatives", max_negatives), ("max_positives", max_positives)):
-            if bound is not None and bound < 0:
-                raise LearningError(f"{name} must be >= 0, not {bound}")
+        _check_bound("max_negatives", max_negatives, 0, "negative")
+        _check_bound("max_positives", max_positives, 0, "positive")
         self._alphabet = alphabet
         self._k = len(alphabet)
         self._max_negatives = max_negatives
@@ -248,14 +247,8 @@ class TraceStore:
 
     @max_negatives.setter
     def max_negatives(self, value: int | None) -> None:
-        if value is not None and value < 0:
-            raise LearningError(f"max_negatives must be >= 0, not {value}")
         unrecorded = self._n_traces - self._n_positive_traces - len(self._negative_traces)
-        if value is not None and unrecorded:
-            raise LearningError(
-                f"this store was made without max_negatives and holds {unrecorded} negative "
-                f"traces it cannot take out again: give max_negatives when making it"
-            )
+        _check_bound("max_negatives", value, unrecorded, "negative")
         self._max_negatives = value
 
     @property
@@ -265,14 +258,8 @@ class TraceStore:
 
     @max_positives.setter
     def max_positives(self, value: int | None) -> None:
-        if value is not None and value < 0:
-            raise LearningError(f"max_positives must be >= 0, not {value}")
         unrecorded = self._n_positive_traces - len(self._positive_traces)
-        if value is not None and unrecorded:
-            raise LearningError(
-                f"this store was made without max_positives and holds {unrecorded} positive "
-                f"traces it cannot take out again: give max_positives when making it"
-            )
+        _check_bound("max_positives", value, unrecorded, "positive")
         self._max_positives = value
 
     def _reward_counts(self, reward: str) -> npt.NDArray[Any]:
@@ -628,6 +615,20 @@ class TraceStore:
         return (
             f"<TraceStore over {self._alphabet!r}: {self._n_traces} traces, "
             f"{self.n_nodes} prefixes, rewards {list(self._paid)}>"
+        )
+
+
+def _check_bound(name: str, value: int | None, unrecorded: int, kind: str) -> None:
+    """Refuse a bad bound on stored traces, or one that could not be kept: the
+    store holds ``unrecorded`` traces of that kind whose paths it did not keep."""
+    if value is None:
+        return
+    if value < 0:
+        raise LearningError(f"{name} must be >= 0, not {value}")
+    if unrecorded:
+        raise LearningError(
+            f"this store was made without {name} and holds {unrecorded} {kind} "
+            f"traces it cannot take out again: give {name} when making it"
         )
 
 
