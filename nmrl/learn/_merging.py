@@ -1,11 +1,12 @@
 """Compiled kernels of red/blue state merging (EDSM and RPNI), on a sparse prefix tree.
 
 The kernels number the prefix tree in preorder (depth first, siblings by
-symbol; :func:`preorder`): the tree under node ``v`` is the range ``v ..
+symbol; :func:`lay_out`): the tree under node ``v`` is the range ``v ..
 v + size[v] - 1``, its first child is ``v + 1`` and a child's next sibling
 ``c + size[c]``, so a fold walks a tree about in the order it lies in
-memory. Ties are broken by the sample's own length-lexicographic numbering
-(``rank``), so the result is the same in any layout.
+memory. Ties are broken by length-lexicographic order, which is depth, then
+preorder (siblings are in symbol order), so the result is the same in any
+layout.
 
 Nothing is of size nodes × symbols: a red state keeps a dense row of its
 transitions (there are at most ``max_red + 1`` of them), and a transition
@@ -35,10 +36,16 @@ EDSM, RPNI = 0, 1
 
 
 @jit
-def preorder(parent: Int32Array) -> tuple[Int32Array, Int32Array]:
-    """For a tree numbered level by level, siblings in order (a
-    :class:`~nmrl.learn.Sample`'s): each node's preorder number, and the size
-    of the tree under it (indexed by the old number)."""
+def lay_out(
+    parent: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    positive: npt.NDArray[np.integer],
+    negative: npt.NDArray[np.integer],
+) -> tuple[Int32Array, Int32Array, IntArray]:
+    """A tree numbered level by level, siblings in order (a
+    :class:`~nmrl.learn.Sample`'s), in preorder: the size of the tree under
+    each node, its symbol, and its count (positive, or minus the negative
+    count; a node has one kind at most), all indexed by preorder number."""
     n = parent.size
     size = np.ones(n, dtype=np.int32)  # a sample has fewer than 2**31 nodes
     for v in range(n - 1, 0, -1):
@@ -51,7 +58,14 @@ def preorder(parent: Int32Array) -> tuple[Int32Array, Int32Array]:
         pre[v] = after[p]
         after[p] += size[v]
         after[v] = pre[v] + 1
-    return pre, size
+    laid_size = after  # (done with it)
+    laid_symbol = np.empty(n, dtype=np.int32)
+    count = np.empty(n, dtype=np.int64)
+    for v in range(n):
+        laid_size[pre[v]] = size[v]
+        laid_symbol[pre[v]] = symbol[v]
+        count[pre[v]] = np.int64(positive[v]) - np.int64(negative[v])
+    return laid_size, laid_symbol, count
 
 
 @inline_jit
@@ -133,8 +147,7 @@ def _record(deps: Int32Array, n_deps: int, key: int) -> int:
 
 @jit
 def _undo(
-    pos: IntArray,
-    neg: IntArray,
+    count: IntArray,
     rows: Int32Array,
     head: Int32Array,
     extra: Int32Array,
@@ -146,8 +159,7 @@ def _undo(
     for i in range(n_log - 1, -1, -1):
         kind, x, y = log[i, 0], log[i, 1], log[i, 2]
         if kind == _COUNTS:
-            pos[x] -= pos[y]
-            neg[x] -= neg[y]
+            count[x] -= count[y]
         elif kind == _RED:
             rows[x, y] = -1
         else:  # the newest extra is x's first
@@ -158,8 +170,7 @@ def _undo(
 
 @jit
 def _fold(
-    pos: IntArray,
-    neg: IntArray,
+    count: IntArray,
     red_of: Int32Array,
     rows: Int32Array,
     head: Int32Array,
@@ -178,20 +189,20 @@ def _fold(
     version: Int32Array,
     merge: bool,
     deps: Int32Array,
-) -> tuple[int, int, int, int, int]:
+) -> tuple[int, int, int, int]:
     """Fold the tree hanging at ``blue`` into the automaton from ``red``.
 
     Returns the evidence score (-1 on a conflict, :data:`NO_ROOM` when the
-    log or the stack is full: take the fold back, grow them, fold again),
-    the log's length, the number of extras, the number of nodes folded and
-    the number of dependencies; :func:`_undo` takes the fold back. ``blue``'s part is a
+    log, the stack or the extras are full: take the fold back, grow them,
+    fold again), the log's length, the number of extras and the number of
+    dependencies; :func:`_undo` takes the fold back. ``blue``'s part is a
     tree (the blue-fringe invariant) that nothing else reaches once it is
     detached, so each of its nodes is folded at most once, its counts never
     change, and no other merge is forced. With ``merge`` (a fold that stays),
     the blue nodes whose trees it changes, and those it makes, lose their
-    cached ``weight``, and the version of the scores kept for the blue nodes
-    it changes (``version[slot_at[i * k + a]]``, the blue node at symbol
-    ``a`` of red state ``i``) moves on. Without it, ``deps``
+    cached ``weight`` (kept by place: ``weight[i * k + a]`` for the blue node
+    at symbol ``a`` of red state ``i``), and the version of the scores kept
+    for the blue nodes it changes (``version[slot_at[i * k + a]]``) moves on. Without it, ``deps``
     gets the keys (:func:`_key`) of what a later merge could change that
     would change this fold's result: a node whose counts matter, a
     transition that is missing, a blue node the fold walked into.
@@ -199,19 +210,18 @@ def _fold(
     k = rows.shape[1]
     score = 0
     n_log = 0
-    folded = 0
     n_deps = 0
     stack[0, 0] = red
     stack[0, 1] = blue
     top = 1
     while top > 0:
         top -= 1
-        folded += 1
         q = stack[top, 0]
         p = stack[top, 1]
-        pq, nq, pp, np_ = pos[q], neg[q], pos[p], neg[p]
+        cq, cp = count[q], count[p]
+        pq, nq, pp, np_ = max(cq, 0), max(-cq, 0), max(cp, 0), max(-cp, 0)
         if (pq + pp) > 0 and (nq + np_) > 0:
-            return -1, n_log, n_extra, folded, n_deps
+            return -1, n_log, n_extra, n_deps
         if not merge and (
             _sensitive(pq, pp, nq, np_, weighted) or _sensitive(nq, np_, pq, pp, weighted)
         ):  # more counts at q would change the score here, or make a conflict
@@ -220,11 +230,10 @@ def _fold(
             score += min(pq, pp) if weighted else 1
         if nq > 0 and np_ > 0:
             score += min(nq, np_) if weighted else 1
-        if (pp > 0 or np_ > 0) and n_log == log.shape[0]:
-            return NO_ROOM, n_log, n_extra, folded, n_deps  # everything so far is logged
-        if pp > 0 or np_ > 0:
-            pos[q] = pq + pp
-            neg[q] = nq + np_
+        if cp != 0 and n_log == log.shape[0]:
+            return NO_ROOM, n_log, n_extra, n_deps  # everything so far is logged
+        if cp != 0:
+            count[q] = cq + cp  # of one sign: there is no conflict
             log[n_log, 0], log[n_log, 1], log[n_log, 2] = _COUNTS, q, p
             n_log += 1
         i = red_of[q]
@@ -232,7 +241,7 @@ def _fold(
             a, c = gather[j, 0], gather[j, 1]
             d = rows[i, a] if i >= 0 else _tree_child(q, a, head, extra, size, symbol)
             if merge and i >= 0 and (d < 0 or red_of[d] < 0):
-                weight[d if d >= 0 else c] = -1  # a blue tree that changes, or a new one
+                weight[i * k + a] = -1  # a blue tree that changes, or a new one
                 if slot_at[i * k + a] >= 0:
                     version[slot_at[i * k + a]] += 1
             if not merge and (d < 0 or red_of[d] < 0):
@@ -243,13 +252,13 @@ def _fold(
                 n_deps = _record(deps, n_deps, key)
             if d >= 0:
                 if top == stack.shape[0]:
-                    return NO_ROOM, n_log, n_extra, folded, n_deps
+                    return NO_ROOM, n_log, n_extra, n_deps
                 stack[top, 0] = d
                 stack[top, 1] = c
                 top += 1
                 continue
-            if n_log == log.shape[0]:
-                return NO_ROOM, n_log, n_extra, folded, n_deps
+            if n_log == log.shape[0] or (i < 0 and n_extra == extra.shape[0]):
+                return NO_ROOM, n_log, n_extra, n_deps
             if i >= 0:
                 rows[i, a] = c
                 log[n_log, 0], log[n_log, 1], log[n_log, 2] = _RED, i, a
@@ -259,14 +268,13 @@ def _fold(
                 n_extra += 1
                 log[n_log, 0], log[n_log, 1], log[n_log, 2] = _EXTRA, q, 0
             n_log += 1
-    return score, n_log, n_extra, folded, n_deps
+    return score, n_log, n_extra, n_deps
 
 
 @jit
 def _weight(
     blue: int,
-    pos: IntArray,
-    neg: IntArray,
+    count: IntArray,
     head: Int32Array,
     extra: Int32Array,
     size: Int32Array,
@@ -284,9 +292,9 @@ def _weight(
         v = stack[top, 0]
         for x in range(v, v + size[v]):
             if weighted:
-                total += pos[x] + neg[x]
+                total += abs(count[x])
             else:
-                total += (pos[x] > 0) + (neg[x] > 0)
+                total += count[x] != 0
             e = head[x]
             while e >= 0:
                 if top == stack.shape[0]:
@@ -323,8 +331,7 @@ def _outdate(e: int, dep: Int32Array, version: Int32Array) -> int:
 
 @inline_jit
 def _fold_in_room(
-    pos: IntArray,
-    neg: IntArray,
+    count: IntArray,
     red_of: Int32Array,
     rows: Int32Array,
     head: Int32Array,
@@ -343,20 +350,27 @@ def _fold_in_room(
     version: Int32Array,
     merge: bool,
     deps: Int32Array,
-) -> tuple[int, int, int, int, int, Int32Array, Int32Array]:
+) -> tuple[int, int, int, int, Int32Array, Int32Array, Int32Array]:
     """:func:`_fold`, taken back and done again with twice the room for as
-    long as its log or stack fills; also returns the stack and log used.
-    (A fold that stays and is done again has dropped some weights and moved
-    on some versions twice: that only makes scores be folded again.)"""
+    long as its log, stack or extras fill; also returns the stack, log and
+    extras used. (A fold that stays and is done again has dropped some
+    weights and moved on some versions twice: that only makes scores be
+    folded again.)"""
     while True:
-        score, n_log, n_extra, folded, n_deps = _fold(
-            pos, neg, red_of, rows, head, extra, n_extra, size, symbol, red, blue,
+        kept = n_extra
+        score, n_log, n_extra, n_deps = _fold(
+            count, red_of, rows, head, extra, n_extra, size, symbol, red, blue,
             stack, log, gather, weighted, weight, slot_at, version, merge, deps,
         )  # fmt: skip
         if score != NO_ROOM:
-            return score, n_log, n_extra, folded, n_deps, stack, log
-        n_extra = _undo(pos, neg, rows, head, extra, log, n_log, n_extra)
+            return score, n_log, n_extra, n_deps, stack, log, extra
+        full = n_extra == extra.shape[0]
+        n_extra = _undo(count, rows, head, extra, log, n_log, n_extra)
         stack, log = _doubled(stack), _doubled(log)
+        if full:  # the extras stay: copied, unlike the log and the stack
+            grown = _doubled(extra)
+            grown[:kept] = extra[:kept]
+            extra = grown
 
 
 @inline_jit
@@ -366,13 +380,31 @@ def _doubled(array: Int32Array) -> Int32Array:
     return np.empty((2 * array.shape[0], array.shape[1]), dtype=np.int32)
 
 
+@inline_jit
+def _depth(v: int, size: Int32Array) -> int:
+    """The depth of node ``v``: the root's tree holds it, and each step down
+    goes to the child whose range holds it."""
+    u, depth = 0, 0
+    while u != v:
+        u += 1  # the first child; then on to the sibling whose range holds v
+        while u + size[u] <= v:
+            u += size[u]
+        depth += 1
+    return depth
+
+
+@inline_jit
+def _order(v: int, size: Int32Array, n: int) -> int:
+    """Node ``v``'s key in length-lexicographic order (depth, then preorder:
+    siblings are in symbol order, so a level's words are in preorder)."""
+    return _depth(v, size) * n + v
+
+
 @jit
 def blue_fringe(
     size: Int32Array,
     symbol: Int32Array,
-    rank: Int32Array,
-    pos: IntArray,
-    neg: IntArray,
+    count: IntArray,
     k: int,
     order: int,
     weighted: bool,
@@ -382,14 +414,16 @@ def blue_fringe(
     most_deps: int = MOST_DEPS,
     room: int = FIRST_ROOM,
 ) -> tuple[IntArray, IntArray, IntArray]:
-    """Red/blue state merging on a prefix tree; ``pos`` and ``neg`` are modified.
+    """Red/blue state merging on a prefix tree; ``count`` is modified.
 
     The tree is given in preorder by ``size`` and ``symbol`` (see the
-    module's docstring), over ``k`` symbols, the root first; ``rank`` is each
-    node's place in length-lexicographic order. With order EDSM every blue
+    module's docstring), over ``k`` symbols, the root first; ``count[v]``
+    is node ``v``'s positive count, or minus its negative count (a sample
+    without conflicts has no node with both). With order EDSM every blue
     node is scored against every red one; if some blue node merges with none
-    it is promoted (the first such, by rank), otherwise the best-scoring merge
-    is made (ties: first blue, then first red). A blue node whose tree holds
+    it is promoted (the first such, in length-lexicographic order),
+    otherwise the best-scoring merge is made (ties: first blue, then first
+    red). A blue node whose tree holds
     no more evidence than the best merge so far cannot be that merge: it is
     only checked for some merge. With order RPNI the first blue node merges
     with the first red it is compatible with, or is promoted. Returns the
@@ -403,34 +437,36 @@ def blue_fringe(
     moves of the search in :func:`nmrl.learn.edsm`. With ``check`` (for
     tests) every score kept from an earlier round is folded again, and a
     difference raises AssertionError; a fold that reads more than
-    ``most_deps`` things a merge could change is not kept. The undo log and
-    the fold stack start with ``room`` entries and double as needed.
+    ``most_deps`` things a merge could change is not kept. The undo log, the
+    fold stack and the extras start with ``room`` entries and double as
+    needed.
     """
-    n = pos.size
-    # Sized by what can be needed: red gets at most max_red + 1 states (the
-    # one past the bound fails) and at least its root; the blue nodes are
-    # distinct children of red ones; a fold logs at most two entries per
-    # node (the counts it adds, the transition that hangs it on) and hangs
-    # at most one extra per node it reaches, which no earlier merge folded.
-    # The log and the stack start at ``room`` and double when a fold fills
-    # them (most folds are small: sized for the worst, they were 32 bytes a
-    # node).
+    n = count.size
+    # Red gets at most max_red + 1 states (the one past the bound fails) and
+    # at least its root; the blue nodes are distinct children of red ones.
+    # Three arrays are of size nodes (12 bytes a node); the log, the stack
+    # and the extras start at ``room`` and double when a fold fills them
+    # (sized for the worst fold, they were 44 bytes a node).
     n_rows = min(n, max_red + 2)
     red = np.empty(n_rows, dtype=np.int64)
     rows = np.full((n_rows, k), -1, dtype=np.int32)
     red_of = np.full(n, -1, dtype=np.int32)
     head = np.full(n, -1, dtype=np.int32)
-    extra = np.empty((n + 1, 3), dtype=np.int32)
+    extra = np.empty((min(n + 1, room), 3), dtype=np.int32)
     n_extra = 0
-    alive = n  # nodes not folded into others: a fold hangs at most this many
     stack = np.empty((min(n + 1, room), 2), dtype=np.int32)
     log = np.empty((min(2 * n + 2, room), 3), dtype=np.int32)
     gather = np.empty((k, 2), dtype=np.int32)
-    weight = np.full(n, -1, dtype=np.int64)  # of blue trees, while they stay as they are
+    # The weight of the blue tree at each place (symbol a of red state i:
+    # i * k + a), while it stays as it is; -1 if not known.
+    weight = np.full(n_rows * k, -1, dtype=np.int64)
     most_blue = min(n, n_rows * k) + 1
     blue = np.empty(most_blue, dtype=np.int64)
     blue_parent = np.empty(most_blue, dtype=np.int64)
     blue_symbol = np.empty(most_blue, dtype=np.int64)
+    # Where a blue node is in length-lexicographic order: depth, then
+    # preorder (as depth * n + node).
+    blue_order = np.empty(most_blue, dtype=np.int64)
     # The scores of blue nodes against red ones are kept from round to round
     # (``cache[slot, i]``; _UNKNOWN until folded): a merge only adds counts
     # and transitions, so a conflict stays one, and a score changes only if
@@ -459,10 +495,14 @@ def blue_fringe(
         if promote >= 0:  # a dense row for the new red state; its children are blue
             red[n_red] = promote
             red_of[promote] = n_red
+            below = (_depth(promote, size) + 1) * n  # its tree children's depth
+            end = promote + size[promote]
             for j in range(_children(promote, head, extra, size, symbol, gather)):
                 a, c = gather[j, 0], gather[j, 1]
                 rows[n_red, a] = c
                 blue[n_blue], blue_parent[n_blue], blue_symbol[n_blue] = c, n_red, a
+                # (an extra child is as deep as its own tree parent)
+                blue_order[n_blue] = below + c if promote < c < end else _order(c, size, n)
                 n_blue += 1
             n_red += 1
             if n_red > max_red:
@@ -470,28 +510,25 @@ def blue_fringe(
                 return empty, np.empty((0, k), dtype=np.int64), empty
         if n_blue == 0:
             break
-        if extra.shape[0] - n_extra < alive:  # room for one more fold's extras
-            grown = np.empty((max(2 * extra.shape[0], n_extra + alive), 3), dtype=np.int32)
-            grown[:n_extra] = extra[:n_extra]
-            extra = grown
-        by_rank = np.argsort(rank[blue[:n_blue]], kind="mergesort")
+        by_order = np.argsort(blue_order[:n_blue])
         best_score, best_blue, best_red = -1, -1, -1
         second_score, second_blue, second_red = -1, -1, -1
         promote = -1
         gone = -1
         for j in range(n_blue):
-            bi = by_rank[j]
+            bi = by_order[j]
             b, i_parent, a = blue[bi], blue_parent[bi], blue_symbol[bi]
             mergeable = False
             # (A plan may take the second-best merge: then every score counts.)
             bounded = order == EDSM and best_score >= 0 and decision >= plan.size
+            place = i_parent * k + a
             if bounded:
-                while weight[b] < 0:
-                    weight[b] = _weight(b, pos, neg, head, extra, size, stack, weighted)
-                    if weight[b] < 0:
+                while weight[place] < 0:
+                    weight[place] = _weight(b, count, head, extra, size, stack, weighted)
+                    if weight[place] < 0:
                         stack = _doubled(stack)
-                bounded = weight[b] <= best_score
-            slot = slot_at[i_parent * k + a]
+                bounded = weight[place] <= best_score
+            slot = slot_at[place]
             if slot < 0:
                 if n_slots == cache.shape[0]:
                     grown_cache = np.full((2 * n_slots, n_rows), _UNKNOWN, dtype=np.int64)
@@ -499,7 +536,7 @@ def blue_fringe(
                     cache = grown_cache
                     version = np.concatenate((version, np.zeros_like(version)))
                     cached_version = np.concatenate((cached_version, np.zeros_like(cached_version)))
-                slot = slot_at[i_parent * k + a] = n_slots
+                slot = slot_at[place] = n_slots
                 n_slots += 1
             elif cached_version[slot] != version[slot]:
                 for i in range(n_red):
@@ -511,11 +548,11 @@ def blue_fringe(
                 score = cache[slot, i]
                 if score == _UNKNOWN or check:
                     rows[i_parent, a] = r  # try the merge, then take it back
-                    fresh, n_log, n_extra, _, n_deps, stack, log = _fold_in_room(
-                        pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
+                    fresh, n_log, n_extra, n_deps, stack, log, extra = _fold_in_room(
+                        count, red_of, rows, head, extra, n_extra, size, symbol,
                         r, b, stack, log, gather, weighted, weight, slot_at, version, False, deps,
                     )  # fmt: skip
-                    n_extra = _undo(pos, neg, rows, head, extra, log, n_log, n_extra)
+                    n_extra = _undo(count, rows, head, extra, log, n_log, n_extra)
                     rows[i_parent, a] = b
                     if score != _UNKNOWN:  # checking
                         if fresh != score:
@@ -569,18 +606,19 @@ def blue_fringe(
             blue_parent[n_blue],
             blue_symbol[n_blue],
         )
+        blue_order[gone] = blue_order[n_blue]
         if promote < 0:
             rows[i_parent, a] = best_red
-            _, n_log, n_extra, folded, _, stack, log = _fold_in_room(
-                pos, neg, red_of, rows, head, extra, n_extra, size, symbol,
+            _, n_log, n_extra, _, stack, log, extra = _fold_in_room(
+                count, red_of, rows, head, extra, n_extra, size, symbol,
                 best_red, b, stack, log, gather, weighted, weight, slot_at, version, True, deps,
             )  # fmt: skip
-            alive -= folded
             node_deps[b] = _outdate(node_deps[b], dep, version)  # b is folded away
             for e in range(n_log):  # what the merge changed
                 kind, x, y = log[e, 0], log[e, 1], log[e, 2]
                 if kind == _RED:  # a transition hung on a red state: a new blue node
                     blue[n_blue], blue_parent[n_blue], blue_symbol[n_blue] = rows[x, y], x, y
+                    blue_order[n_blue] = _order(rows[x, y], size, n)
                     n_blue += 1
                     symbol_deps[x * k + y] = _outdate(symbol_deps[x * k + y], dep, version)
                     x = red[x]  # (its dependencies from before it was red)
@@ -592,17 +630,14 @@ def blue_fringe(
             if c >= 0:
                 delta[i, a] = red_of[c]
     red = red[:n_red].copy()
-    return red, delta, pos[red]
+    return red, delta, np.maximum(count[red], 0)
 
 
 def warm_up() -> None:
     """Compile the kernels (or load them from numba's cache) on a tiny input."""
-    _, size = preorder(np.array([-1, 0], dtype=np.int32))
-    tree = np.array([0, 0], dtype=np.int32), np.array([0, 1], dtype=np.int32)
-    blue_fringe(
-        size, *tree, np.array([0, 1]), np.array([1, 0]), 2, EDSM, True, 10, GREEDY, False,
-        MOST_DEPS,
-    )  # fmt: skip
+    one = np.array([0, 1], dtype=np.int32)
+    tree = lay_out(np.array([-1, 0], dtype=np.int32), one, one, one[::-1])
+    blue_fringe(*tree, 2, EDSM, True, 10, GREEDY, False, MOST_DEPS)
 
 
 #: The plan of a purely greedy run.

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
@@ -188,21 +188,15 @@ def _run(
     """The red states' transitions (red indices, -1 where none) and positive
     counts, in promotion order; empty arrays if ``bound`` states do not do.
     ``check``, ``most_deps`` and ``room``: see :func:`~nmrl.learn._merging.blue_fringe`."""
-    pre, size = _merging.preorder(sample.parent)
-
-    def laid_out(values: np.ndarray, dtype: type[np.signedinteger[Any]]) -> np.ndarray:
-        out = np.empty(values.shape, dtype=dtype)
-        out[pre] = values
-        return out
-
-    # The tree as int32 (28 bytes a node with the counts); the counts int64,
-    # since merging adds them up.
+    # The tree in preorder, as int32, and the counts as one int64 array
+    # (merging adds them up): 16 bytes a node.
+    size, symbol, count = _merging.lay_out(
+        sample.parent, sample.symbol, sample.positive, sample.negative
+    )
     _, delta, positive = _merging.blue_fringe(
-        laid_out(size, np.int32),
-        laid_out(sample.symbol, np.int32),
-        laid_out(np.arange(sample.n_nodes, dtype=np.int32), np.int32),
-        laid_out(sample.positive, np.int64),
-        laid_out(sample.negative, np.int64),
+        size,
+        symbol,
+        count,
         len(sample.alphabet),
         order,
         weighted,
