@@ -187,7 +187,9 @@ def _run(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The red states' transitions (red indices, -1 where none) and positive
     counts, in promotion order; empty arrays if ``bound`` states do not do.
-    ``check``, ``most_deps`` and ``room``: see :func:`~nmrl.learn._merging.blue_fringe`."""
+    The sample must have no conflicts (the kernel keeps one signed count a
+    node). ``check``, ``most_deps`` and ``room``: see
+    :func:`~nmrl.learn._merging.blue_fringe`."""
     # The tree in preorder, as int32, and the counts as one int64 array
     # (merging adds them up): 16 bytes a node.
     size, symbol, count = _merging.lay_out(
