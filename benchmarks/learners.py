@@ -41,7 +41,7 @@ import numpy as np
 
 from nmrl.automata import Alphabet, random_dfa
 from nmrl.learn import KV, DFATeacher, LStar, TraceStore, abbadingo_problem, edsm, learn
-from nmrl.learn._merging import warm_up
+from nmrl.learn.edsm import warm_up
 from nmrl.spec import load_spec
 
 HERE = Path(__file__).resolve().parent

@@ -28,7 +28,7 @@ import nmrl.agents.sources.edsm
 from nmrl.agents import make
 from nmrl.experiments.config import load_config
 from nmrl.experiments.runner import _with_gamma, plans
-from nmrl.learn import _merging
+from nmrl.learn.edsm import warm_up
 
 CHUNK = 200_000
 
@@ -64,7 +64,7 @@ def main() -> None:
         "| steps | s | EDSM calls | EDSM s | longest call s | largest sample (nodes) | automata |"
     )
     print("|---:|---:|---:|---:|---:|---:|---|")
-    _merging.warm_up()  # numba compiles (or loads) the kernel before the clock starts
+    warm_up()  # numba compiles (or loads) the kernel before the clock starts
     start = time.perf_counter()
     done = 0
     while done < args.steps:

@@ -633,12 +633,5 @@ def blue_fringe(
     return red, delta, np.maximum(count[red], 0)
 
 
-def warm_up() -> None:
-    """Compile the kernels (or load them from numba's cache) on a tiny input."""
-    one = np.array([0, 1], dtype=np.int32)
-    tree = lay_out(np.array([-1, 0], dtype=np.int32), one, one, one[::-1])
-    blue_fringe(*tree, 2, EDSM, True, 10, GREEDY, False, MOST_DEPS)
-
-
 #: The plan of a purely greedy run.
 GREEDY = np.zeros(0, dtype=np.int8)

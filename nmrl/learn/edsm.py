@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 
-from nmrl.automata import DFA
+from nmrl.automata import DFA, Alphabet
 from nmrl.errors import LearningError
 from nmrl.learn import _merging
 from nmrl.learn.sample import Sample
@@ -209,6 +209,20 @@ def _run(
         room,
     )
     return delta, positive
+
+
+def warm_up() -> None:
+    """Compile the merging kernels (or load them from numba's cache) on a tiny
+    sample, through the call :func:`edsm` makes: numba compiles one version
+    per type signature, and a call that left out a default argument would
+    compile a version no later call uses.
+
+    Examples
+    --------
+    >>> warm_up()
+    """
+    sample = Sample.from_words(Alphabet.events("ab"), [(("a",), True), (("b",), False)])
+    _run(sample, _merging.EDSM, True, 10, _merging.GREEDY)
 
 
 def _search(
