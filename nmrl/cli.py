@@ -15,7 +15,7 @@ import time
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from nmrl import __version__
 from nmrl._files import (
@@ -26,10 +26,13 @@ from nmrl._files import (
     read_input,
     write_atomically,
 )
+from nmrl._limits import DEFAULT_MAX_STATES
 from nmrl._resources import data_dir
-from nmrl.automata import DEFAULT_MAX_STATES, DFA, Alphabet, RewardMachine
 from nmrl.errors import FormatError, NmrlError, SpecError, SpecFileError, SpecWarning, shorten
-from nmrl.spec import Spec, builtin_specs, load_spec
+
+if TYPE_CHECKING:  # the commands import them when they run: --help needs neither numpy nor lark
+    from nmrl.automata import DFA, Alphabet, RewardMachine
+    from nmrl.spec import Spec
 
 _LEARNERS = ("lstar", "kv", "edsm", "rpni")
 
@@ -52,6 +55,7 @@ def parse_trace(text: str, alphabet: Alphabet) -> list[int]:
 
     Examples
     --------
+    >>> from nmrl.automata import Alphabet
     >>> parse_trace("a1 a3", Alphabet.events(["a1", "a2", "a3"]))
     [0, 2]
     >>> parse_trace("{p,q} {} q", Alphabet.propositions(["p", "q"]))
@@ -185,7 +189,7 @@ def _machine_formats(
 
 
 def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
-    from nmrl.spec import load_machine, names_machine
+    from nmrl.spec import load_machine, load_spec, names_machine
 
     files = _spec_files(args.spec)
     limit = args.max_states
@@ -282,7 +286,7 @@ def _machine_paid(
 
 
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
-    from nmrl.spec import load_machine, names_machine
+    from nmrl.spec import load_machine, load_spec, names_machine
 
     ended: int | None = None
     if names_machine(args.spec):
@@ -322,6 +326,8 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
 
 def _read_dfa(path: str) -> DFA:
     """A DFA from a JSON file: a DFA document, or the output of ``nmrl learn``."""
+    from nmrl.automata import DFA
+
     data = parse_json(read_input(path, what="DFA file"), where=path)
     if isinstance(data, dict) and "dfa" in data:
         data = data["dfa"]
@@ -339,6 +345,8 @@ def _target(args: argparse.Namespace) -> DFA:
         if args.reward is not None:
             raise FormatError("--reward applies to a spec target, not a DFA file")
         return _read_dfa(args.target)
+    from nmrl.spec import load_spec
+
     spec = load_spec(args.target)
     if args.reward is None:
         if len(spec.rewards) != 1:
@@ -474,6 +482,8 @@ def _cmd_abbadingo(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _cmd_specs(args: argparse.Namespace, out: TextIO) -> int:
+    from nmrl.spec import builtin_specs
+
     for name in builtin_specs():
         out.write(name + "\n")
     return 0

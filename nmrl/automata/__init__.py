@@ -13,6 +13,7 @@ Examples
 True
 """
 
+from nmrl._limits import DEFAULT_MAX_STATES, max_states, state_limit
 from nmrl.automata._engine import load_kernels
 from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet, Symbol
 from nmrl.automata.dfa import DFA, Word
@@ -24,7 +25,6 @@ from nmrl.automata.io import (
     dfa_to_networkx,
 )
 from nmrl.automata.joint import END, JointAutomaton
-from nmrl.automata.limits import DEFAULT_MAX_STATES, max_states, state_limit
 from nmrl.automata.machine import MAX_REWARD_TYPES, RewardMachine, task_union
 from nmrl.automata.operations import (
     complement,

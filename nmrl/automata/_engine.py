@@ -14,7 +14,7 @@ output's size in advance: they start in Python and hand over to the kernel
 once the output passes the same line.
 
 The constructions that can grow past their inputs' sizes (products, subset
-constructions) stop at the state limit of :mod:`nmrl.automata.limits`.
+constructions) stop at the state limit of :mod:`nmrl._limits`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from typing import Any, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from nmrl.automata.limits import max_states
+from nmrl._limits import max_states
 from nmrl.errors import StateLimitError
 
 __all__ = [

@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 
 from nmrl._files import parse_json
+from nmrl._limits import max_states
 from nmrl.automata.alphabet import Alphabet
 from nmrl.automata.dfa import DFA
-from nmrl.automata.limits import max_states
 from nmrl.errors import AutomatonError, FormatError, shorten
 
 __all__ = ["dfa_from_dot", "dfa_from_json", "dfa_to_dot", "dfa_to_json", "dfa_to_networkx"]

@@ -22,9 +22,9 @@ from functools import reduce
 
 import numpy as np
 
+from nmrl._limits import max_states
 from nmrl.automata import _engine
 from nmrl.automata.dfa import DFA, Word
-from nmrl.automata.limits import max_states
 from nmrl.errors import StateLimitError
 
 __all__ = [

@@ -1,6 +1,7 @@
 """The paper's environments, the NMR wrappers and tabular models.
 
-Importing :mod:`nmrl` registers the environments with gymnasium:
+Importing :mod:`nmrl` registers the environments with gymnasium (once
+gymnasium is imported too, in either order):
 
 - ``nmrl/NonMarkovianBandit-v0`` (:class:`NonMarkovianBandit`)
 - ``nmrl/RobotWorld-v0`` (:class:`RobotWorld`)
