@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-HEAVY = ("numpy", "lark", "gymnasium", "numba", "networkx", "matplotlib")
+HEAVY = ("numpy", "lark", "gymnasium", "numba", "networkx", "matplotlib", "numpy.random")
 
 
 def _run(code: str) -> str:
@@ -35,9 +35,19 @@ def test_import_and_parser_load_no_heavy_dependency(statement: str) -> None:
     assert _loaded(statement) == []
 
 
+def test_compiling_a_spec_loads_numpy_and_lark_only() -> None:
+    statement = (
+        "import contextlib, io, nmrl.cli\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert nmrl.cli.main(['compile', 'bandit/reward1']) == 0"
+    )
+    assert _loaded(statement) == ["numpy", "lark"]
+
+
 def test_a_name_of_nmrl_loads_its_module_on_first_use() -> None:
     assert _loaded("import nmrl; nmrl.load_spec") == ["numpy", "lark"]
     assert "numba" not in _loaded("import nmrl; nmrl.DFA")
+    assert "numpy.random" in _loaded("from nmrl.automata import random_dfa")
 
 
 @pytest.mark.parametrize(

@@ -13,6 +13,8 @@ Examples
 True
 """
 
+from typing import TYPE_CHECKING, Any
+
 from nmrl._limits import DEFAULT_MAX_STATES, max_states, state_limit
 from nmrl.automata._engine import load_kernels
 from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet, Symbol
@@ -43,7 +45,21 @@ from nmrl.automata.operations import (
     union,
     without_empty_word,
 )
-from nmrl.automata.random import Seed, random_dfa
+
+if TYPE_CHECKING:
+    from nmrl.automata.random import Seed, random_dfa
+
+
+def __getattr__(name: str) -> Any:
+    # Random DFAs bring numpy.random (about 20 ms), which compiling a spec
+    # does not need: imported on first use.
+    if name in ("Seed", "random_dfa"):
+        from nmrl.automata import random
+
+        value = globals()[name] = getattr(random, name)
+        return value
+    raise AttributeError(f"module 'nmrl.automata' has no attribute {name!r}")
+
 
 __all__ = [
     "DEFAULT_MAX_STATES",

@@ -84,6 +84,36 @@ class Node:
     """Base class of all syntax nodes."""
 
 
+# Nodes of one shape share one dataclass: each of its subclasses only names
+# itself (and compares unequal to the others: a dataclass's ``__eq__`` wants
+# the same class). Creating a dataclass costs about 2 ms, and the spec
+# package is on every command's start-up path.
+
+
+@dataclass(frozen=True)
+class _Leaf(Node):
+    """A node without sub-nodes or values (``last``, ``first``, ``eps``, ``none``)."""
+
+    pos: Position | None = _pos()
+
+
+@dataclass(frozen=True)
+class _Unary(Node):
+    """A node with one sub-node, ``arg``."""
+
+    arg: Node
+    pos: Position | None = _pos()
+
+
+@dataclass(frozen=True)
+class _Binary(Node):
+    """A node with two sub-nodes, ``left`` and ``right``."""
+
+    left: Node
+    right: Node
+    pos: Position | None = _pos()
+
+
 # -- propositional and shared logic nodes -------------------------------------
 
 
@@ -103,168 +133,86 @@ class Truth(Node):
     pos: Position | None = _pos()
 
 
-@dataclass(frozen=True)
-class Not(Node):
+class Not(_Unary):
     """Negation ``!φ``."""
 
-    arg: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class And(Node):
+class And(_Binary):
     """Conjunction ``φ & ψ``."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Or(Node):
+class Or(_Binary):
     """Disjunction ``φ | ψ``."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Implies(Node):
+class Implies(_Binary):
     """Implication ``φ -> ψ``."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Equiv(Node):
+class Equiv(_Binary):
     """Equivalence ``φ <-> ψ``."""
-
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
 
 # -- LTLf ---------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class Next(Node):
+class Next(_Unary):
     """Strong next ``X φ``: there is a next position and φ holds there."""
 
-    arg: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class WeakNext(Node):
+class WeakNext(_Unary):
     """Weak next ``WX φ``: this is the last position, or φ holds at the next."""
 
-    arg: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Eventually(Node):
+class Eventually(_Unary):
     """``F φ``: φ holds now or at some later position."""
 
-    arg: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Always(Node):
+class Always(_Unary):
     """``G φ``: φ holds now and at every later position."""
 
-    arg: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Until(Node):
+class Until(_Binary):
     """``φ U ψ``: ψ holds at some position j ≥ now, and φ at all positions before j."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Release(Node):
+class Release(_Binary):
     """``φ R ψ``: ψ holds up to and including the first position where φ holds (or always)."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class WeakUntil(Node):
+class WeakUntil(_Binary):
     """``φ W ψ``: φ U ψ, or φ at every position from now on."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Last(Node):
+class Last(_Leaf):
     """``last``: the current position is the last one."""
-
-    pos: Position | None = _pos()
 
 
 # -- PPLTL --------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class Yesterday(Node):
+class Yesterday(_Unary):
     """Strong yesterday ``Y φ``: there is a previous position and φ held there."""
 
-    arg: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class WeakYesterday(Node):
+class WeakYesterday(_Unary):
     """Weak yesterday ``WY φ``: this is the first position, or φ held at the previous."""
 
-    arg: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Once(Node):
+class Once(_Unary):
     """``O φ``: φ holds now or held at some earlier position."""
 
-    arg: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Historically(Node):
+class Historically(_Unary):
     """``H φ``: φ holds now and held at every earlier position."""
 
-    arg: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Since(Node):
+class Since(_Binary):
     """``φ S ψ``: ψ held at some position j ≤ now, and φ at every position after j."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class First(Node):
+class First(_Leaf):
     """``first``: the current position is the first one."""
-
-    pos: Position | None = _pos()
 
 
 # -- regular expressions ------------------------------------------------------
@@ -278,53 +226,28 @@ class Step(Node):
     pos: Position | None = _pos()
 
 
-@dataclass(frozen=True)
-class Epsilon(Node):
+class Epsilon(_Leaf):
     """``eps``: the empty word."""
 
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Empty(Node):
+class Empty(_Leaf):
     """``none``: the empty language."""
 
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Concat(Node):
+class Concat(_Binary):
     """Concatenation by juxtaposition."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Union_(Node):
+class Union_(_Binary):
     """Union ``r | s``."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Intersection(Node):
+class Intersection(_Binary):
     """Intersection ``r & s``."""
 
-    left: Node
-    right: Node
-    pos: Position | None = _pos()
 
-
-@dataclass(frozen=True)
-class Complement(Node):
+class Complement(_Unary):
     """Complement ``~r``, relative to all words."""
-
-    arg: Node
-    pos: Position | None = _pos()
 
 
 @dataclass(frozen=True)
