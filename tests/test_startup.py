@@ -77,3 +77,42 @@ def test_unknown_name_is_an_attribute_error() -> None:
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         nmrl.nope  # noqa: B018
     assert {"DFA", "load_spec", "envs", "agents"} <= set(dir(nmrl))
+
+
+def _grammar_copy(tmp_path, monkeypatch, name: str):  # type: ignore[no-untyped-def]
+    import nmrl._resources as resources
+
+    copy = tmp_path / f"{name}.lark"
+    copy.write_text(resources.grammar_path(name).read_text(encoding="utf-8"), encoding="utf-8")
+    monkeypatch.setattr(resources, "grammar_path", lambda _: copy)
+    return resources, copy
+
+
+def _cache_files(copy):  # type: ignore[no-untyped-def]
+    return sorted((copy.parent / "__pycache__").glob(f"{copy.stem}.lark-*.cache"))
+
+
+def test_parser_tables_are_cached_beside_the_grammar(tmp_path, monkeypatch) -> None:
+    resources, copy = _grammar_copy(tmp_path, monkeypatch, "dot")
+    first = resources.lalr_parser("dot")
+    (cached,) = _cache_files(copy)
+    again = resources.lalr_parser("dot")  # from the file
+    text = 'digraph { 0 -> 1 [label="a"]; }'
+    assert again.parse(text) == first.parse(text)
+    assert cached.stat().st_size > 0
+
+
+def test_a_corrupt_or_stale_cache_is_rebuilt(tmp_path, monkeypatch) -> None:
+    resources, copy = _grammar_copy(tmp_path, monkeypatch, "dot")
+    resources.lalr_parser("dot")
+    (cached,) = _cache_files(copy)
+    garbage = b"not a pickle\n\x00\x01"
+    cached.write_bytes(garbage)
+    text = 'digraph { 0 -> 1 [label="a"]; }'
+    tree = resources.lalr_parser("dot").parse(text)
+    assert tree.data == "start"
+    assert cached.read_bytes() != garbage  # written afresh
+    digest = cached.read_bytes().split(b"\n", 1)[0]  # lark's hash of grammar and options
+    copy.write_text(copy.read_text(encoding="utf-8") + "\n// edited\n", encoding="utf-8")
+    assert resources.lalr_parser("dot").parse(text) == tree
+    assert cached.read_bytes().split(b"\n", 1)[0] != digest  # the stale tables replaced

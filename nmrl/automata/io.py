@@ -184,11 +184,9 @@ def dfa_to_dot(dfa: DFA, *, name: str = "dfa") -> str:
 
 @cache
 def _dot_parser() -> Any:
-    import lark
+    from nmrl._resources import lalr_parser
 
-    from nmrl._resources import grammar_path
-
-    return lark.Lark(grammar_path("dot").read_text(encoding="utf-8"), parser="lalr")
+    return lalr_parser("dot")
 
 
 def _split_label(label: str, where: str) -> list[str]:

@@ -54,7 +54,7 @@ import numpy as np
 import numpy.typing as npt
 
 from nmrl._files import InputError, read_input
-from nmrl._resources import grammar_path
+from nmrl._resources import lalr_parser
 from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet
 from nmrl.automata.machine import RewardMachine, value_name
 from nmrl.errors import AlphabetError, SpecFileError, SpecSemanticError
@@ -82,7 +82,7 @@ _CONSTANTS = ("True", "False")
 
 @cache
 def _parser() -> lark.Lark:
-    return lark.Lark.open(str(grammar_path("reward_machine")), parser="lalr", start="start")
+    return lalr_parser("reward_machine", start="start")
 
 
 def _atoms(node: Any) -> list[lark.Token]:

@@ -81,11 +81,9 @@ _HEAD = re.compile(
 
 @cache
 def _parser() -> lark.Lark:
-    from nmrl._resources import grammar_path
+    from nmrl._resources import lalr_parser
 
-    return lark.Lark.open(
-        str(grammar_path("machine")), parser="lalr", start="start", propagate_positions=True
-    )
+    return lalr_parser("machine", start="start", propagate_positions=True)
 
 
 def _uncommented(text: str) -> str:

@@ -20,7 +20,7 @@ from typing import Any
 import lark
 from lark import Token, Transformer
 
-from nmrl._resources import grammar_path
+from nmrl._resources import lalr_parser
 from nmrl.errors import NmrlTypeError, SpecSemanticError, SpecSyntaxError
 from nmrl.spec import ast
 
@@ -69,22 +69,11 @@ def _parser(start: str) -> lark.Lark:
     """
     transformer = _ToAst()
     if start == "spec":
-        return lark.Lark.open(
-            str(grammar_path("spec")),
-            parser="lalr",
-            keep_all_tokens=True,
-            start="start",
-            transformer=transformer,
-        )
+        return lalr_parser("spec", keep_all_tokens=True, start="start", transformer=transformer)
     # A body's grammar has no terminals that only the parser state can tell
     # apart, so the basic lexer (faster than the contextual one) reads it.
-    return lark.Lark.open(
-        str(grammar_path(start)),
-        parser="lalr",
-        lexer="basic",
-        keep_all_tokens=True,
-        start=start,
-        transformer=transformer,
+    return lalr_parser(
+        start, lexer="basic", keep_all_tokens=True, start=start, transformer=transformer
     )
 
 

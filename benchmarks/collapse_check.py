@@ -1,0 +1,85 @@
+"""Do EDSM agents collapse? Many seeds of the EDSM agents, best checkpoint against last.
+
+Usage::
+
+    python benchmarks/collapse_check.py --config experiments/robot_world --out DIR
+    python benchmarks/collapse_check.py --config experiments/bandit --out DIR --runs 20
+
+Runs (or resumes, in ``DIR``) the shipped config cut to its EDSM agents and,
+as the yardstick of what the RL algorithm's own exploration does to a curve,
+the same algorithms given the true automata (the oracle agents), with
+``--runs`` runs of ``--steps`` steps evaluated every ``--eval-every`` (by
+default 20 runs of the quick protocol: 4M steps, every 200k on Robot World),
+then prints, for each task and agent, how each run's last checkpoint compares
+with its best: the exact normalised value and the greedy policy's expected
+payments against the optimum's. A run has *dropped* when its last
+normalised value is more than ``--drop`` below its best.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+from pathlib import Path
+from typing import Any
+
+from nmrl.experiments import load_config, run_sweep
+
+EDSM = ("qlearning+edsm", "rmax+edsm")
+AGENTS = (*EDSM, "qlearning+oracle", "rmax+oracle")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--config", default="experiments/robot_world")
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--runs", type=int, default=20)
+    parser.add_argument("--steps", type=float, default=None, help="default: the [quick] table's")
+    parser.add_argument("--eval-every", type=float, default=None)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--drop", type=float, default=0.05)
+    parser.add_argument("--analyse-only", action="store_true", help="run nothing, read DIR")
+    args = parser.parse_args()
+    if not args.analyse_only:
+        quick = load_config(args.config, quick=True)
+        config = dataclasses.replace(
+            load_config(args.config),
+            name=f"{quick.name}_edsm{args.runs}",
+            agents=tuple(a for a in quick.agents if a in AGENTS),
+            runs=args.runs,
+            steps=int(args.steps or quick.steps),
+            eval_every=int(args.eval_every or quick.eval_every),
+        )
+        run_sweep(config, args.out, workers=args.workers)
+    report(Path(args.out), args.drop)
+
+
+def report(out: Path, drop: float) -> None:
+    runs: dict[tuple[str, str], list[list[dict[str, Any]]]] = {}
+    for path in sorted((out / "runs").glob("*/*/run-*.json")):
+        rows = json.loads(path.read_text())["rows"]
+        runs.setdefault((rows[0]["task"], rows[0]["agent"]), []).append(rows)
+    print(f"{out}: a drop is a last normalised value more than {drop} below the run's best\n")
+    print(
+        "| task | agent | runs | last normalised, median (min) | best − last, max "
+        "| dropped | last payments / optimum's, min | s a run, median (max) |"
+    )
+    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    for (task, agent), curves in sorted(runs.items()):
+        last = [c[-1]["normalised"] for c in curves]
+        gaps = [max(r["normalised"] for r in c) - c[-1]["normalised"] for c in curves]
+        paid = [c[-1]["payments"] / c[-1]["optimal_payments"] for c in curves]
+        seconds = [c[-1]["wall_time"] for c in curves]
+        dropped = [c[0]["run"] for c, g in zip(curves, gaps, strict=True) if g > drop]
+        print(
+            f"| {task} | {agent} | {len(curves)} | {statistics.median(last):.3f} "
+            f"({min(last):.3f}) | {max(gaps):.3f} | {len(dropped)}"
+            f"{' (runs ' + ', '.join(map(str, dropped)) + ')' if dropped else ''} "
+            f"| {min(paid):.2f} | {statistics.median(seconds):.0f} ({max(seconds):.0f}) |"
+        )
+
+
+if __name__ == "__main__":
+    main()
