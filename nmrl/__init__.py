@@ -71,8 +71,8 @@ def __dir__() -> list[str]:
 class _RegisterAfter:
     """Gymnasium's own loader, then the registration of nmrl's environments."""
 
-    def __init__(self, loader: Loader) -> None:
-        self._loader = loader
+    def __init__(self, loader: Loader, finder: _WhenGymnasiumLoads) -> None:
+        self._loader, self._finder = loader, finder
 
     def __getattr__(self, name: str) -> Any:  # its resource reader, source, ...
         return getattr(self._loader, name)
@@ -82,21 +82,31 @@ class _RegisterAfter:
 
     def exec_module(self, module: ModuleType) -> None:
         self._loader.exec_module(module)
+        if self._finder in sys.meta_path:
+            sys.meta_path.remove(self._finder)
         importlib.import_module("nmrl.envs")  # registers them
 
 
 class _WhenGymnasiumLoads:
-    """Registers nmrl's environments once gymnasium is imported (once)."""
+    """Registers nmrl's environments once gymnasium is imported. It stays on
+    ``sys.meta_path`` until then: a look-up that imports nothing, such as
+    ``importlib.util.find_spec("gymnasium")``, leaves it there."""
+
+    def __init__(self) -> None:
+        self._looking = False
 
     def find_spec(
         self, fullname: str, path: Sequence[str] | None, target: ModuleType | None = None
     ) -> ModuleSpec | None:
-        if fullname != "gymnasium":
+        if fullname != "gymnasium" or self._looking:
             return None
-        sys.meta_path.remove(self)
-        spec = importlib.util.find_spec(fullname)  # as the other finders see it
+        self._looking = True
+        try:
+            spec = importlib.util.find_spec(fullname)  # as the other finders see it
+        finally:
+            self._looking = False
         if spec is not None and spec.loader is not None:
-            spec.loader = _RegisterAfter(spec.loader)  # type: ignore[assignment]
+            spec.loader = _RegisterAfter(spec.loader, self)  # type: ignore[assignment]
         return spec
 
 

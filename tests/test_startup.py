@@ -52,15 +52,23 @@ def test_a_name_of_nmrl_loads_its_module_on_first_use() -> None:
 
 @pytest.mark.parametrize(
     "imports",
-    ["import nmrl\nimport gymnasium", "import gymnasium\nimport nmrl", "import nmrl.envs"],
+    [
+        "import nmrl\nimport gymnasium",
+        "import gymnasium\nimport nmrl",
+        "import nmrl.envs",
+        # a look-up that imports nothing leaves the hook in place
+        "import nmrl, importlib.util\nassert importlib.util.find_spec('gymnasium')\n"
+        "import sys\nassert 'gymnasium' not in sys.modules\nimport gymnasium",
+    ],
 )
 def test_environments_are_registered_in_either_order(imports: str) -> None:
     code = (
-        f"{imports}\nimport gymnasium as gym\n"
+        f"{imports}\nimport sys\nimport gymnasium as gym\n"
         "env = gym.make('nmrl/RobotWorld-v0', reward_spec='robot_world/reward1')\n"
-        "print(env.spec.id, env.spec.max_episode_steps)"
+        "print(env.spec.id, env.spec.max_episode_steps)\n"
+        "import nmrl\nprint(sum(type(f).__module__ == 'nmrl' for f in sys.meta_path))"
     )
-    assert _run(code) == "nmrl/RobotWorld-v0 60"
+    assert _run(code).split("\n") == ["nmrl/RobotWorld-v0 60", "0"]  # the hook is gone
 
 
 def test_gymnasium_keeps_its_own_loader_behind_the_hook() -> None:
