@@ -13,7 +13,9 @@ default 20 runs of the quick protocol: 4M steps, every 200k on Robot World),
 then prints, for each task and agent, how each run's last checkpoint compares
 with its best: the exact normalised value and the greedy policy's expected
 payments against the optimum's. A run has *dropped* when its last
-normalised value is more than ``--drop`` below its best.
+normalised value is more than ``--drop`` below its best; its deepest dip is
+the most it fell below its best so far at any checkpoint, the measure of the
+RL algorithm's own noise when read off the oracle agents.
 """
 
 from __future__ import annotations
@@ -58,27 +60,40 @@ def main() -> None:
 
 def report(out: Path, drop: float) -> None:
     runs: dict[tuple[str, str], list[list[dict[str, Any]]]] = {}
-    for path in sorted((out / "runs").glob("*/*/run-*.json")):
+    for path in (out / "runs").glob("*/*/run-*.json"):
         rows = json.loads(path.read_text())["rows"]
         runs.setdefault((rows[0]["task"], rows[0]["agent"]), []).append(rows)
+    for curves in runs.values():
+        curves.sort(key=lambda c: int(c[0]["run"]))
     print(f"{out}: a drop is a last normalised value more than {drop} below the run's best\n")
     print(
         "| task | agent | runs | last normalised, median (min) | best − last, max "
-        "| dropped | last payments / optimum's, min | s a run, median (max) |"
+        "| dropped | deepest dip, max | last payments / optimum's, min "
+        "| s a run, median (max) |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for (task, agent), curves in sorted(runs.items()):
         last = [c[-1]["normalised"] for c in curves]
         gaps = [max(r["normalised"] for r in c) - c[-1]["normalised"] for c in curves]
         paid = [c[-1]["payments"] / c[-1]["optimal_payments"] for c in curves]
         seconds = [c[-1]["wall_time"] for c in curves]
         dropped = [c[0]["run"] for c, g in zip(curves, gaps, strict=True) if g > drop]
+        dips = [_deepest_dip([r["normalised"] for r in c]) for c in curves]
         print(
             f"| {task} | {agent} | {len(curves)} | {statistics.median(last):.3f} "
             f"({min(last):.3f}) | {max(gaps):.3f} | {len(dropped)}"
             f"{' (runs ' + ', '.join(map(str, dropped)) + ')' if dropped else ''} "
-            f"| {min(paid):.2f} | {statistics.median(seconds):.0f} ({max(seconds):.0f}) |"
+            f"| {max(dips):.3f} | {min(paid):.2f} | {statistics.median(seconds):.0f} ({max(seconds):.0f}) |"
         )
+
+
+def _deepest_dip(values: list[float]) -> float:
+    """The most a curve falls below its best so far, at any checkpoint."""
+    best, dip = float("-inf"), 0.0
+    for v in values:
+        best = max(best, v)
+        dip = max(dip, best - v)
+    return dip
 
 
 if __name__ == "__main__":
