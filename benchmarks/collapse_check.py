@@ -27,6 +27,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
+from nmrl.errors import NmrlError
 from nmrl.experiments import load_config, run_sweep
 
 EDSM = ("qlearning+edsm", "rmax+edsm")
@@ -44,17 +45,26 @@ def main() -> None:
     parser.add_argument("--drop", type=float, default=0.05)
     parser.add_argument("--analyse-only", action="store_true", help="run nothing, read DIR")
     args = parser.parse_args()
-    if not args.analyse_only:
-        quick = load_config(args.config, quick=True)
-        config = dataclasses.replace(
-            load_config(args.config),
-            name=f"{quick.name}_edsm{args.runs}",
-            agents=tuple(a for a in quick.agents if a in AGENTS),
-            runs=args.runs,
-            steps=int(args.steps or quick.steps),
-            eval_every=int(args.eval_every or quick.eval_every),
-        )
-        run_sweep(config, args.out, workers=args.workers)
+    if args.runs < 1 or args.workers < 1:
+        parser.error("--runs and --workers take at least 1")
+    if any(v is not None and v < 1 for v in (args.steps, args.eval_every)):
+        parser.error("--steps and --eval-every take at least 1")
+    try:
+        if not args.analyse_only:
+            quick = load_config(args.config, quick=True)
+            config = dataclasses.replace(
+                load_config(args.config),
+                name=f"{quick.name}_edsm{args.runs}",
+                agents=tuple(a for a in quick.agents if a in AGENTS),
+                runs=args.runs,
+                steps=int(args.steps or quick.steps),
+                eval_every=int(args.eval_every or quick.eval_every),
+            )
+            run_sweep(config, args.out, workers=args.workers)
+    except NmrlError as err:
+        parser.error(str(err))  # exit 2, the message as nmrl's command gives it
+    if not any((Path(args.out) / "runs").glob("*/*/run-*.json")):
+        parser.error(f"{args.out} holds no finished runs")
     report(Path(args.out), args.drop)
 
 

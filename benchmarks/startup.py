@@ -46,6 +46,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=15)
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error("--repeats takes at least 1")
     print(f"Python {platform.python_version()}, {platform.machine()}, {args.repeats} runs each\n")
     print("| command | best s | median s |")
     print("|---|---:|---:|")
