@@ -311,14 +311,12 @@ def atoms(node: Node) -> set[str]:
 
 def children(node: Node) -> tuple[Node, ...]:
     """The direct sub-nodes of a node."""
-    for name in ("arg", "formula"):
-        child = getattr(node, name, None)
-        if isinstance(child, Node):
-            return (child,)
-    left = getattr(node, "left", None)
-    right = getattr(node, "right", None)
-    if isinstance(left, Node) and isinstance(right, Node):
-        return (left, right)
+    if isinstance(node, _Binary):
+        return (node.left, node.right)
+    if isinstance(node, (_Unary, Repeat)):
+        return (node.arg,)
+    if isinstance(node, Step):
+        return (node.formula,)
     return ()
 
 
@@ -332,12 +330,12 @@ def _logic_text(node: Node) -> str:
     if isinstance(node, First):
         return "first"
     op = _UNARY_LOGIC.get(type(node))
-    if op is not None:
-        return f"{op} {_logic_text(node.arg)}"  # type: ignore[attr-defined]
+    if op is not None and isinstance(node, _Unary):
+        return f"{op} {_logic_text(node.arg)}"
     op = _BINARY_LOGIC.get(type(node))
-    if op is not None:
-        left = _logic_text(node.left)  # type: ignore[attr-defined]
-        right = _logic_text(node.right)  # type: ignore[attr-defined]
+    if op is not None and isinstance(node, _Binary):
+        left = _logic_text(node.left)
+        right = _logic_text(node.right)
         return f"({left} {op} {right})"
     raise TypeError(f"{type(node).__name__} is not a formula node")
 
