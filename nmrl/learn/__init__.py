@@ -27,7 +27,7 @@ from nmrl.learn.active import (
 from nmrl.learn.edsm import Unseen, edsm, rpni
 from nmrl.learn.kv import KV
 from nmrl.learn.lstar import LStar
-from nmrl.learn.sample import Sample
+from nmrl.learn.sample import PrefixTree, Sample
 from nmrl.learn.teachers import DFATeacher, learn
 from nmrl.learn.trace_store import Paid, TraceStore
 
@@ -41,6 +41,7 @@ __all__ = [
     "LearnerStats",
     "MembershipQuery",
     "Paid",
+    "PrefixTree",
     "Query",
     "Sample",
     "TraceStore",

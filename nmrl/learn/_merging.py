@@ -1,12 +1,16 @@
-"""Compiled kernels of red/blue state merging (EDSM and RPNI), on a sparse prefix tree.
+"""Compiled kernels of red/blue state merging (EDSM and RPNI), on a linked prefix tree.
 
-The kernels number the prefix tree in preorder (depth first, siblings by
-symbol; :func:`lay_out`): the tree under node ``v`` is the range ``v ..
-v + size[v] - 1``, its first child is ``v + 1`` and a child's next sibling
-``c + size[c]``, so a fold walks a tree about in the order it lies in
-memory. Ties are broken by length-lexicographic order, which is depth, then
-preorder (siblings are in symbol order), so the result is the same in any
-layout.
+The kernels read a tree by links: ``parent[v]``, ``first[v]`` (its first
+child) and ``after[v]`` (its next sibling), 0 ending a list (the root is
+nobody's child), in any numbering with parents before children. That is a
+trace store's own tree, so an agent's store is learned from without a copy;
+a :class:`~nmrl.learn.Sample` gives links over its own arrays. Of the tree,
+the kernels write only ``count``: a node's positive count, or minus its
+negative count (a node has one kind at most), or ``absent`` for a node that
+is not part of the sample (a store's forgotten or restricted prefixes).
+Ties are broken by length-lexicographic order of the nodes' words, which
+does not depend on the numbering, so every numbering of a tree gives the
+same result.
 
 Nothing is of size nodes × symbols: a red state keeps a dense row of its
 transitions (there are at most ``max_red + 1`` of them), and a transition
@@ -25,6 +29,8 @@ from nmrl._jit import inline_jit, jit
 
 IntArray = npt.NDArray[np.int64]
 Int32Array = npt.NDArray[np.int32]
+#: Signed counts (int32, or int64 when they might not fit).
+Counts = npt.NDArray[np.signedinteger]
 LogKinds = npt.NDArray[np.int8]
 
 # What the undo log records: counts added to a node from another, a
@@ -35,42 +41,17 @@ _COUNTS, _RED, _EXTRA = 0, 1, 2
 EDSM, RPNI = 0, 1
 
 
-@jit
-def lay_out(
-    parent: Int32Array,
-    symbol: npt.NDArray[np.integer],
-    positive: npt.NDArray[np.integer],
-    negative: npt.NDArray[np.integer],
-) -> tuple[Int32Array, Int32Array, IntArray]:
-    """A tree numbered level by level, siblings in order (a
-    :class:`~nmrl.learn.Sample`'s), in preorder: the size of the tree under
-    each node, its symbol, and its count (positive, or minus the negative
-    count; a node has one kind at most), all indexed by preorder number."""
-    n = parent.size
-    size = np.ones(n, dtype=np.int32)  # a sample has fewer than 2**31 nodes
-    for v in range(n - 1, 0, -1):
-        size[parent[v]] += size[v]
-    pre = np.empty(n, dtype=np.int32)
-    after = np.empty(n, dtype=np.int32)  # where a node's next child goes
-    pre[0], after[0] = 0, 1
-    for v in range(1, n):  # parents first, siblings in order
-        p = parent[v]
-        pre[v] = after[p]
-        after[p] += size[v]
-        after[v] = pre[v] + 1
-    laid_size = after  # (done with it)
-    laid_symbol = np.empty(n, dtype=np.int32)
-    count = np.empty(n, dtype=np.int64)
-    for v in range(n):
-        laid_size[pre[v]] = size[v]
-        laid_symbol[pre[v]] = symbol[v]
-        count[pre[v]] = np.int64(positive[v]) - np.int64(negative[v])
-    return laid_size, laid_symbol, count
-
-
 @inline_jit
 def _tree_child(
-    q: int, a: int, head: Int32Array, extra: Int32Array, size: Int32Array, symbol: Int32Array
+    q: int,
+    a: int,
+    head: Int32Array,
+    extra: Int32Array,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    count: Counts,
+    absent: int,
 ) -> int:
     """The child by symbol ``a`` of ``q``, a node that is not red, or -1."""
     e = head[q]
@@ -78,15 +59,25 @@ def _tree_child(
         if extra[e, 0] == a:
             return int(extra[e, 1])
         e = extra[e, 2]
-    c, end = q + 1, q + size[q]
-    while c < end:  # tree children are in symbol order
-        s = symbol[c]
-        if s == a:
+    c = first[q]
+    while c != 0:
+        if symbol[c] == a and count[c] != absent:
             return int(c)
-        if s > a:
-            break
-        c += size[c]
+        c = after[c]
     return -1
+
+
+@inline_jit
+def _put(gather: Int32Array, n: int, a: int, c: int) -> int:
+    """Insert the child (symbol ``a``, node ``c``) into the ``n`` sorted by
+    symbol in ``gather`` (insertion sort: a sample's tree children come in
+    order, a store's few of them); their new number."""
+    j = n
+    while j > 0 and gather[j - 1, 0] > a:
+        gather[j, 0], gather[j, 1] = gather[j - 1, 0], gather[j - 1, 1]
+        j -= 1
+    gather[j, 0], gather[j, 1] = a, c
+    return n + 1
 
 
 @inline_jit
@@ -94,26 +85,24 @@ def _children(
     p: int,
     head: Int32Array,
     extra: Int32Array,
-    size: Int32Array,
-    symbol: Int32Array,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    count: Counts,
+    absent: int,
     gather: Int32Array,
 ) -> int:
     """Put ``p``'s children (symbol, node), tree and extra, in symbol order
     into ``gather``; their number."""
     n = 0
-    c, end = p + 1, p + size[p]
-    while c < end:
-        gather[n, 0], gather[n, 1] = symbol[c], c
-        n += 1
-        c += size[c]
+    c = first[p]
+    while c != 0:
+        if count[c] != absent:
+            n = _put(gather, n, symbol[c], c)
+        c = after[c]
     e = head[p]
     while e >= 0:
-        j = n
-        while j > 0 and gather[j - 1, 0] > extra[e, 0]:  # insertion sort
-            gather[j, 0], gather[j, 1] = gather[j - 1, 0], gather[j - 1, 1]
-            j -= 1
-        gather[j, 0], gather[j, 1] = extra[e, 0], extra[e, 1]
-        n += 1
+        n = _put(gather, n, extra[e, 0], extra[e, 1])
         e = extra[e, 2]
     return n
 
@@ -147,7 +136,7 @@ def _record(deps: Int32Array, n_deps: int, key: int) -> int:
 
 @jit
 def _undo(
-    count: IntArray,
+    count: Counts,
     rows: Int32Array,
     head: Int32Array,
     extra: Int32Array,
@@ -170,14 +159,16 @@ def _undo(
 
 @jit
 def _fold(
-    count: IntArray,
+    count: Counts,
     red_of: Int32Array,
     rows: Int32Array,
     head: Int32Array,
     extra: Int32Array,
     n_extra: int,
-    size: Int32Array,
-    symbol: Int32Array,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    absent: int,
     red: int,
     blue: int,
     stack: Int32Array,
@@ -237,9 +228,13 @@ def _fold(
             log[n_log, 0], log[n_log, 1], log[n_log, 2] = _COUNTS, q, p
             n_log += 1
         i = red_of[q]
-        for j in range(_children(p, head, extra, size, symbol, gather)):
+        for j in range(_children(p, head, extra, first, after, symbol, count, absent, gather)):
             a, c = gather[j, 0], gather[j, 1]
-            d = rows[i, a] if i >= 0 else _tree_child(q, a, head, extra, size, symbol)
+            d = (
+                rows[i, a]
+                if i >= 0
+                else _tree_child(q, a, head, extra, first, after, symbol, count, absent)
+            )
             if merge and i >= 0 and (d < 0 or red_of[d] < 0):
                 weight[i * k + a] = -1  # a blue tree that changes, or a new one
                 if slot_at[i * k + a] >= 0:
@@ -274,10 +269,12 @@ def _fold(
 @jit
 def _weight(
     blue: int,
-    count: IntArray,
+    count: Counts,
     head: Int32Array,
     extra: Int32Array,
-    size: Int32Array,
+    first: Int32Array,
+    after: Int32Array,
+    absent: int,
     stack: Int32Array,
     weighted: bool,
 ) -> int:
@@ -287,21 +284,28 @@ def _weight(
     total = 0
     stack[0, 0] = blue
     top = 1
-    while top > 0:  # the tree ranges, and the trees hung on their nodes
+    while top > 0:  # the tree's nodes, and the trees hung on them
         top -= 1
         v = stack[top, 0]
-        for x in range(v, v + size[v]):
-            if weighted:
-                total += abs(count[x])
-            else:
-                total += count[x] != 0
-            e = head[x]
-            while e >= 0:
+        if weighted:
+            total += abs(count[v])
+        else:
+            total += count[v] != 0
+        c = first[v]
+        while c != 0:
+            if count[c] != absent:
                 if top == stack.shape[0]:
                     return -1  # no room: grow the stack and ask again
-                stack[top, 0] = extra[e, 1]
+                stack[top, 0] = c
                 top += 1
-                e = extra[e, 2]
+            c = after[c]
+        e = head[v]
+        while e >= 0:
+            if top == stack.shape[0]:
+                return -1
+            stack[top, 0] = extra[e, 1]
+            top += 1
+            e = extra[e, 2]
     return total
 
 
@@ -331,14 +335,16 @@ def _outdate(e: int, dep: Int32Array, version: Int32Array) -> int:
 
 @inline_jit
 def _fold_in_room(
-    count: IntArray,
+    count: Counts,
     red_of: Int32Array,
     rows: Int32Array,
     head: Int32Array,
     extra: Int32Array,
     n_extra: int,
-    size: Int32Array,
-    symbol: Int32Array,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    absent: int,
     red: int,
     blue: int,
     stack: Int32Array,
@@ -359,7 +365,7 @@ def _fold_in_room(
     while True:
         kept = n_extra
         score, n_log, n_extra, n_deps = _fold(
-            count, red_of, rows, head, extra, n_extra, size, symbol, red, blue,
+            count, red_of, rows, head, extra, n_extra, first, after, symbol, absent, red, blue,
             stack, log, gather, weighted, weight, slot_at, version, merge, deps,
         )  # fmt: skip
         if score != NO_ROOM:
@@ -381,30 +387,68 @@ def _doubled(array: Int32Array) -> Int32Array:
 
 
 @inline_jit
-def _depth(v: int, size: Int32Array) -> int:
-    """The depth of node ``v``: the root's tree holds it, and each step down
-    goes to the child whose range holds it."""
-    u, depth = 0, 0
-    while u != v:
-        u += 1  # the first child; then on to the sibling whose range holds v
-        while u + size[u] <= v:
-            u += size[u]
+def _depth(v: int, parent: Int32Array) -> int:
+    """The depth of node ``v`` (the root's parent is -1)."""
+    depth = 0
+    while v > 0:
+        v = parent[v]
         depth += 1
     return depth
 
 
 @inline_jit
-def _order(v: int, size: Int32Array, n: int) -> int:
-    """Node ``v``'s key in length-lexicographic order (depth, then preorder:
-    siblings are in symbol order, so a level's words are in preorder)."""
-    return _depth(v, size) * n + v
+def _before(
+    u: int, du: int, v: int, dv: int, parent: Int32Array, symbol: npt.NDArray[np.integer]
+) -> bool:
+    """Whether the word of node ``u`` (of depth ``du``) comes before that of
+    ``v`` (``dv``) in length-lexicographic order: the shorter first, else
+    by the symbols where their paths from the root part."""
+    if du != dv:
+        return du < dv
+    while parent[u] != parent[v]:
+        u, v = parent[u], parent[v]
+    return bool(symbol[u] < symbol[v])
+
+
+@inline_jit
+def _add_blue(
+    blue: IntArray,
+    blue_parent: IntArray,
+    blue_symbol: IntArray,
+    blue_depth: IntArray,
+    n_blue: int,
+    c: int,
+    i: int,
+    a: int,
+    parent: Int32Array,
+    symbol: npt.NDArray[np.integer],
+) -> int:
+    """Put node ``c``, at symbol ``a`` of red state ``i``, into the fringe,
+    kept in length-lexicographic order of the nodes' tree words (an extra
+    child's word is that of its own tree place); the fringe's new size."""
+    d = _depth(c, parent)
+    lo, hi = 0, n_blue
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if _before(blue[mid], blue_depth[mid], c, d, parent, symbol):
+            lo = mid + 1
+        else:
+            hi = mid
+    for j in range(n_blue, lo, -1):
+        blue[j], blue_parent[j] = blue[j - 1], blue_parent[j - 1]
+        blue_symbol[j], blue_depth[j] = blue_symbol[j - 1], blue_depth[j - 1]
+    blue[lo], blue_parent[lo], blue_symbol[lo], blue_depth[lo] = c, i, a, d
+    return n_blue + 1
 
 
 @jit
 def blue_fringe(
-    size: Int32Array,
-    symbol: Int32Array,
-    count: IntArray,
+    parent: Int32Array,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    count: Counts,
+    absent: int,
     k: int,
     order: int,
     weighted: bool,
@@ -416,10 +460,10 @@ def blue_fringe(
 ) -> tuple[IntArray, IntArray, IntArray]:
     """Red/blue state merging on a prefix tree; ``count`` is modified.
 
-    The tree is given in preorder by ``size`` and ``symbol`` (see the
-    module's docstring), over ``k`` symbols, the root first; ``count[v]``
-    is node ``v``'s positive count, or minus its negative count (a sample
-    without conflicts has no node with both). With order EDSM every blue
+    The tree is given by its links and symbols (see the module's
+    docstring), over ``k`` symbols, the root node 0; ``count[v]`` is node
+    ``v``'s positive count, or minus its negative count (a sample without
+    conflicts has no node with both), or ``absent``. With order EDSM every blue
     node is scored against every red one; if some blue node merges with none
     it is promoted (the first such, in length-lexicographic order),
     otherwise the best-scoring merge is made (ties: first blue, then first
@@ -441,7 +485,7 @@ def blue_fringe(
     fold stack and the extras start with ``room`` entries and double as
     needed.
     """
-    n = count.size
+    n = count.size  # (a store's whole tree, absent nodes included)
     # Red gets at most max_red + 1 states (the one past the bound fails) and
     # at least its root; the blue nodes are distinct children of red ones.
     # Three arrays are of size nodes (12 bytes a node); the log, the stack
@@ -460,13 +504,13 @@ def blue_fringe(
     # The weight of the blue tree at each place (symbol a of red state i:
     # i * k + a), while it stays as it is; -1 if not known.
     weight = np.full(n_rows * k, -1, dtype=np.int64)
+    # The blue nodes in length-lexicographic order of their words, with
+    # their places (symbol of red state) and depths.
     most_blue = min(n, n_rows * k) + 1
     blue = np.empty(most_blue, dtype=np.int64)
     blue_parent = np.empty(most_blue, dtype=np.int64)
     blue_symbol = np.empty(most_blue, dtype=np.int64)
-    # Where a blue node is in length-lexicographic order: depth, then
-    # preorder (as depth * n + node).
-    blue_order = np.empty(most_blue, dtype=np.int64)
+    blue_depth = np.empty(most_blue, dtype=np.int64)
     # The scores of blue nodes against red ones are kept from round to round
     # (``cache[slot, i]``; _UNKNOWN until folded): a merge only adds counts
     # and transitions, so a conflict stays one, and a score changes only if
@@ -495,28 +539,25 @@ def blue_fringe(
         if promote >= 0:  # a dense row for the new red state; its children are blue
             red[n_red] = promote
             red_of[promote] = n_red
-            below = (_depth(promote, size) + 1) * n  # its tree children's depth
-            end = promote + size[promote]
-            for j in range(_children(promote, head, extra, size, symbol, gather)):
+            for j in range(
+                _children(promote, head, extra, first, after, symbol, count, absent, gather)
+            ):
                 a, c = gather[j, 0], gather[j, 1]
                 rows[n_red, a] = c
-                blue[n_blue], blue_parent[n_blue], blue_symbol[n_blue] = c, n_red, a
-                # (an extra child is as deep as its own tree parent)
-                blue_order[n_blue] = below + c if promote < c < end else _order(c, size, n)
-                n_blue += 1
+                n_blue = _add_blue(
+                    blue, blue_parent, blue_symbol, blue_depth, n_blue, c, n_red, a, parent, symbol
+                )
             n_red += 1
             if n_red > max_red:
                 empty = np.empty(0, dtype=np.int64)
                 return empty, np.empty((0, k), dtype=np.int64), empty
         if n_blue == 0:
             break
-        by_order = np.argsort(blue_order[:n_blue])
         best_score, best_blue, best_red = -1, -1, -1
         second_score, second_blue, second_red = -1, -1, -1
         promote = -1
         gone = -1
-        for j in range(n_blue):
-            bi = by_order[j]
+        for bi in range(n_blue):
             b, i_parent, a = blue[bi], blue_parent[bi], blue_symbol[bi]
             mergeable = False
             # (A plan may take the second-best merge: then every score counts.)
@@ -524,7 +565,9 @@ def blue_fringe(
             place = i_parent * k + a
             if bounded:
                 while weight[place] < 0:
-                    weight[place] = _weight(b, count, head, extra, size, stack, weighted)
+                    weight[place] = _weight(
+                        b, count, head, extra, first, after, absent, stack, weighted
+                    )
                     if weight[place] < 0:
                         stack = _doubled(stack)
                 bounded = weight[place] <= best_score
@@ -549,7 +592,7 @@ def blue_fringe(
                 if score == _UNKNOWN or check:
                     rows[i_parent, a] = r  # try the merge, then take it back
                     fresh, n_log, n_extra, n_deps, stack, log, extra = _fold_in_room(
-                        count, red_of, rows, head, extra, n_extra, size, symbol,
+                        count, red_of, rows, head, extra, n_extra, first, after, symbol, absent,
                         r, b, stack, log, gather, weighted, weight, slot_at, version, False, deps,
                     )  # fmt: skip
                     n_extra = _undo(count, rows, head, extra, log, n_log, n_extra)
@@ -601,25 +644,23 @@ def blue_fringe(
             gone = best_blue
         b, i_parent, a = blue[gone], blue_parent[gone], blue_symbol[gone]
         n_blue -= 1  # the blue state promoted or merged leaves the fringe
-        blue[gone], blue_parent[gone], blue_symbol[gone] = (
-            blue[n_blue],
-            blue_parent[n_blue],
-            blue_symbol[n_blue],
-        )
-        blue_order[gone] = blue_order[n_blue]
+        for j in range(gone, n_blue):
+            blue[j], blue_parent[j] = blue[j + 1], blue_parent[j + 1]
+            blue_symbol[j], blue_depth[j] = blue_symbol[j + 1], blue_depth[j + 1]
         if promote < 0:
             rows[i_parent, a] = best_red
             _, n_log, n_extra, _, stack, log, extra = _fold_in_room(
-                count, red_of, rows, head, extra, n_extra, size, symbol,
+                count, red_of, rows, head, extra, n_extra, first, after, symbol, absent,
                 best_red, b, stack, log, gather, weighted, weight, slot_at, version, True, deps,
             )  # fmt: skip
             node_deps[b] = _outdate(node_deps[b], dep, version)  # b is folded away
             for e in range(n_log):  # what the merge changed
                 kind, x, y = log[e, 0], log[e, 1], log[e, 2]
                 if kind == _RED:  # a transition hung on a red state: a new blue node
-                    blue[n_blue], blue_parent[n_blue], blue_symbol[n_blue] = rows[x, y], x, y
-                    blue_order[n_blue] = _order(rows[x, y], size, n)
-                    n_blue += 1
+                    n_blue = _add_blue(
+                        blue, blue_parent, blue_symbol, blue_depth, n_blue, rows[x, y], x, y,
+                        parent, symbol,
+                    )  # fmt: skip
                     symbol_deps[x * k + y] = _outdate(symbol_deps[x * k + y], dep, version)
                     x = red[x]  # (its dependencies from before it was red)
                 node_deps[x] = _outdate(node_deps[x], dep, version)
@@ -630,7 +671,7 @@ def blue_fringe(
             if c >= 0:
                 delta[i, a] = red_of[c]
     red = red[:n_red].copy()
-    return red, delta, np.maximum(count[red], 0)
+    return red, delta, np.maximum(count[red], 0).astype(np.int64)
 
 
 #: The plan of a purely greedy run.

@@ -10,7 +10,7 @@ import numpy as np
 from nmrl.automata import DFA, Alphabet
 from nmrl.errors import LearningError
 from nmrl.learn import _merging
-from nmrl.learn.sample import Sample
+from nmrl.learn.sample import PrefixTree, Sample
 
 __all__ = ["Unseen", "edsm", "rpni"]
 
@@ -21,7 +21,7 @@ Unseen = Literal["sink", "self-loop"]
 
 
 def edsm(
-    sample: Sample,
+    sample: Sample | PrefixTree,
     *,
     max_hypothesis_states: int | None = None,
     retries: int = 0,
@@ -47,8 +47,10 @@ def edsm(
 
     Parameters
     ----------
-    sample : Sample
-        The labelled prefix tree (from a trace store, words or an Abbadingo file).
+    sample : Sample or PrefixTree
+        The labelled prefix tree (from a trace store, words or an Abbadingo
+        file), or a trace store's :meth:`~nmrl.learn.TraceStore.prefix_tree`,
+        read where it lies (no sample is built).
     max_hypothesis_states : int, optional
         Fail if more red states than this are needed (the rejecting sink for
         unseen transitions is not counted).
@@ -103,7 +105,7 @@ def edsm(
 
 
 def rpni(
-    sample: Sample,
+    sample: Sample | PrefixTree,
     *,
     max_hypothesis_states: int | None = None,
     retries: int = 0,
@@ -133,7 +135,7 @@ def rpni(
 
 
 def _learn(
-    sample: Sample,
+    sample: Sample | PrefixTree,
     order: int,
     max_hypothesis_states: int | None,
     retries: int,
@@ -149,34 +151,63 @@ def _learn(
         )
     if retries < 0:
         raise LearningError(f"retries must be >= 0, not {retries}")
-    conflict = sample.conflicts()
-    if conflict is not None:
-        raise LearningError(f"the sample labels the word {conflict!r} both ways")
-    bound = sample.n_nodes if max_hypothesis_states is None else max_hypothesis_states
-    negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
+    tree = sample.prefix_tree() if isinstance(sample, Sample) else sample
+    negative_length: int | None = None
     for attempt in range(retries + 1):
-        delta, positive = _run(sample, order, weighted, bound, _merging.GREEDY)
-        if positive.size:
-            if search:
-                delta, positive = _search(sample, weighted, search, delta, positive)
-            return _automaton(sample, delta, positive, unseen)
+        learned, longest = attempt_merging(
+            tree, order, max_hypothesis_states, unseen, weighted, search, negative_length
+        )
+        if learned is not None:
+            return learned
         log.info(
-            "state merging needed more than %d states (attempt %d of %d)",
-            bound,
+            "state merging needed more than %s states (attempt %d of %d)",
+            max_hypothesis_states,
             attempt + 1,
             retries + 1,
         )
-        if attempt < retries:
-            negative_length //= 2
-            sample = sample.restricted(max_negative_length=negative_length)
+        negative_length = (longest if negative_length is None else negative_length) // 2
     raise LearningError(
         f"state merging needed more than max_hypothesis_states={max_hypothesis_states} states"
         + (f" after {retries} retries" if retries else "")
     )
 
 
+def attempt_merging(
+    tree: PrefixTree,
+    order: int,
+    max_hypothesis_states: int | None,
+    unseen: Unseen,
+    weighted: bool,
+    search: int,
+    max_negative_length: int | None = None,
+) -> tuple[DFA | None, int]:
+    """One run of state merging on ``tree`` (negatives on words longer than
+    ``max_negative_length`` left out): the DFA, or None if more than
+    ``max_hypothesis_states`` states were needed; and the length of the
+    tree's longest negative word, for a retry to halve.
+
+    Raises
+    ------
+    LearningError
+        If the tree labels a word both ways.
+    """
+    count, absent, conflict, longest = tree.counts(max_negative_length)
+    if conflict >= 0:
+        raise LearningError(f"the sample labels the word {tree.word(conflict)!r} both ways")
+    bound = tree.n_nodes if max_hypothesis_states is None else max_hypothesis_states
+    delta, positive = _run(
+        tree, order, weighted, bound, _merging.GREEDY, counts=(count, absent)
+    )  # (the run takes the counts over)
+    del count
+    if not positive.size:
+        return None, longest
+    if search:
+        delta, positive = _search(tree, weighted, search, delta, positive, max_negative_length)
+    return _automaton(tree.alphabet, delta, positive, unseen), longest
+
+
 def _run(
-    sample: Sample,
+    sample: Sample | PrefixTree,
     order: int,
     weighted: bool,
     bound: int,
@@ -184,22 +215,28 @@ def _run(
     check: bool = False,
     most_deps: int = _merging.MOST_DEPS,
     room: int = _merging.FIRST_ROOM,
+    max_negative_length: int | None = None,
+    counts: tuple[np.ndarray, int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The red states' transitions (red indices, -1 where none) and positive
     counts, in promotion order; empty arrays if ``bound`` states do not do.
     The sample must have no conflicts (the kernel keeps one signed count a
-    node). ``check``, ``most_deps`` and ``room``: see
+    node). ``counts``: those of :meth:`PrefixTree.counts`, if already made
+    (the run changes them). ``check``, ``most_deps`` and ``room``: see
     :func:`~nmrl.learn._merging.blue_fringe`."""
-    # The tree in preorder, as int32, and the counts as one int64 array
-    # (merging adds them up): 16 bytes a node.
-    size, symbol, count = _merging.lay_out(
-        sample.parent, sample.symbol, sample.positive, sample.negative
-    )
+    tree = sample.prefix_tree() if isinstance(sample, Sample) else sample
+    if counts is None:
+        count, absent = tree.counts(max_negative_length)[:2]
+    else:
+        count, absent = counts
     _, delta, positive = _merging.blue_fringe(
-        size,
-        symbol,
+        tree.parent,
+        tree.first,
+        tree.after,
+        tree.symbol,
         count,
-        len(sample.alphabet),
+        absent,
+        len(tree.alphabet),
         order,
         weighted,
         bound,
@@ -223,14 +260,20 @@ def warm_up() -> None:
     """
     sample = Sample.from_words(Alphabet.events("ab"), [(("a",), True), (("b",), False)])
     _run(sample, _merging.EDSM, True, 10, _merging.GREEDY)
+    from nmrl.learn.trace_store import TraceStore
+
+    store = TraceStore(Alphabet.events("ab"))  # (its symbols and counts are a sample's types)
+    store.add(("a", "b"), [None, "r"])
+    _run(store.prefix_tree("r"), _merging.EDSM, True, 10, _merging.GREEDY)
 
 
 def _search(
-    sample: Sample,
+    tree: PrefixTree,
     weighted: bool,
     depth: int,
     delta: np.ndarray,
     positive: np.ndarray,
+    max_negative_length: int | None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Hill climbing over plans that divert some of the first merge decisions."""
     plan = np.zeros(depth, dtype=np.int8)
@@ -242,7 +285,10 @@ def _search(
                 candidate = plan.copy()
                 candidate[decision] = move
                 bound = (improved[1] if improved else best)[1].size - 1
-                result = _run(sample, _merging.EDSM, weighted, bound, candidate)
+                result = _run(
+                    tree, _merging.EDSM, weighted, bound, candidate,
+                    max_negative_length=max_negative_length,
+                )  # fmt: skip
                 if result[1].size:
                     improved = (candidate, result)
         if improved is None:
@@ -252,7 +298,7 @@ def _search(
     return best
 
 
-def _automaton(sample: Sample, delta: np.ndarray, positive: np.ndarray, unseen: Unseen) -> DFA:
+def _automaton(alphabet: Alphabet, delta: np.ndarray, positive: np.ndarray, unseen: Unseen) -> DFA:
     n_red, k = delta.shape
     missing = delta < 0
     accepting = positive > 0
@@ -262,4 +308,4 @@ def _automaton(sample: Sample, delta: np.ndarray, positive: np.ndarray, unseen: 
             accepting = np.append(accepting, False)
         else:
             delta = np.where(missing, np.arange(n_red)[:, None], delta)
-    return DFA._make(sample.alphabet, delta, 0, accepting).minimize()
+    return DFA._make(alphabet, delta, 0, accepting).minimize()

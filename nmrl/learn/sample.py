@@ -12,13 +12,23 @@ from nmrl._jit import jit
 from nmrl.automata import DFA, Alphabet, Symbol, Word
 from nmrl.errors import LearningError
 
-__all__ = ["Sample"]
+__all__ = ["PrefixTree", "Sample"]
 
 IntArray = npt.NDArray[np.int64]
 #: A sample's node arrays: int32 (its counts int64 only if they must be).
 NodeArray = npt.NDArray[np.int32]
 #: Above this, counts are int64.
 _INT32_MAX = int(np.iinfo(np.int32).max)
+
+
+def symbol_dtype(k: int) -> type[np.signedinteger[Any]]:
+    """The smallest signed integer type that holds the symbol indices 0..k-1
+    (samples and trace stores keep their symbols in it, so the merging
+    kernels are compiled for few array types)."""
+    for dtype in (np.int8, np.int16):
+        if k - 1 <= np.iinfo(dtype).max:
+            return dtype
+    return np.int32
 
 
 def _readonly(array: npt.NDArray[Any]) -> npt.NDArray[Any]:
@@ -30,8 +40,10 @@ class Sample:
     """A weighted, labelled sample: a prefix tree with positive and negative counts.
 
     The constructor takes the tree as arrays (``parent`` before child; node 0
-    the root with parent -1). The sample keeps them as int32 arrays, 20 bytes
-    a node (counts above 2**31 - 1 make its counts int64).
+    the root with parent -1). The sample keeps them as int32 arrays, its
+    symbols in the smallest integer type that holds the alphabet (int8 up to
+    127 symbols): 17 bytes a node (counts above 2**31 - 1 make its counts
+    int64). State merging reads it through :meth:`prefix_tree`.
 
     Node 0 is the empty word; nodes are numbered in length-lexicographic order
     of the words they stand for (shorter first, then by symbol index), so the
@@ -64,6 +76,7 @@ class Sample:
         "_parent",
         "_positive",
         "_symbol",
+        "_tree",
     )
 
     def __init__(
@@ -96,6 +109,7 @@ class Sample:
         self._alphabet = alphabet
         self._parent, self._symbol, self._depth, self._positive, self._negative = arrays
         self._first: NodeArray | None = None  # the first child of each node (and one past)
+        self._tree: PrefixTree | None = None
 
     @classmethod
     def _of_counts(
@@ -311,6 +325,17 @@ class Sample:
         wrong = np.flatnonzero(((self._positive > 0) & ~accepts) | ((self._negative > 0) & accepts))
         return self.word(int(wrong[0])) if wrong.size else None
 
+    def prefix_tree(self) -> PrefixTree:
+        """The sample as the merging kernels read it (its arrays, and links
+        between them made once)."""
+        if self._tree is None:
+            first, after = _links(self._parent)
+            self._tree = PrefixTree(
+                self._alphabet, self._parent, self._symbol, first, after,
+                self._positive, self._negative,
+            )  # fmt: skip
+        return self._tree
+
     def __repr__(self) -> str:
         return f"<Sample over {self._alphabet!r}: {len(self)} labelled words, {self.n_nodes} nodes>"
 
@@ -367,7 +392,7 @@ def _compact(
     and negative (int32 if they fit).
     """
     old, new_parent, depth = _breadth_first(parent, symbol, keep)
-    sym = symbol[old].astype(np.int32)
+    sym = symbol[old].astype(symbol_dtype(int(symbol.max(initial=0)) + 1))
     sym[0] = 0
     positive, negative = counts(old)
     arrays = (new_parent, sym, depth, _integers(positive, ""), _integers(negative, ""))
@@ -424,3 +449,133 @@ def _breadth_first(
             depth[tail] = depth[head] + 1
             tail += 1
     return old, new_parent, depth
+
+
+class PrefixTree:
+    """A labelled prefix tree as the merging kernels read it: by links, over
+    arrays it does not copy (a :class:`Sample`'s, or a trace store's own).
+
+    Nodes are numbered parents first, node 0 the root; ``first[v]`` is the
+    first child of ``v`` and ``after[v]`` its next sibling, 0 ending a list.
+    A node's positive count is ``positive[v]`` (none if ``positive`` is
+    None), its negative count ``other[v]``, or ``other[v] - positive[v]``
+    when ``other`` counts every visit (a store's). Nodes with neither are
+    part of the sample only if a labelled node lies below them.
+
+    Examples
+    --------
+    >>> ab = Alphabet.events("ab")
+    >>> tree = Sample.from_words(ab, [(("a",), True), (("a", "b"), False)]).prefix_tree()
+    >>> tree.n_nodes, tree.word(2)
+    (3, ('a', 'b'))
+    """
+
+    __slots__ = ("_other_is_total", "after", "alphabet", "first", "other", "parent", "positive",
+                 "symbol")  # fmt: skip
+
+    def __init__(
+        self,
+        alphabet: Alphabet,
+        parent: NodeArray,
+        symbol: npt.NDArray[np.signedinteger[Any]],
+        first: NodeArray,
+        after: NodeArray,
+        positive: npt.NDArray[np.signedinteger[Any]] | None,
+        other: npt.NDArray[np.signedinteger[Any]],
+        *,
+        other_is_total: bool = False,
+    ) -> None:
+        self.alphabet = alphabet
+        self.parent, self.symbol, self.first, self.after = parent, symbol, first, after
+        self.positive, self.other = positive, other
+        self._other_is_total = other_is_total
+
+    @property
+    def n_nodes(self) -> int:
+        """The number of nodes, those not in the sample included."""
+        return int(self.parent.size)
+
+    def word(self, node: int) -> Word:
+        """The word of a node."""
+        indices = []
+        while node > 0:
+            indices.append(int(self.symbol[node]))
+            node = int(self.parent[node])
+        return self.alphabet.decode(reversed(indices))
+
+    def counts(
+        self, max_negative_length: int | None = None
+    ) -> tuple[npt.NDArray[np.signedinteger[Any]], int, int, int]:
+        """What a merging run starts from (it adds counts up as it merges).
+
+        Returns ``count`` (positive count, or minus the negative one, or
+        ``absent`` for a node not in the sample: no labelled node at or
+        below it, negatives on words longer than ``max_negative_length``
+        left out), ``absent``, the first node labelled both ways (-1 if
+        none) and the length of the longest negative word (all of them
+        counted). Counts are int32, int64 if their sum might not fit.
+        """
+        positive = self.positive if self.positive is not None else self.other
+        total = int(self.other.sum(dtype=np.int64))
+        if not self._other_is_total and self.positive is not None:
+            total += int(self.positive.sum(dtype=np.int64))
+        dtype: type[np.signedinteger[Any]] = np.int32 if total <= _INT32_MAX else np.int64
+        count: npt.NDArray[np.signedinteger[Any]] = np.empty(self.n_nodes, dtype=dtype)
+        absent = int(np.iinfo(dtype).min)
+        bound = -1 if max_negative_length is None else max_negative_length
+        conflict, longest = _signed_counts(
+            self.parent, positive, self.positive is not None, self.other, self._other_is_total,
+            count, absent, bound,
+        )  # fmt: skip
+        return count, absent, int(conflict), int(longest)
+
+
+@jit
+def _links(parent: NodeArray) -> tuple[NodeArray, NodeArray]:  # pragma: no cover - compiled
+    """First-child and next-sibling links of a tree numbered level by level
+    (a node's children are consecutive); 0 ends a list."""
+    n = parent.size
+    first = np.zeros(n, dtype=np.int32)
+    after = np.zeros(n, dtype=np.int32)
+    for v in range(n - 1, 0, -1):
+        first[parent[v]] = v
+        if v + 1 < n and parent[v + 1] == parent[v]:
+            after[v] = v + 1
+    return first, after
+
+
+@jit
+def _signed_counts(
+    parent: NodeArray,
+    positive: npt.NDArray[Any],
+    has_positive: bool,
+    other: npt.NDArray[Any],
+    other_is_total: bool,
+    count: npt.NDArray[Any],
+    absent: int,
+    max_negative_length: int,
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """Fill ``count`` (see :meth:`PrefixTree.counts`; ``max_negative_length``
+    < 0: no bound); the first node labelled both ways, and the longest
+    negative word's length."""
+    n = parent.size
+    depth = np.zeros(n, dtype=np.int32)
+    conflict, longest = -1, 0
+    for v in range(n):  # parents first
+        d = depth[parent[v]] + 1 if v > 0 else 0
+        depth[v] = d
+        pos = positive[v] if has_positive else 0
+        neg = other[v] - pos if other_is_total else other[v]
+        if pos > 0 and neg > 0 and conflict < 0:
+            conflict = v
+        if neg > 0:
+            longest = max(longest, d)
+            if 0 <= max_negative_length < d:
+                neg = 0
+        count[v] = pos if pos > 0 else (-neg if neg > 0 else absent)
+    for v in range(n - 1, 0, -1):  # a node with a labelled one below is in the sample
+        if count[v] != absent and count[parent[v]] == absent:
+            count[parent[v]] = 0
+    if count[0] == absent:
+        count[0] = 0
+    return conflict, longest

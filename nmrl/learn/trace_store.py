@@ -12,7 +12,7 @@ import numpy.typing as npt
 from nmrl._jit import jit
 from nmrl.automata import DFA, Alphabet, Symbol
 from nmrl.errors import LearningError
-from nmrl.learn.sample import Sample
+from nmrl.learn.sample import PrefixTree, Sample, symbol_dtype
 
 __all__ = ["Paid", "TraceStore"]
 
@@ -29,14 +29,6 @@ MAX_NODES = 2**31 - 1
 # Counts are int32 until this many traces were added (a trace adds at most one
 # to each node's counts); then they become int64.
 _COUNT_LIMIT = 2**31 - 1
-
-
-def _symbol_dtype(k: int) -> type[np.signedinteger[Any]]:
-    """The smallest signed integer type that holds the symbol indices 0..k-1."""
-    for dtype in (np.int8, np.int16):
-        if k - 1 <= np.iinfo(dtype).max:
-            return dtype
-    return np.int32
 
 
 @jit
@@ -218,7 +210,7 @@ class TraceStore:
         capacity = 64
         self._parent = np.zeros(capacity, dtype=np.int32)
         self._parent[0] = -1
-        self._symbol = np.zeros(capacity, dtype=_symbol_dtype(self._k))
+        self._symbol = np.zeros(capacity, dtype=symbol_dtype(self._k))
         self._first = np.zeros(capacity, dtype=np.int32)
         self._after = np.zeros(capacity, dtype=np.int32)
         self._count_dtype: type[np.signedinteger[Any]] = np.int32
@@ -610,6 +602,25 @@ class TraceStore:
         if max_negative_length is not None:
             sample = sample.restricted(max_negative_length=max_negative_length)
         return sample
+
+    def prefix_tree(self, reward: str) -> PrefixTree:
+        """The store's tree labelled for ``reward``, as the merging kernels
+        read it: the store's own arrays, not copied (a :meth:`sample` holds
+        about 20 bytes a prefix more). Valid until the next :meth:`add`.
+
+        Examples
+        --------
+        >>> store = TraceStore(Alphabet.events("ab"))
+        >>> store.add(("a", "b"), [None, "r"])
+        >>> store.prefix_tree("r").counts()[0].tolist()  # 0: the root, unlabelled
+        [0, -1, 1]
+        """
+        n = self._n
+        paid = self._paid.get(reward)
+        return PrefixTree(
+            self._alphabet, self._parent[:n], self._symbol[:n], self._first[:n], self._after[:n],
+            paid[:n] if paid is not None else None, self._visits[:n], other_is_total=True,
+        )  # fmt: skip
 
     def __repr__(self) -> str:
         return (

@@ -215,7 +215,7 @@ class ActiveSource:
             if episodes - episode <= 2 * gap:
                 backoff.lengthen()
         learned = edsm_retrying(
-            store.sample(reward), reward, self.options.max_hypothesis_states, self.options.retries
+            store, reward, self.options.max_hypothesis_states, self.options.retries
         )
         if learned is None:
             if held is not None:

@@ -15,8 +15,9 @@ from nmrl.agents.sources.novelty import Novelty
 from nmrl.automata import DFA
 from nmrl.envs.contract import horizon_of
 from nmrl.errors import LearningError, OptionError
-from nmrl.learn import Sample, edsm
+from nmrl.learn import Sample, TraceStore, _merging
 from nmrl.learn.coverage import TransitionTests
+from nmrl.learn.edsm import attempt_merging
 
 if TYPE_CHECKING:
     from nmrl.agents.agent import Agent
@@ -156,19 +157,33 @@ class EDSMOptions(LearningOptions):
 
 
 def edsm_retrying(
-    sample: Sample, reward: str, max_hypothesis_states: int, retries: int, search: int = 0
-) -> tuple[DFA, Sample] | None:
-    """EDSM with the paper's retry policy: on needing more than ``max_hypothesis_states``
-    states, try again with negatives only up to half the length, up to
-    ``retries`` times. The DFA and the sample it fits, or None."""
-    negative_length = int(sample.depth[sample.negative > 0].max(initial=0))
+    store: TraceStore, reward: str, max_hypothesis_states: int, retries: int, search: int = 0
+) -> tuple[DFA, int | None] | None:
+    """EDSM on the store's tree (read where it lies) with the paper's retry
+    policy: on needing more than ``max_hypothesis_states`` states, or on a
+    word labelled both ways, try again with negatives only up to half the
+    length, up to ``retries`` times. The DFA and the bound on negatives it
+    was learned with (None: all of them), or None."""
+    tree = store.prefix_tree(reward)
+    negative_length: int | None = None
+    longest = 0
     for attempt in range(retries + 1):
         try:
-            return edsm(sample, max_hypothesis_states=max_hypothesis_states, search=search), sample
-        except LearningError as exc:
+            dfa, longest = attempt_merging(
+                tree, _merging.EDSM, max_hypothesis_states, "sink", True, search, negative_length
+            )
+        except LearningError as exc:  # a word labelled both ways
             log.info("EDSM for %s, attempt %d: %s", reward, attempt + 1, exc)
-            negative_length //= 2
-            sample = sample.restricted(max_negative_length=negative_length)
+            if negative_length is None:
+                longest = tree.counts()[3]
+        else:
+            if dfa is not None:
+                return dfa, negative_length
+            log.info(
+                "EDSM for %s, attempt %d: more than %d states",
+                reward, attempt + 1, max_hypothesis_states,
+            )  # fmt: skip
+        negative_length = (longest if negative_length is None else negative_length) // 2
     return None
 
 
@@ -465,11 +480,9 @@ class EDSMSource:
     def _learn(self, reward: str) -> DFA | None:
         """EDSM with the retry policy (``keep_samples``: remember the sample that succeeded)."""
         o = self.options
-        learned = edsm_retrying(
-            self.store.sample(reward), reward, o.max_hypothesis_states, o.retries, o.search
-        )
+        learned = edsm_retrying(self.store, reward, o.max_hypothesis_states, o.retries, o.search)
         if learned is None:
             return None
         if o.keep_samples:
-            self.samples[reward] = learned[1]
+            self.samples[reward] = self.store.sample(reward, max_negative_length=learned[1])
         return learned[0]
