@@ -181,17 +181,24 @@ _REPLAYED = 5
 @dataclass
 class _Chunk:
     """Stored steps for replay: the replayed columns of the rows
-    :func:`nmrl.agents._kernels.run` logs, in int32 (20 bytes a step and 8 for
-    the reward, against the log's 64)."""
+    :func:`nmrl.agents._kernels.run` logs, in the smallest integer type that
+    holds them (int16 on Robot World: 10 bytes a step and 8 for the reward,
+    against the log's 64)."""
 
-    log: npt.NDArray[np.int32]
+    log: npt.NDArray[np.signedinteger[Any]]
     rewards: npt.NDArray[np.float64]
     episodes: int
 
     @classmethod
     def of(cls, rows: IntArray, rewards: npt.NDArray[np.float64], episodes: int) -> _Chunk:
         """The chunk of logged ``rows`` (copied)."""
-        return cls(rows[:, :_REPLAYED].astype(np.int32), rewards.copy(), episodes)
+        columns = rows[:, :_REPLAYED]
+        low, high = int(columns.min(initial=0)), int(columns.max(initial=0))
+        dtype = next(
+            t for t in (np.int8, np.int16, np.int32, np.int64)
+            if np.iinfo(t).min <= low and high <= np.iinfo(t).max
+        )  # fmt: skip
+        return cls(columns.astype(dtype), rewards.copy(), episodes)
 
     def as_log(self) -> K.Log:
         """The steps as the kernels read them."""

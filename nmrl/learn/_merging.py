@@ -33,9 +33,28 @@ Int32Array = npt.NDArray[np.int32]
 Counts = npt.NDArray[np.signedinteger]
 LogKinds = npt.NDArray[np.int8]
 
-# What the undo log records: counts added to a node from another, a
-# transition hung on a red state's row, or an extra child hung on a node.
+# What the undo log records, 8 bytes an entry (x, y): counts added to node
+# x from node y (both >= 0), a transition hung on symbol y of red state i
+# (x = -1 - i), or an extra child hung on node x (y = -1).
 _COUNTS, _RED, _EXTRA = 0, 1, 2
+
+
+@inline_jit
+def _entry(log: Int32Array, e: int) -> tuple[int, int, int]:
+    """The kind of log entry ``e`` and its two numbers (see above)."""
+    x, y = log[e, 0], log[e, 1]
+    if x < 0:
+        return _RED, -1 - x, y
+    return (_EXTRA if y < 0 else _COUNTS), x, y
+
+
+@inline_jit
+def _red_of(q: int, head: Int32Array) -> int:
+    """The red index of node ``q``, or -1: a red node keeps it in ``head``
+    as -2 - index (extras hang only on nodes that are not red)."""
+    h = head[q]
+    return -2 - h if h <= -2 else -1
+
 
 #: Merge orders.
 EDSM, RPNI = 0, 1
@@ -135,18 +154,82 @@ def _record(deps: Int32Array, n_deps: int, key: int) -> int:
 
 
 @jit
-def _undo(
+def _unfold_counts(
     count: Counts,
     rows: Int32Array,
     head: Int32Array,
     extra: Int32Array,
-    log: Int32Array,
-    n_log: int,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    absent: int,
+    red: int,
+    blue: int,
+    n_pairs: int,
+    stack: Int32Array,
+    gather: Int32Array,
+) -> None:
+    """Take back the counts a fold added at its first ``n_pairs`` pairs by
+    walking them again, before its hung transitions are taken back: a pair
+    walks on to the child it found, and not into one it hung itself (the
+    only way a child of the red side can be the blue side's own). The walk
+    is the fold's, so the stack has room for it."""
+    stack[0, 0] = red
+    stack[0, 1] = blue
+    top = 1
+    done = 0
+    while top > 0:
+        top -= 1
+        q = stack[top, 0]
+        p = stack[top, 1]
+        count[q] -= count[p]  # (the blue side's counts never change)
+        done += 1
+        if done == n_pairs:
+            return
+        i = _red_of(q, head)
+        for j in range(_children(p, head, extra, first, after, symbol, count, absent, gather)):
+            a, c = gather[j, 0], gather[j, 1]
+            d = (
+                rows[i, a]
+                if i >= 0
+                else _tree_child(q, a, head, extra, first, after, symbol, count, absent)
+            )
+            if d >= 0 and d != c:
+                stack[top, 0] = d
+                stack[top, 1] = c
+                top += 1
+
+
+@jit
+def _take_back(
+    count: Counts,
+    rows: Int32Array,
+    head: Int32Array,
+    extra: Int32Array,
     n_extra: int,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    absent: int,
+    red: int,
+    blue: int,
+    stack: Int32Array,
+    log: Int32Array,
+    gather: Int32Array,
+    n_log: int,
+    n_pairs: int,
+    counts_logged: bool,
 ) -> int:
-    """Take back a fold's log, newest first; the number of extras left."""
+    """Take a fold back: its counts from the log, or (not ``counts_logged``)
+    by walking it again; then the transitions it hung, newest first. The
+    number of extras left."""
+    if not counts_logged and n_pairs > 0:
+        _unfold_counts(
+            count, rows, head, extra, first, after, symbol, absent, red, blue, n_pairs,
+            stack, gather,
+        )  # fmt: skip
     for i in range(n_log - 1, -1, -1):
-        kind, x, y = log[i, 0], log[i, 1], log[i, 2]
+        kind, x, y = _entry(log, i)
         if kind == _COUNTS:
             count[x] -= count[y]
         elif kind == _RED:
@@ -157,10 +240,20 @@ def _undo(
     return n_extra
 
 
+@inline_jit
+def _drop_counts(log: Int32Array, n_log: int) -> int:
+    """Keep only the log's hung transitions (in order); their number."""
+    kept = 0
+    for e in range(n_log):
+        if _entry(log, e)[0] != _COUNTS:
+            log[kept, 0], log[kept, 1] = log[e, 0], log[e, 1]
+            kept += 1
+    return kept
+
+
 @jit
 def _fold(
     count: Counts,
-    red_of: Int32Array,
     rows: Int32Array,
     head: Int32Array,
     extra: Int32Array,
@@ -180,13 +273,21 @@ def _fold(
     version: Int32Array,
     merge: bool,
     deps: Int32Array,
-) -> tuple[int, int, int, int]:
+    node_deps: Int32Array,
+    dep: Int32Array,
+    log_cap: int,
+) -> tuple[int, int, int, int, int, bool]:
     """Fold the tree hanging at ``blue`` into the automaton from ``red``.
 
     Returns the evidence score (-1 on a conflict, :data:`NO_ROOM` when the
     log, the stack or the extras are full: take the fold back, grow them,
-    fold again), the log's length, the number of extras and the number of
-    dependencies; :func:`_undo` takes the fold back. ``blue``'s part is a
+    fold again), the log's length, the number of extras, the number of
+    dependencies, the number of pairs whose counts were added, and whether
+    the log holds those counts; :func:`_take_back` takes the fold back. A
+    fold logs the counts it adds until its log would pass ``log_cap``
+    entries, and a merge not at all (it is taken back only to be done again):
+    then taking it back walks it again, instead of the log growing with the
+    tree folded (8 bytes a node). ``blue``'s part is a
     tree (the blue-fringe invariant) that nothing else reaches once it is
     detached, so each of its nodes is folded at most once, its counts never
     change, and no other merge is forced. With ``merge`` (a fold that stays),
@@ -196,12 +297,16 @@ def _fold(
     for the blue nodes it changes (``version[slot_at[i * k + a]]``) moves on. Without it, ``deps``
     gets the keys (:func:`_key`) of what a later merge could change that
     would change this fold's result: a node whose counts matter, a
-    transition that is missing, a blue node the fold walked into.
+    transition that is missing, a blue node the fold walked into; with it,
+    the scores that depended on a node's counts are outdated as they change
+    (``node_deps``, ``dep``: see :func:`blue_fringe`).
     """
     k = rows.shape[1]
     score = 0
     n_log = 0
     n_deps = 0
+    n_pairs = 0
+    counts_logged = not merge
     stack[0, 0] = red
     stack[0, 1] = blue
     top = 1
@@ -212,7 +317,7 @@ def _fold(
         cq, cp = count[q], count[p]
         pq, nq, pp, np_ = max(cq, 0), max(-cq, 0), max(cp, 0), max(-cp, 0)
         if (pq + pp) > 0 and (nq + np_) > 0:
-            return -1, n_log, n_extra, n_deps
+            return -1, n_log, n_extra, n_deps, n_pairs, counts_logged
         if not merge and (
             _sensitive(pq, pp, nq, np_, weighted) or _sensitive(nq, np_, pq, pp, weighted)
         ):  # more counts at q would change the score here, or make a conflict
@@ -221,13 +326,20 @@ def _fold(
             score += min(pq, pp) if weighted else 1
         if nq > 0 and np_ > 0:
             score += min(nq, np_) if weighted else 1
-        if cp != 0 and n_log == log.shape[0]:
-            return NO_ROOM, n_log, n_extra, n_deps  # everything so far is logged
+        if cp != 0 and counts_logged and n_log == log.shape[0]:
+            if log.shape[0] < log_cap:
+                return NO_ROOM, n_log, n_extra, n_deps, n_pairs, counts_logged
+            n_log = _drop_counts(log, n_log)  # a large fold: walked again to take back
+            counts_logged = False
         if cp != 0:
             count[q] = cq + cp  # of one sign: there is no conflict
-            log[n_log, 0], log[n_log, 1], log[n_log, 2] = _COUNTS, q, p
-            n_log += 1
-        i = red_of[q]
+            if counts_logged:
+                log[n_log, 0], log[n_log, 1] = q, p
+                n_log += 1
+            elif merge:
+                node_deps[q] = _outdate(node_deps[q], dep, version)
+        n_pairs += 1
+        i = _red_of(q, head)
         for j in range(_children(p, head, extra, first, after, symbol, count, absent, gather)):
             a, c = gather[j, 0], gather[j, 1]
             d = (
@@ -235,11 +347,11 @@ def _fold(
                 if i >= 0
                 else _tree_child(q, a, head, extra, first, after, symbol, count, absent)
             )
-            if merge and i >= 0 and (d < 0 or red_of[d] < 0):
+            if merge and i >= 0 and (d < 0 or _red_of(d, head) < 0):
                 weight[i * k + a] = -1  # a blue tree that changes, or a new one
                 if slot_at[i * k + a] >= 0:
                     version[slot_at[i * k + a]] += 1
-            if not merge and (d < 0 or red_of[d] < 0):
+            if not merge and (d < 0 or _red_of(d, head) < 0):
                 # a missing transition (of a red state, or any of a node's), or a
                 # node that is not red: it is blue, or may be once its parent is,
                 # and a merge may then fold it away from this transition
@@ -247,23 +359,23 @@ def _fold(
                 n_deps = _record(deps, n_deps, key)
             if d >= 0:
                 if top == stack.shape[0]:
-                    return NO_ROOM, n_log, n_extra, n_deps
+                    return NO_ROOM, n_log, n_extra, n_deps, n_pairs, counts_logged
                 stack[top, 0] = d
                 stack[top, 1] = c
                 top += 1
                 continue
             if n_log == log.shape[0] or (i < 0 and n_extra == extra.shape[0]):
-                return NO_ROOM, n_log, n_extra, n_deps
+                return NO_ROOM, n_log, n_extra, n_deps, n_pairs, counts_logged
             if i >= 0:
                 rows[i, a] = c
-                log[n_log, 0], log[n_log, 1], log[n_log, 2] = _RED, i, a
+                log[n_log, 0], log[n_log, 1] = -1 - i, a
             else:
                 extra[n_extra, 0], extra[n_extra, 1], extra[n_extra, 2] = a, c, head[q]
                 head[q] = n_extra
                 n_extra += 1
-                log[n_log, 0], log[n_log, 1], log[n_log, 2] = _EXTRA, q, 0
+                log[n_log, 0], log[n_log, 1] = q, -1
             n_log += 1
-    return score, n_log, n_extra, n_deps
+    return score, n_log, n_extra, n_deps, n_pairs, counts_logged
 
 
 @jit
@@ -336,7 +448,6 @@ def _outdate(e: int, dep: Int32Array, version: Int32Array) -> int:
 @inline_jit
 def _fold_in_room(
     count: Counts,
-    red_of: Int32Array,
     rows: Int32Array,
     head: Int32Array,
     extra: Int32Array,
@@ -356,7 +467,10 @@ def _fold_in_room(
     version: Int32Array,
     merge: bool,
     deps: Int32Array,
-) -> tuple[int, int, int, int, Int32Array, Int32Array, Int32Array]:
+    node_deps: Int32Array,
+    dep: Int32Array,
+    log_cap: int,
+) -> tuple[int, int, int, int, int, bool, Int32Array, Int32Array, Int32Array]:
     """:func:`_fold`, taken back and done again with twice the room for as
     long as its log, stack or extras fill; also returns the stack, log and
     extras used. (A fold that stays and is done again has dropped some
@@ -364,14 +478,18 @@ def _fold_in_room(
     folded again.)"""
     while True:
         kept = n_extra
-        score, n_log, n_extra, n_deps = _fold(
-            count, red_of, rows, head, extra, n_extra, first, after, symbol, absent, red, blue,
+        score, n_log, n_extra, n_deps, n_pairs, logged = _fold(
+            count, rows, head, extra, n_extra, first, after, symbol, absent, red, blue,
             stack, log, gather, weighted, weight, slot_at, version, merge, deps,
+            node_deps, dep, log_cap,
         )  # fmt: skip
         if score != NO_ROOM:
-            return score, n_log, n_extra, n_deps, stack, log, extra
+            return score, n_log, n_extra, n_deps, n_pairs, logged, stack, log, extra
         full = n_extra == extra.shape[0]
-        n_extra = _undo(count, rows, head, extra, log, n_log, n_extra)
+        n_extra = _take_back(
+            count, rows, head, extra, n_extra, first, after, symbol, absent, red, blue,
+            stack, log, gather, n_log, n_pairs, logged,
+        )  # fmt: skip
         stack, log = _doubled(stack), _doubled(log)
         if full:  # the extras stay: copied, unlike the log and the stack
             grown = _doubled(extra)
@@ -488,18 +606,19 @@ def blue_fringe(
     n = count.size  # (a store's whole tree, absent nodes included)
     # Red gets at most max_red + 1 states (the one past the bound fails) and
     # at least its root; the blue nodes are distinct children of red ones.
-    # Three arrays are of size nodes (12 bytes a node); the log, the stack
-    # and the extras start at ``room`` and double when a fold fills them
-    # (sized for the worst fold, they were 44 bytes a node).
+    # Two arrays are of size nodes (8 bytes a node: ``head``, which also
+    # holds the red nodes' indices, and ``node_deps``); the log (8 bytes an
+    # entry, one a node a fold touches at most), the stack and the extras
+    # start at ``room`` and double when a fold fills them.
     n_rows = min(n, max_red + 2)
     red = np.empty(n_rows, dtype=np.int64)
     rows = np.full((n_rows, k), -1, dtype=np.int32)
-    red_of = np.full(n, -1, dtype=np.int32)
     head = np.full(n, -1, dtype=np.int32)
     extra = np.empty((min(n + 1, room), 3), dtype=np.int32)
     n_extra = 0
     stack = np.empty((min(n + 1, room), 2), dtype=np.int32)
-    log = np.empty((min(2 * n + 2, room), 3), dtype=np.int32)
+    log = np.empty((min(2 * n + 2, room), 2), dtype=np.int32)
+    log_cap = max(room, n >> 3)  # (past it, a fold's counts are not logged: 1 byte a node)
     gather = np.empty((k, 2), dtype=np.int32)
     # The weight of the blue tree at each place (symbol a of red state i:
     # i * k + a), while it stays as it is; -1 if not known.
@@ -538,7 +657,6 @@ def blue_fringe(
     while True:
         if promote >= 0:  # a dense row for the new red state; its children are blue
             red[n_red] = promote
-            red_of[promote] = n_red
             for j in range(
                 _children(promote, head, extra, first, after, symbol, count, absent, gather)
             ):
@@ -547,6 +665,7 @@ def blue_fringe(
                 n_blue = _add_blue(
                     blue, blue_parent, blue_symbol, blue_depth, n_blue, c, n_red, a, parent, symbol
                 )
+            head[promote] = -2 - n_red  # (its extras are in its row now)
             n_red += 1
             if n_red > max_red:
                 empty = np.empty(0, dtype=np.int64)
@@ -591,11 +710,17 @@ def blue_fringe(
                 score = cache[slot, i]
                 if score == _UNKNOWN or check:
                     rows[i_parent, a] = r  # try the merge, then take it back
-                    fresh, n_log, n_extra, n_deps, stack, log, extra = _fold_in_room(
-                        count, red_of, rows, head, extra, n_extra, first, after, symbol, absent,
-                        r, b, stack, log, gather, weighted, weight, slot_at, version, False, deps,
+                    fresh, n_log, n_extra, n_deps, n_pairs, logged, stack, log, extra = (
+                        _fold_in_room(
+                            count, rows, head, extra, n_extra, first, after, symbol, absent,
+                            r, b, stack, log, gather, weighted, weight, slot_at, version, False,
+                            deps, node_deps, dep, log_cap,
+                        )
                     )  # fmt: skip
-                    n_extra = _undo(count, rows, head, extra, log, n_log, n_extra)
+                    n_extra = _take_back(
+                        count, rows, head, extra, n_extra, first, after, symbol, absent, r, b,
+                        stack, log, gather, n_log, n_pairs, logged,
+                    )  # fmt: skip
                     rows[i_parent, a] = b
                     if score != _UNKNOWN:  # checking
                         if fresh != score:
@@ -649,13 +774,14 @@ def blue_fringe(
             blue_symbol[j], blue_depth[j] = blue_symbol[j + 1], blue_depth[j + 1]
         if promote < 0:
             rows[i_parent, a] = best_red
-            _, n_log, n_extra, _, stack, log, extra = _fold_in_room(
-                count, red_of, rows, head, extra, n_extra, first, after, symbol, absent,
+            _, n_log, n_extra, _, _, _, stack, log, extra = _fold_in_room(
+                count, rows, head, extra, n_extra, first, after, symbol, absent,
                 best_red, b, stack, log, gather, weighted, weight, slot_at, version, True, deps,
+                node_deps, dep, log_cap,
             )  # fmt: skip
             node_deps[b] = _outdate(node_deps[b], dep, version)  # b is folded away
             for e in range(n_log):  # what the merge changed
-                kind, x, y = log[e, 0], log[e, 1], log[e, 2]
+                kind, x, y = _entry(log, e)
                 if kind == _RED:  # a transition hung on a red state: a new blue node
                     n_blue = _add_blue(
                         blue, blue_parent, blue_symbol, blue_depth, n_blue, rows[x, y], x, y,
@@ -669,7 +795,7 @@ def blue_fringe(
         for a in range(k):
             c = rows[i, a]
             if c >= 0:
-                delta[i, a] = red_of[c]
+                delta[i, a] = _red_of(c, head)
     red = red[:n_red].copy()
     return red, delta, np.maximum(count[red], 0).astype(np.int64)
 
