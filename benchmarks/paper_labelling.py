@@ -40,17 +40,17 @@ def main() -> None:
     parser.add_argument("--steps", type=float, default=1e6)
     args = parser.parse_args()
     source = sys.modules["nmrl.agents.sources.edsm"]
-    learn = source.edsm
+    learn = source.attempt_merging
     calls: list[tuple[float, int]] = []
 
-    def timed(sample: Any, **options: Any) -> Any:
+    def timed(tree: Any, *args: Any) -> Any:
         start = time.perf_counter()
         try:
-            return learn(sample, **options)
+            return learn(tree, *args)
         finally:
-            calls.append((time.perf_counter() - start, sample.n_nodes))
+            calls.append((time.perf_counter() - start, tree.n_nodes))
 
-    source.edsm = timed  # what both the EDSM agents and the L* agents' model call
+    source.attempt_merging = timed  # what both the EDSM agents and the L* agents' model call
     config = load_config("specs/experiments/robot_world_paper.toml", quick=True)
     chosen = [p for p in plans(config) if (p.task, p.agent, p.run) == (args.task, args.agent, 0)]
     if not chosen:
@@ -60,11 +60,9 @@ def main() -> None:
     agent = make(plan.agent, env, seed=plan.agent_seed, **_with_gamma(plan.options, plan.gamma))
     print(f"nmrl {nmrl.__version__}, Python {platform.python_version()}, {platform.machine()}")
     print(f"{args.task} {args.agent} run 0 of robot_world_paper --quick")
-    print(
-        "| steps | s | EDSM calls | EDSM s | longest call s | largest sample (nodes) | automata |"
-    )
+    print("| steps | s | EDSM calls | EDSM s | longest call s | largest tree (nodes) | automata |")
     print("|---:|---:|---:|---:|---:|---:|---|")
-    warm_up()  # numba compiles (or loads) the kernel before the clock starts
+    warm_up(len(agent.alphabet or ()))  # numba compiles (or loads) the kernels first
     start = time.perf_counter()
     done = 0
     while done < args.steps:

@@ -269,3 +269,84 @@ def test_a_bound_on_negatives_needs_them_recorded_from_the_start():
     bounded.max_negatives = 3  # recorded: it may change
     bounded.add("b", [None])
     assert bounded.n_traces == 2
+
+
+@given(
+    k=st.sampled_from([2, 3, 200]),
+    data=st.data(),
+    max_negatives=st.none() | st.integers(0, 3),
+    bound=st.none() | st.integers(1, 4),
+    noise=st.booleans(),
+)
+def test_merging_on_the_stores_tree_is_merging_on_its_sample(k, data, max_negatives, bound, noise):
+    """EDSM and RPNI read a store's own tree (its insertion numbering, its
+    forgotten prefixes left out) and learn what they learn from the store's
+    sample (numbered length-lexicographically, compacted), retries and
+    conflicts included; so does the agents' retry policy."""
+    from nmrl.agents.sources.edsm import edsm_retrying
+    from nmrl.learn import edsm, rpni
+
+    symbols = st.integers(0, k - 1) if k < 10 else st.sampled_from([0, 1, 7, 150, 199])
+    target = data.draw(dfas(alphabet=Alphabet.events([f"s{i}" for i in range(k)]), max_states=4))
+    episodes = data.draw(st.lists(st.lists(symbols, max_size=9), max_size=25))
+    store = TraceStore(target.alphabet, ["r"], max_negatives=max_negatives)
+    for episode in episodes:
+        word = target.alphabet.decode(episode)
+        paid = paid_labels(target, word)
+        if noise and len(word) > 4:  # a label flipped deep in some traces: conflicts
+            paid[-1] = None if paid[-1] else "r"
+        store.add(word, paid)
+    sample, tree = store.sample("r"), store.prefix_tree("r")
+
+    def outcome(learner, source, **options):
+        try:
+            return learner(source, **options)
+        except LearningError as error:
+            return str(error)
+
+    for learner, options in [
+        (edsm, {}),
+        (edsm, {"weighted": False, "unseen": "self-loop"}),
+        (rpni, {}),
+        (edsm, {"max_hypothesis_states": bound, "retries": 2}),
+    ]:
+        assert outcome(learner, tree, **options) == outcome(learner, sample, **options)
+    if bound is not None:
+        learned = edsm_retrying(store, "r", bound, 3)
+        if learned is not None:  # the bound on negatives it settled on gives that DFA
+            dfa, negative_length = learned
+            if negative_length is None:
+                assert dfa == edsm(sample, max_hypothesis_states=bound)
+            else:
+                restricted = sample.restricted(max_negative_length=negative_length)
+                assert dfa == edsm(restricted, max_hypothesis_states=bound)
+
+
+def test_a_trees_counts_leave_out_what_the_sample_leaves_out():
+    store = TraceStore(AB, ["r"], max_negatives=1)
+    store.add("aab", [None, None, None])  # forgotten once the next negative comes
+    store.add("ab", [None, "r"])
+    store.add("b", [None])
+    count, absent, conflict, longest = store.prefix_tree("r").counts()
+    words = {store._find(AB.encode(w).tolist()): w for w in ["", "a", "aa", "aab", "ab", "b"]}
+    assert {w: int(count[v]) for v, w in words.items()} == {
+        "": 0, "a": -1, "aa": absent, "aab": absent, "ab": 1, "b": -1,
+    }  # fmt: skip
+    assert (conflict, longest) == (-1, 1)
+    count = store.prefix_tree("r").counts(max_negative_length=0)[0]
+    assert [int(count[v]) for v, w in words.items() if w in ("a", "b")] == [0, absent]
+
+
+def test_state_merging_learns_from_a_store_of_more_than_127_symbols():
+    from nmrl.learn import edsm
+    from nmrl.learn.edsm import warm_up
+
+    warm_up(300)  # compiles the int16-symbol kernels
+    alphabet = Alphabet.events([f"s{i}" for i in range(300)])
+    store = TraceStore(alphabet, ["r"])
+    assert store._symbol.dtype == np.int16
+    for word in (["s299", "s0"], ["s0", "s299"], ["s0"], ["s299"]):
+        store.add(word, [None, "r"][: len(word)] if word[0] == "s299" else [None] * len(word))
+    dfa = edsm(store.prefix_tree("r"))
+    assert dfa == edsm(store.sample("r"))
+    assert dfa.accepts(["s299", "s0"]) and not dfa.accepts(["s0", "s299"])

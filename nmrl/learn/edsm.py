@@ -248,22 +248,25 @@ def _run(
     return delta, positive
 
 
-def warm_up() -> None:
-    """Compile the merging kernels (or load them from numba's cache) on a tiny
-    sample, through the call :func:`edsm` makes: numba compiles one version
-    per type signature, and a call that left out a default argument would
-    compile a version no later call uses.
+def warm_up(symbols: int = 2) -> None:
+    """Compile the merging kernels (or load them from numba's cache) on tiny
+    samples over ``symbols`` symbols, through the calls :func:`edsm` makes:
+    numba compiles one version per type signature (a sample's symbols are
+    int8 up to 127 symbols, int16 up to 32,767), and a call that left out a
+    default argument would compile a version no later call uses.
 
     Examples
     --------
     >>> warm_up()
     """
-    sample = Sample.from_words(Alphabet.events("ab"), [(("a",), True), (("b",), False)])
-    _run(sample, _merging.EDSM, True, 10, _merging.GREEDY)
     from nmrl.learn.trace_store import TraceStore
 
-    store = TraceStore(Alphabet.events("ab"))  # (its symbols and counts are a sample's types)
-    store.add(("a", "b"), [None, "r"])
+    alphabet = Alphabet.events([f"s{i}" for i in range(max(symbols, 2))])
+    a, b = alphabet.symbols[:2]
+    sample = Sample.from_words(alphabet, [((a,), True), ((b,), False)])
+    _run(sample, _merging.EDSM, True, 10, _merging.GREEDY)
+    store = TraceStore(alphabet)  # (its symbols and counts are a sample's types)
+    store.add((a, b), [None, "r"])
     _run(store.prefix_tree("r"), _merging.EDSM, True, 10, _merging.GREEDY)
 
 
