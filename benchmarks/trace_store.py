@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/trace_store.py                      # 1M, 5M and 25M steps
     python benchmarks/trace_store.py --steps 1000000 --sample
+    python benchmarks/trace_store.py --steps 1000000 --sample --tree
 
 Each size runs in a fresh process, which fills a :class:`nmrl.learn.TraceStore`
 with episodes of Robot World's shape (60 steps over its 8 labels, two reward
@@ -13,8 +14,9 @@ case (an agent's own traces share more prefixes: R-max + L* on reward 4
 stores about 0.8 new prefixes a step). It prints the prefixes stored, the
 store's arrays in bytes per stored step, the process's peak resident memory
 (``ru_maxrss``) after filling, and with ``--sample`` after building the full
-sample of one reward type and learning from it with EDSM, as the L* agents'
-passive model does. The numbers are what the process used; Python, numpy and
+sample of one reward type and learning from it with EDSM (with ``--tree``,
+EDSM on the store's own tree, no sample built: what the EDSM agents and the
+L* agents' passive model do). The numbers are what the process used; Python, numpy and
 numba's loaded kernels take about 100 MB of it before the first trace.
 """
 
@@ -61,7 +63,7 @@ def array_bytes(store: object) -> int:
     return total
 
 
-def one(steps: int, sample: bool, seed: int) -> dict[str, float]:
+def one(steps: int, sample: bool, seed: int, tree: bool = False) -> dict[str, float]:
     """Fill a store with ``steps`` steps; its figures."""
     from nmrl.automata import Alphabet
     from nmrl.learn import TraceStore, edsm
@@ -84,7 +86,8 @@ def one(steps: int, sample: bool, seed: int) -> dict[str, float]:
     }
     if sample:
         started = time.perf_counter()
-        learned = edsm(store.sample("r"), max_hypothesis_states=20, retries=0, unseen="sink")
+        source = store.prefix_tree("r") if tree else store.sample("r")
+        learned = edsm(source, max_hypothesis_states=20, retries=0, unseen="sink")
         out["sample_edsm_s"] = time.perf_counter() - started
         out["sample_edsm_states"] = learned.n_states
         out["sample_peak_mb"] = peak_mb()
@@ -95,18 +98,27 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=float, nargs="*", default=[1e6, 5e6, 25e6])
     parser.add_argument("--sample", action="store_true", help="also sample and learn with EDSM")
+    parser.add_argument("--tree", action="store_true", help="EDSM on the store's tree, no sample")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        sys.stdout.write(json.dumps(one(int(args.steps[0]), args.sample, args.seed)) + "\n")
+        sys.stdout.write(
+            json.dumps(one(int(args.steps[0]), args.sample, args.seed, args.tree)) + "\n"
+        )
         return
     sys.stdout.write(
         f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}\n"
     )
     sys.stdout.write("| steps | prefixes | store bytes / step | peak RSS (MB) | fill (s) |")
     sys.stdout.write(
-        " peak RSS with sample + EDSM (MB) | sample + EDSM (s) |\n" if args.sample else "\n"
+        (
+            " peak RSS with EDSM on the tree (MB) | EDSM (s) |\n"
+            if args.tree
+            else " peak RSS with sample + EDSM (MB) | sample + EDSM (s) |\n"
+        )
+        if args.sample
+        else "\n"
     )
     sys.stdout.write("|---|---|---|---|---|" + ("---|---|\n" if args.sample else "\n"))
     for steps in args.steps:
@@ -121,6 +133,8 @@ def main() -> None:
         ]
         if args.sample:
             command.append("--sample")
+        if args.tree:
+            command.append("--tree")
         r = json.loads(subprocess.run(command, check=True, capture_output=True, text=True).stdout)
         row = (
             f"| {r['steps'] / 1e6:g}M | {r['prefixes']:,} | {r['bytes_per_step']:.1f} "

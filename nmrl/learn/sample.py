@@ -76,7 +76,6 @@ class Sample:
         "_parent",
         "_positive",
         "_symbol",
-        "_tree",
     )
 
     def __init__(
@@ -109,7 +108,6 @@ class Sample:
         self._alphabet = alphabet
         self._parent, self._symbol, self._depth, self._positive, self._negative = arrays
         self._first: NodeArray | None = None  # the first child of each node (and one past)
-        self._tree: PrefixTree | None = None
 
     @classmethod
     def _of_counts(
@@ -326,15 +324,15 @@ class Sample:
         return self.word(int(wrong[0])) if wrong.size else None
 
     def prefix_tree(self) -> PrefixTree:
-        """The sample as the merging kernels read it (its arrays, and links
-        between them made once)."""
-        if self._tree is None:
-            first, after = _links(self._parent)
-            self._tree = PrefixTree(
-                self._alphabet, self._parent, self._symbol, first, after,
-                self._positive, self._negative,
-            )  # fmt: skip
-        return self._tree
+        """The sample as the merging kernels read it, made on each call: its
+        tree renumbered depth first (a tree is then a range of nodes, so a
+        fold walks it about in the order it lies in memory), with links; 21
+        bytes a node over up to 127 symbols."""
+        parent, symbol, first, after, order = _depth_first(self._parent, self._symbol)
+        return PrefixTree(
+            self._alphabet, parent, symbol, first, after,
+            self._positive[order], self._negative[order],
+        )  # fmt: skip
 
     def __repr__(self) -> str:
         return f"<Sample over {self._alphabet!r}: {len(self)} labelled words, {self.n_nodes} nodes>"
@@ -531,17 +529,37 @@ class PrefixTree:
 
 
 @jit
-def _links(parent: NodeArray) -> tuple[NodeArray, NodeArray]:  # pragma: no cover - compiled
-    """First-child and next-sibling links of a tree numbered level by level
-    (a node's children are consecutive); 0 ends a list."""
+def _depth_first(
+    parent: NodeArray, symbol: npt.NDArray[Any]
+) -> tuple[NodeArray, npt.NDArray[Any], NodeArray, NodeArray, NodeArray]:  # pragma: no cover
+    """A tree numbered level by level, siblings in order, renumbered depth
+    first (siblings in order): parent, symbol, first child and next sibling
+    (0 ends a list), and each new node's old number."""
     n = parent.size
+    size = np.ones(n, dtype=np.int32)
+    for v in range(n - 1, 0, -1):
+        size[parent[v]] += size[v]
+    pre = np.empty(n, dtype=np.int32)
+    slot = np.empty(n, dtype=np.int32)  # where a node's next child goes
+    pre[0], slot[0] = 0, 1
+    for v in range(1, n):  # parents first, siblings in order
+        pre[v] = slot[parent[v]]
+        slot[parent[v]] += size[v]
+        slot[v] = pre[v] + 1
+    new_parent = np.empty(n, dtype=np.int32)
+    new_symbol = np.empty(n, dtype=symbol.dtype)
     first = np.zeros(n, dtype=np.int32)
     after = np.zeros(n, dtype=np.int32)
-    for v in range(n - 1, 0, -1):
-        first[parent[v]] = v
-        if v + 1 < n and parent[v + 1] == parent[v]:
-            after[v] = v + 1
-    return first, after
+    order = slot  # (done with it)
+    new_parent[0], new_symbol[0], order[0] = -1, 0, 0
+    for v in range(1, n):
+        u, p = pre[v], pre[parent[v]]
+        new_parent[u], new_symbol[u], order[u] = p, symbol[v], v
+        if u == p + 1:
+            first[p] = u
+        if u + size[v] < p + size[parent[v]]:  # a sibling follows it in the range
+            after[u] = u + size[v]
+    return new_parent, new_symbol, first, after, order
 
 
 @jit
