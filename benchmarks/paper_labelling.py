@@ -24,7 +24,6 @@ from typing import Any
 import gymnasium as gym
 
 import nmrl
-import nmrl.agents.sources.edsm
 from nmrl.agents import make
 from nmrl.experiments.config import load_config
 from nmrl.experiments.runner import _with_gamma, plans
@@ -39,7 +38,7 @@ def main() -> None:
     parser.add_argument("--agent", default="rmax+lstar")
     parser.add_argument("--steps", type=float, default=1e6)
     args = parser.parse_args()
-    source = sys.modules["nmrl.agents.sources.edsm"]
+    source = sys.modules["nmrl.learn.edsm"]
     learn = source.attempt_merging
     calls: list[tuple[float, int]] = []
 
@@ -50,7 +49,7 @@ def main() -> None:
         finally:
             calls.append((time.perf_counter() - start, tree.n_nodes))
 
-    source.attempt_merging = timed  # what both the EDSM agents and the L* agents' model call
+    source.attempt_merging = timed  # each attempt of the EDSM agents and the L* agents' model
     config = load_config("specs/experiments/robot_world_paper.toml", quick=True)
     chosen = [p for p in plans(config) if (p.task, p.agent, p.run) == (args.task, args.agent, 0)]
     if not chosen:

@@ -87,6 +87,27 @@ def _tree_child(
 
 
 @inline_jit
+def _child_of(
+    q: int,
+    i: int,
+    a: int,
+    rows: Int32Array,
+    head: Int32Array,
+    extra: Int32Array,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    count: Counts,
+    absent: int,
+) -> int:
+    """The child by symbol ``a`` of ``q`` on the red side of a fold: from
+    the row of red state ``i``, or (``i`` < 0) among its children; -1 if none."""
+    if i >= 0:
+        return int(rows[i, a])
+    return _tree_child(q, a, head, extra, first, after, symbol, count, absent)
+
+
+@inline_jit
 def _put(gather: Int32Array, n: int, a: int, c: int) -> int:
     """Insert the child (symbol ``a``, node ``c``) into the ``n`` sorted by
     symbol in ``gather`` (insertion sort: a sample's tree children come in
@@ -189,11 +210,7 @@ def _unfold_counts(
         i = _red_of(q, head)
         for j in range(_children(p, head, extra, first, after, symbol, count, absent, gather)):
             a, c = gather[j, 0], gather[j, 1]
-            d = (
-                rows[i, a]
-                if i >= 0
-                else _tree_child(q, a, head, extra, first, after, symbol, count, absent)
-            )
+            d = _child_of(q, i, a, rows, head, extra, first, after, symbol, count, absent)
             if d >= 0 and d != c:
                 stack[top, 0] = d
                 stack[top, 1] = c
@@ -342,11 +359,7 @@ def _fold(
         i = _red_of(q, head)
         for j in range(_children(p, head, extra, first, after, symbol, count, absent, gather)):
             a, c = gather[j, 0], gather[j, 1]
-            d = (
-                rows[i, a]
-                if i >= 0
-                else _tree_child(q, a, head, extra, first, after, symbol, count, absent)
-            )
+            d = _child_of(q, i, a, rows, head, extra, first, after, symbol, count, absent)
             if merge and i >= 0 and (d < 0 or _red_of(d, head) < 0):
                 weight[i * k + a] = -1  # a blue tree that changes, or a new one
                 if slot_at[i * k + a] >= 0:

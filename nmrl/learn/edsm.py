@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 
-from nmrl.automata import DFA, Alphabet
+from nmrl.automata import DFA, Alphabet, Word
 from nmrl.errors import LearningError
 from nmrl.learn import _merging
 from nmrl.learn.sample import PrefixTree, Sample
@@ -152,24 +152,60 @@ def _learn(
     if retries < 0:
         raise LearningError(f"retries must be >= 0, not {retries}")
     tree = sample.prefix_tree() if isinstance(sample, Sample) else sample
+    learned = merge_retrying(tree, order, max_hypothesis_states, retries, unseen, weighted, search)
+    if learned is None:
+        raise LearningError(
+            f"state merging needed more than max_hypothesis_states={max_hypothesis_states} states"
+            + (f" after {retries} retries" if retries else "")
+        )
+    return learned[0]
+
+
+def merge_retrying(
+    tree: PrefixTree,
+    order: int,
+    max_hypothesis_states: int | None,
+    retries: int,
+    unseen: Unseen,
+    weighted: bool,
+    search: int,
+    *,
+    conflicts_retry: bool = False,
+) -> tuple[DFA, int | None] | None:
+    """State merging with the retry policy of Gaon & Brafman's experiments:
+    on needing more than ``max_hypothesis_states`` states, try again with
+    negatives only up to half the length of the longest (then half that),
+    up to ``retries`` times. The DFA and the bound on negatives it was
+    learned with (None: all of them), or None if every attempt failed.
+
+    Raises
+    ------
+    LearningError
+        If the tree labels a word both ways, unless ``conflicts_retry``:
+        then that attempt fails like one that needed too many states (a
+        shorter bound on negatives may leave one of the labels out).
+    """
     negative_length: int | None = None
     for attempt in range(retries + 1):
-        learned, longest = attempt_merging(
+        learned, longest, conflict = attempt_merging(
             tree, order, max_hypothesis_states, unseen, weighted, search, negative_length
         )
-        if learned is not None:
-            return learned
-        log.info(
-            "state merging needed more than %s states (attempt %d of %d)",
-            max_hypothesis_states,
-            attempt + 1,
-            retries + 1,
-        )
+        if conflict is not None:
+            message = f"the sample labels the word {conflict!r} both ways"
+            if not conflicts_retry:
+                raise LearningError(message)
+            log.info("state merging, attempt %d of %d: %s", attempt + 1, retries + 1, message)
+        elif learned is not None:
+            return learned, negative_length
+        else:
+            log.info(
+                "state merging needed more than %s states (attempt %d of %d)",
+                max_hypothesis_states,
+                attempt + 1,
+                retries + 1,
+            )
         negative_length = (longest if negative_length is None else negative_length) // 2
-    raise LearningError(
-        f"state merging needed more than max_hypothesis_states={max_hypothesis_states} states"
-        + (f" after {retries} retries" if retries else "")
-    )
+    return None
 
 
 def attempt_merging(
@@ -180,30 +216,25 @@ def attempt_merging(
     weighted: bool,
     search: int,
     max_negative_length: int | None = None,
-) -> tuple[DFA | None, int]:
+) -> tuple[DFA | None, int, Word | None]:
     """One run of state merging on ``tree`` (negatives on words longer than
     ``max_negative_length`` left out): the DFA, or None if more than
-    ``max_hypothesis_states`` states were needed; and the length of the
-    tree's longest negative word, for a retry to halve.
-
-    Raises
-    ------
-    LearningError
-        If the tree labels a word both ways.
-    """
+    ``max_hypothesis_states`` states were needed or a word is labelled both
+    ways; the length of the tree's longest negative word, for a retry to
+    halve; and that word labelled both ways, or None."""
     count, absent, conflict, longest = tree.counts(max_negative_length)
     if conflict >= 0:
-        raise LearningError(f"the sample labels the word {tree.word(conflict)!r} both ways")
+        return None, longest, tree.word(conflict)
     bound = tree.n_nodes if max_hypothesis_states is None else max_hypothesis_states
     delta, positive = _run(
         tree, order, weighted, bound, _merging.GREEDY, counts=(count, absent)
     )  # (the run takes the counts over)
     del count
     if not positive.size:
-        return None, longest
+        return None, longest, None
     if search:
         delta, positive = _search(tree, weighted, search, delta, positive, max_negative_length)
-    return _automaton(tree.alphabet, delta, positive, unseen), longest
+    return _automaton(tree.alphabet, delta, positive, unseen), longest, None
 
 
 def _run(

@@ -244,11 +244,7 @@ class Sample:
 
     def word(self, node: int) -> Word:
         """The word of a node."""
-        indices = []
-        while node > 0:
-            indices.append(int(self._symbol[node]))
-            node = int(self._parent[node])
-        return self._alphabet.decode(reversed(indices))
+        return _word(self._alphabet, self._parent, self._symbol, node)
 
     def membership(self, word: Iterable[Symbol | Iterable[str]]) -> bool | None:
         """Whether ``word`` is in the language: True, False, or None when the sample does not say.
@@ -336,6 +332,15 @@ class Sample:
 
     def __repr__(self) -> str:
         return f"<Sample over {self._alphabet!r}: {len(self)} labelled words, {self.n_nodes} nodes>"
+
+
+def _word(alphabet: Alphabet, parent: NodeArray, symbol: npt.NDArray[Any], node: int) -> Word:
+    """The word of ``node`` in a tree given by its parents and symbols."""
+    indices = []
+    while node > 0:
+        indices.append(int(symbol[node]))
+        node = int(parent[node])
+    return alphabet.decode(reversed(indices))
 
 
 def _node_label(pos: int, neg: int, sample: Sample, node: int) -> bool | None:
@@ -495,11 +500,7 @@ class PrefixTree:
 
     def word(self, node: int) -> Word:
         """The word of a node."""
-        indices = []
-        while node > 0:
-            indices.append(int(self.symbol[node]))
-            node = int(self.parent[node])
-        return self.alphabet.decode(reversed(indices))
+        return _word(self.alphabet, self.parent, self.symbol, node)
 
     def counts(
         self, max_negative_length: int | None = None

@@ -14,10 +14,11 @@ from nmrl.agents.sources import Backoff, LearningOptions, Plan
 from nmrl.agents.sources.novelty import Novelty
 from nmrl.automata import DFA
 from nmrl.envs.contract import horizon_of
-from nmrl.errors import LearningError, OptionError
-from nmrl.learn import Sample, TraceStore, _merging
+from nmrl.errors import OptionError
+from nmrl.learn import Sample, TraceStore
+from nmrl.learn._merging import EDSM
 from nmrl.learn.coverage import TransitionTests
-from nmrl.learn.edsm import attempt_merging
+from nmrl.learn.edsm import merge_retrying
 
 if TYPE_CHECKING:
     from nmrl.agents.agent import Agent
@@ -160,31 +161,14 @@ def edsm_retrying(
     store: TraceStore, reward: str, max_hypothesis_states: int, retries: int, search: int = 0
 ) -> tuple[DFA, int | None] | None:
     """EDSM on the store's tree (read where it lies) with the paper's retry
-    policy: on needing more than ``max_hypothesis_states`` states, or on a
-    word labelled both ways, try again with negatives only up to half the
-    length, up to ``retries`` times. The DFA and the bound on negatives it
+    policy (:func:`nmrl.learn.edsm.merge_retrying`), a word labelled both
+    ways counted as a failed attempt. The DFA and the bound on negatives it
     was learned with (None: all of them), or None."""
-    tree = store.prefix_tree(reward)
-    negative_length: int | None = None
-    longest = 0
-    for attempt in range(retries + 1):
-        try:
-            dfa, longest = attempt_merging(
-                tree, _merging.EDSM, max_hypothesis_states, "sink", True, search, negative_length
-            )
-        except LearningError as exc:  # a word labelled both ways
-            log.info("EDSM for %s, attempt %d: %s", reward, attempt + 1, exc)
-            if negative_length is None:
-                longest = tree.counts()[3]
-        else:
-            if dfa is not None:
-                return dfa, negative_length
-            log.info(
-                "EDSM for %s, attempt %d: more than %d states",
-                reward, attempt + 1, max_hypothesis_states,
-            )  # fmt: skip
-        negative_length = (longest if negative_length is None else negative_length) // 2
-    return None
+    log.debug("EDSM for %s", reward)
+    return merge_retrying(
+        store.prefix_tree(reward), EDSM, max_hypothesis_states, retries, "sink", True, search,
+        conflicts_retry=True,
+    )  # fmt: skip
 
 
 class EDSMSource:
