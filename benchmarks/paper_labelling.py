@@ -42,10 +42,10 @@ def main() -> None:
     learn = source.attempt_merging
     calls: list[tuple[float, int]] = []
 
-    def timed(tree: Any, *args: Any) -> Any:
+    def timed(tree: Any, *args: Any, **options: Any) -> Any:
         start = time.perf_counter()
         try:
-            return learn(tree, *args)
+            return learn(tree, *args, **options)
         finally:
             calls.append((time.perf_counter() - start, tree.n_nodes))
 

@@ -397,20 +397,16 @@ def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
         alphabet, rows = read_abbadingo(args.sample)
         sample = abbadingo_sample(alphabet, rows)
         start = time.perf_counter()
+        merging = {
+            "max_hypothesis_states": args.max_hypothesis_states,
+            "retries": args.retries,
+            "unseen": args.unseen,
+            "consistent_states": args.consistent_states,
+        }
         if args.algorithm == "edsm":
-            dfa = edsm(
-                sample,
-                max_hypothesis_states=args.max_hypothesis_states,
-                retries=args.retries,
-                unseen=args.unseen,
-            )
+            dfa = edsm(sample, search=args.search, **merging)
         else:
-            dfa = rpni(
-                sample,
-                max_hypothesis_states=args.max_hypothesis_states,
-                retries=args.retries,
-                unseen=args.unseen,
-            )
+            dfa = rpni(sample, **merging)
         seconds = time.perf_counter() - start
         stats["words"] = len(sample)
     stats["states"] = dfa.n_states
@@ -699,6 +695,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     learn_.add_argument(
         "--retries", type=_at_least(0), default=0, help="edsm, rpni: halve the negatives this often"
+    )
+    learn_.add_argument(
+        "--consistent-states",
+        type=_at_least(1),
+        help="edsm, rpni: if a retry's DFA labels a left-out negative wrongly, learn from every "
+        "word with up to this many states instead",
     )
     learn_.add_argument("--unseen", choices=("sink", "self-loop"), default="sink")
     learn_.add_argument(

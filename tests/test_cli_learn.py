@@ -6,7 +6,7 @@ import pytest
 
 from nmrl.automata import DFA, random_dfa
 from nmrl.cli import main
-from nmrl.learn import abbadingo_problem, write_abbadingo
+from nmrl.learn import abbadingo_problem, abbadingo_sample, edsm, read_abbadingo, write_abbadingo
 from nmrl.spec import load_spec
 
 
@@ -77,8 +77,16 @@ def test_edsm_bound_and_errors_exit_2(capsys, tmp_path, problem):
     train = tmp_path / "train.abbadingo"
     status, _, err = run(capsys, "learn", "edsm", train, "--max-hypothesis-states", "2")
     assert status == 2 and "max_hypothesis_states=2" in err
-    status, out, _ = run(capsys, "learn", "edsm", train, "--search", "3")
-    assert status == 0 and "learned" in out
+    for flags, options in [
+        (["--search", "3"], {"search": 3}),
+        (["--max-hypothesis-states", "2", "--retries", "9", "--consistent-states", "40"],
+         {"max_hypothesis_states": 2, "retries": 9, "consistent_states": 40}),
+    ]:  # fmt: skip
+        out_file = tmp_path / "learned.json"
+        status, out, _ = run(capsys, "learn", "edsm", train, *flags, "--out", out_file)
+        assert status == 0 and "learned" in out
+        learned = DFA.from_json(json.loads(out_file.read_text())["dfa"])
+        assert learned == edsm(abbadingo_sample(*read_abbadingo(train)), **options)
     status, _, err = run(capsys, "learn", "rpni", train, "--search", "3")
     assert status == 2 and "edsm only" in err
     status, _, err = run(capsys, "learn", "edsm", tmp_path / "missing")

@@ -11,6 +11,7 @@ from nmrl.errors import FormatError, LearningError
 from nmrl.learn import (
     Sample,
     TraceStore,
+    _merging,
     abbadingo_problem,
     abbadingo_sample,
     edsm,
@@ -18,6 +19,7 @@ from nmrl.learn import (
     rpni,
     write_abbadingo,
 )
+from nmrl.learn.edsm import attempt_merging, merge_retrying
 from nmrl.testing import alphabets, dfas, words
 
 AB = Alphabet.events("ab")
@@ -87,6 +89,57 @@ def test_max_states_and_the_retry_policy():
     # With few enough negatives left, the positives alone fit in two states.
     loose = edsm(sample, max_hypothesis_states=2, retries=20)
     assert all(loose.accepts(w) for w, label in rows if label)
+
+
+# A sample whose negatives need more than 2 states: the retries leave them all
+# out and learn the one-state universal DFA, which the sample refutes.
+REFUTING = [
+    ((), True), (("a", "b"), False), (("a", "a", "b", "b"), True),
+    (("b", "a", "b", "a", "b", "a"), True), (("b",), True), (("b", "a"), True),
+    (("b", "b", "b"), True), (("a", "b", "b"), False), (("b", "b", "a", "a", "a", "a", "a", "a"), True),
+]  # fmt: skip
+
+
+def test_a_retry_the_sample_refutes_gives_way_to_a_larger_dfa_that_fits():
+    sample = Sample.from_words(AB, REFUTING)
+    paper = edsm(sample, max_hypothesis_states=2, retries=3)
+    assert sample.inconsistency(paper) == ("a", "b")
+    fits = edsm(sample, max_hypothesis_states=2, retries=3, consistent_states=6)
+    assert sample.inconsistency(fits) is None
+    assert fits.n_states > paper.n_states
+    # Not within the bound: the refuted DFA stays.
+    assert edsm(sample, max_hypothesis_states=2, retries=3, consistent_states=2) == paper
+    with pytest.raises(LearningError, match="consistent_states must be at least 1"):
+        edsm(sample, consistent_states=0)
+
+
+@given(drawn=samples(), bound=st.integers(1, 3), wide=st.integers(0, 6))
+def test_a_refuted_dfa_is_kept_only_when_none_that_fits_is_found(drawn, bound, wide):
+    _, sample = drawn
+    tree = sample.prefix_tree()
+    args = (tree, _merging.EDSM, bound, 3, "sink", True, 0)
+    paper = merge_retrying(*args)
+    got = merge_retrying(*args, consistent_states=bound + wide)
+    if paper is None or paper[1] is None or tree.first_wrong(paper[0]) < 0:
+        assert got == paper  # nothing left out, or nothing refuted: the paper's policy
+        return
+    # The paper's attempts, and what they cost: the budget of the one that
+    # learns from every word.
+    spent, length = 0, None
+    while True:
+        attempt = attempt_merging(tree, _merging.EDSM, bound, "sink", True, 0, length)
+        spent += attempt.work
+        if attempt.dfa is not None:
+            break
+        length = (attempt.longest if length is None else length) // 2
+    assert (attempt.dfa, length) == paper
+    fits = attempt_merging(tree, _merging.EDSM, bound + wide, "sink", True, 0, max_work=spent).dfa
+    if fits is None:
+        assert got == paper
+    else:
+        assert got == (fits, None)
+        assert sample.inconsistency(fits) is None
+        assert fits == attempt_merging(tree, _merging.EDSM, bound + wide, "sink", True, 0).dfa
 
 
 def test_weighted_evidence_uses_the_store_counts():
@@ -324,7 +377,7 @@ def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, pl
     order, weighted = mode
     expected = reference_merging(sample, order, weighted, max_red, plan)
     code = _merging.EDSM if order == "edsm" else _merging.RPNI
-    delta, positive = _run(
+    delta, positive, _ = _run(
         sample, code, weighted, max_red, np.array(plan, dtype=np.int8), check=True, room=room
     )  # every score the kernel keeps from round to round is folded again and compared;
     # a small room makes folds fill the undo log and the stack, and fold again
@@ -370,9 +423,9 @@ def test_the_scores_the_merging_kernel_keeps_are_those_a_fold_gives(
     if sample.conflicts() is None:
         kept = _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, True, most_deps)
         afresh = _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, True, 0)
-        assert [x.tolist() for x in kept] == [x.tolist() for x in afresh]
+        assert [x.tolist() for x in kept[:2]] == [x.tolist() for x in afresh[:2]]
         cramped = _run(sample, _merging.EDSM, weighted, 12, _merging.GREEDY, True, most_deps, 1)
-        assert [x.tolist() for x in cramped] == [x.tolist() for x in kept]
+        assert [x.tolist() for x in cramped[:2]] == [x.tolist() for x in kept[:2]]
 
 
 def test_the_kept_scores_hold_on_an_agents_own_samples(monkeypatch):

@@ -165,6 +165,26 @@ def test_edsm_agents_learn_automata_consistent_with_their_traces(name, i):
         assert automaton.n_states <= agent.source.options.max_hypothesis_states + 1  # the sink
 
 
+def test_edsm_agents_do_not_keep_an_automaton_their_traces_refute():
+    # Bandit reward 2 (15 states), the seed of one run of its 20-seed check:
+    # EDSM needs 22 states for all the stored traces, so the paper's policy
+    # halves the negatives' length and learns, again and again, a 9-state
+    # automaton that a stored trace refutes, paid once an episode.
+    def run(**options):
+        env = gym.make(BANDIT, reward_spec="bandit/reward2")
+        agent = make("rmax+edsm", env, seed=4214607666, epsilon_decay=1e-6, **options)
+        agent.learn(60_000)
+        evaluator = Evaluator(env, gamma=0.99)
+        value = evaluator.rescale(evaluator.evaluate(agent.greedy_policy()).value)
+        wrong = agent.store.inconsistency(agent.automata[0], "four_then_three_delayed")
+        return value, wrong
+
+    value, wrong = run(replan_interval=2000)  # the paper's policy, the default
+    assert wrong is not None and value < 0.5
+    value, wrong = run(replan_interval=2000, consistent_states=40)
+    assert wrong is None and value > 0.99
+
+
 def test_edsm_agents_keep_the_paper_limits_as_options():
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
     options = {"seed": 0, "epsilon_decay": 1e-4, "max_negatives": 200}

@@ -588,7 +588,8 @@ def blue_fringe(
     check: bool = False,
     most_deps: int = MOST_DEPS,
     room: int = FIRST_ROOM,
-) -> tuple[IntArray, IntArray, IntArray]:
+    max_work: int = -1,
+) -> tuple[IntArray, IntArray, IntArray, int]:
     """Red/blue state merging on a prefix tree; ``count`` is modified.
 
     The tree is given by its links and symbols (see the module's
@@ -604,7 +605,9 @@ def blue_fringe(
     with the first red it is compatible with, or is promoted. Returns the
     red nodes in promotion order, their transitions (``delta[i, a]``: a red
     index, or -1) and their positive counts, or empty arrays if more than
-    ``max_red`` red states were needed.
+    ``max_red`` red states were needed or the folds went past ``max_work``
+    pairs of nodes (-1: no bound); and the pairs of nodes folded, the run's
+    work.
 
     ``plan[d]`` (for the merge decisions d < len(plan), counted from 0) can
     send a decision another way: 1 takes the second-best merge, 2 promotes
@@ -667,6 +670,7 @@ def blue_fringe(
     n_red = 0
     n_blue = 0  # kept up to date as states are promoted and merged, never rescanned
     decision = 0
+    work = 0
     while True:
         if promote >= 0:  # a dense row for the new red state; its children are blue
             red[n_red] = promote
@@ -682,7 +686,7 @@ def blue_fringe(
             n_red += 1
             if n_red > max_red:
                 empty = np.empty(0, dtype=np.int64)
-                return empty, np.empty((0, k), dtype=np.int64), empty
+                return empty, np.empty((0, k), dtype=np.int64), empty, work
         if n_blue == 0:
             break
         best_score, best_blue, best_red = -1, -1, -1
@@ -735,6 +739,10 @@ def blue_fringe(
                         stack, log, gather, n_log, n_pairs, logged,
                     )  # fmt: skip
                     rows[i_parent, a] = b
+                    work += n_pairs
+                    if 0 <= max_work < work:
+                        empty = np.empty(0, dtype=np.int64)
+                        return empty, np.empty((0, k), dtype=np.int64), empty, work
                     if score != _UNKNOWN:  # checking
                         if fresh != score:
                             raise AssertionError("a kept score is not what the fold gives now")
@@ -787,11 +795,12 @@ def blue_fringe(
             blue_symbol[j], blue_depth[j] = blue_symbol[j + 1], blue_depth[j + 1]
         if promote < 0:
             rows[i_parent, a] = best_red
-            _, n_log, n_extra, _, _, _, stack, log, extra = _fold_in_room(
+            _, n_log, n_extra, _, n_pairs, _, stack, log, extra = _fold_in_room(
                 count, rows, head, extra, n_extra, first, after, symbol, absent,
                 best_red, b, stack, log, gather, weighted, weight, slot_at, version, True, deps,
                 node_deps, dep, log_cap,
             )  # fmt: skip
+            work += n_pairs
             node_deps[b] = _outdate(node_deps[b], dep, version)  # b is folded away
             for e in range(n_log):  # what the merge changed
                 kind, x, y = _entry(log, e)
@@ -810,7 +819,7 @@ def blue_fringe(
             if c >= 0:
                 delta[i, a] = _red_of(c, head)
     red = red[:n_red].copy()
-    return red, delta, np.maximum(count[red], 0).astype(np.int64)
+    return red, delta, np.maximum(count[red], 0).astype(np.int64), work
 
 
 #: The plan of a purely greedy run.

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -28,6 +28,7 @@ def edsm(
     unseen: Unseen = "sink",
     weighted: bool = True,
     search: int = 0,
+    consistent_states: int | None = None,
 ) -> DFA:
     """Learn a DFA from a labelled sample by evidence-driven state merging.
 
@@ -58,6 +59,10 @@ def edsm(
         On failure, halve the maximum length of the negative words kept and try
         again, at most this many times. ``max_hypothesis_states=20, retries=20`` is the
         policy of Gaon & Brafman's experiments.
+    consistent_states : int, optional
+        If a retry's DFA labels a left-out negative word wrongly, learn from
+        every word again with up to this many states, and return that DFA
+        instead if it is found (see :func:`merge_retrying`).
     unseen : {"sink", "self-loop"}
         Where transitions that no sample word takes go.
     weighted : bool
@@ -101,7 +106,10 @@ def edsm(
     """
     if search < 0:
         raise LearningError(f"search must be >= 0, not {search}")
-    return _learn(sample, _merging.EDSM, max_hypothesis_states, retries, unseen, weighted, search)
+    return _learn(
+        sample, _merging.EDSM, max_hypothesis_states, retries, unseen, weighted, search,
+        consistent_states,
+    )  # fmt: skip
 
 
 def rpni(
@@ -110,6 +118,7 @@ def rpni(
     max_hypothesis_states: int | None = None,
     retries: int = 0,
     unseen: Unseen = "sink",
+    consistent_states: int | None = None,
 ) -> DFA:
     """Learn a DFA from a labelled sample with RPNI.
 
@@ -131,7 +140,9 @@ def rpni(
     >>> [dfa.accepts(("a",) * n) for n in range(5)]
     [True, False, True, False, True]
     """
-    return _learn(sample, _merging.RPNI, max_hypothesis_states, retries, unseen, False, 0)
+    return _learn(
+        sample, _merging.RPNI, max_hypothesis_states, retries, unseen, False, 0, consistent_states
+    )
 
 
 def _learn(
@@ -142,6 +153,7 @@ def _learn(
     unseen: Unseen,
     weighted: bool,
     search: int,
+    consistent_states: int | None,
 ) -> DFA:
     if unseen not in ("sink", "self-loop"):
         raise LearningError(f"unseen must be 'sink' or 'self-loop', not {unseen!r}")
@@ -151,8 +163,13 @@ def _learn(
         )
     if retries < 0:
         raise LearningError(f"retries must be >= 0, not {retries}")
+    if consistent_states is not None and consistent_states < 1:
+        raise LearningError(f"consistent_states must be at least 1, not {consistent_states}")
     tree = sample.prefix_tree() if isinstance(sample, Sample) else sample
-    learned = merge_retrying(tree, order, max_hypothesis_states, retries, unseen, weighted, search)
+    learned = merge_retrying(
+        tree, order, max_hypothesis_states, retries, unseen, weighted, search,
+        consistent_states=consistent_states,
+    )  # fmt: skip
     if learned is None:
         raise LearningError(
             f"state merging needed more than max_hypothesis_states={max_hypothesis_states} states"
@@ -171,12 +188,21 @@ def merge_retrying(
     search: int,
     *,
     conflicts_retry: bool = False,
+    consistent_states: int | None = None,
 ) -> tuple[DFA, int | None] | None:
     """State merging with the retry policy of Gaon & Brafman's experiments:
     on needing more than ``max_hypothesis_states`` states, try again with
     negatives only up to half the length of the longest (then half that),
     up to ``retries`` times. The DFA and the bound on negatives it was
     learned with (None: all of them), or None if every attempt failed.
+
+    A DFA learned with negatives left out may accept some of them. With
+    ``consistent_states``, such a DFA gives way to the one state merging
+    learns from the whole tree with up to ``consistent_states`` states, if
+    that many do: a larger automaton that fits every word rather than a
+    smaller one the tree refutes. That run stops, as a failure, once it has
+    folded as many pairs of nodes as the attempts before it together, so
+    it at most doubles the cost.
 
     Raises
     ------
@@ -186,16 +212,28 @@ def merge_retrying(
         shorter bound on negatives may leave one of the labels out).
     """
     negative_length: int | None = None
+    consistent = consistent_states is not None
+    spent = 0  # pairs of nodes folded
     for attempt in range(retries + 1):
-        learned, longest, conflict = attempt_merging(
+        learned, longest, conflict, work = attempt_merging(
             tree, order, max_hypothesis_states, unseen, weighted, search, negative_length
         )
+        spent += work
         if conflict is not None:
             message = f"the sample labels the word {conflict!r} both ways"
             if not conflicts_retry:
                 raise LearningError(message)
             log.info("state merging, attempt %d of %d: %s", attempt + 1, retries + 1, message)
+            consistent &= negative_length is not None  # no DFA fits a word labelled both ways
         elif learned is not None:
+            if consistent and negative_length is not None and tree.first_wrong(learned) >= 0:
+                fits = attempt_merging(
+                    tree, order, consistent_states, unseen, weighted, search, max_work=spent
+                ).dfa
+                if fits is not None:
+                    log.info("state merging: %d states fit every word", fits.n_states)
+                    return fits, None
+                log.info("state merging: no DFA fits every word within the bounds")
             return learned, negative_length
         else:
             log.info(
@@ -208,6 +246,19 @@ def merge_retrying(
     return None
 
 
+class Attempt(NamedTuple):
+    """What one run of state merging gives (:func:`attempt_merging`)."""
+
+    #: The DFA, or None if the run failed.
+    dfa: DFA | None
+    #: The length of the tree's longest negative word, for a retry to halve.
+    longest: int
+    #: A word the tree labels both ways (then no run was made), or None.
+    conflict: Word | None
+    #: The pairs of nodes the run folded (its cost).
+    work: int
+
+
 def attempt_merging(
     tree: PrefixTree,
     order: int,
@@ -216,25 +267,35 @@ def attempt_merging(
     weighted: bool,
     search: int,
     max_negative_length: int | None = None,
-) -> tuple[DFA | None, int, Word | None]:
+    *,
+    max_work: int | None = None,
+) -> Attempt:
     """One run of state merging on ``tree`` (negatives on words longer than
-    ``max_negative_length`` left out): the DFA, or None if more than
-    ``max_hypothesis_states`` states were needed or a word is labelled both
-    ways; the length of the tree's longest negative word, for a retry to
-    halve; and that word labelled both ways, or None."""
+    ``max_negative_length`` left out). It fails if more than
+    ``max_hypothesis_states`` states are needed, if a word is labelled both
+    ways, or once it has folded more than ``max_work`` pairs of nodes."""
     count, absent, conflict, longest = tree.counts(max_negative_length)
     if conflict >= 0:
-        return None, longest, tree.word(conflict)
+        return Attempt(None, longest, tree.word(conflict), 0)
     bound = tree.n_nodes if max_hypothesis_states is None else max_hypothesis_states
-    delta, positive = _run(
-        tree, order, weighted, bound, _merging.GREEDY, counts=(count, absent)
-    )  # (the run takes the counts over)
+    delta, positive, work = _run(
+        tree,
+        order,
+        weighted,
+        bound,
+        _merging.GREEDY,
+        counts=(count, absent),
+        max_work=-1 if max_work is None else max_work,
+    )  # fmt: skip  (the run takes the counts over)
     del count
     if not positive.size:
-        return None, longest, None
+        return Attempt(None, longest, None, work)
     if search:
-        delta, positive = _search(tree, weighted, search, delta, positive, max_negative_length)
-    return _automaton(tree.alphabet, delta, positive, unseen), longest, None
+        delta, positive, more = _search(
+            tree, weighted, search, delta, positive, max_negative_length
+        )
+        work += more
+    return Attempt(_automaton(tree.alphabet, delta, positive, unseen), longest, None, work)
 
 
 def _run(
@@ -248,19 +309,21 @@ def _run(
     room: int = _merging.FIRST_ROOM,
     max_negative_length: int | None = None,
     counts: tuple[np.ndarray, int] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+    max_work: int = -1,
+) -> tuple[np.ndarray, np.ndarray, int]:
     """The red states' transitions (red indices, -1 where none) and positive
-    counts, in promotion order; empty arrays if ``bound`` states do not do.
-    The sample must have no conflicts (the kernel keeps one signed count a
-    node). ``counts``: those of :meth:`PrefixTree.counts`, if already made
-    (the run changes them). ``check``, ``most_deps`` and ``room``: see
+    counts, in promotion order, empty arrays if ``bound`` states do not do;
+    and the pairs of nodes folded. The sample must have no conflicts (the
+    kernel keeps one signed count a node). ``counts``: those of
+    :meth:`PrefixTree.counts`, if already made (the run changes them).
+    ``check``, ``most_deps``, ``room`` and ``max_work``: see
     :func:`~nmrl.learn._merging.blue_fringe`."""
     tree = sample.prefix_tree() if isinstance(sample, Sample) else sample
     if counts is None:
         count, absent = tree.counts(max_negative_length)[:2]
     else:
         count, absent = counts
-    _, delta, positive = _merging.blue_fringe(
+    _, delta, positive, work = _merging.blue_fringe(
         tree.parent,
         tree.first,
         tree.after,
@@ -275,8 +338,9 @@ def _run(
         check,
         most_deps,
         room,
+        max_work,
     )
-    return delta, positive
+    return delta, positive, int(work)
 
 
 def warm_up(symbols: int = 2) -> None:
@@ -308,10 +372,12 @@ def _search(
     delta: np.ndarray,
     positive: np.ndarray,
     max_negative_length: int | None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Hill climbing over plans that divert some of the first merge decisions."""
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Hill climbing over plans that divert some of the first merge
+    decisions; the best transitions and counts, and the pairs folded."""
     plan = np.zeros(depth, dtype=np.int8)
     best = (delta, positive)
+    work = 0
     for _ in range(depth):
         improved: tuple[np.ndarray, tuple[np.ndarray, np.ndarray]] | None = None
         for decision in np.flatnonzero(plan == 0):
@@ -319,17 +385,18 @@ def _search(
                 candidate = plan.copy()
                 candidate[decision] = move
                 bound = (improved[1] if improved else best)[1].size - 1
-                result = _run(
+                tried, counts, folded = _run(
                     tree, _merging.EDSM, weighted, bound, candidate,
                     max_negative_length=max_negative_length,
                 )  # fmt: skip
-                if result[1].size:
-                    improved = (candidate, result)
+                work += folded
+                if counts.size:
+                    improved = (candidate, (tried, counts))
         if improved is None:
             break
         plan, best = improved
         log.info("EDSM search: %d states with plan %s", best[1].size, plan.tolist())
-    return best
+    return best[0], best[1], work
 
 
 def _automaton(alphabet: Alphabet, delta: np.ndarray, positive: np.ndarray, unseen: Unseen) -> DFA:

@@ -528,6 +528,31 @@ class PrefixTree:
         )  # fmt: skip
         return count, absent, int(conflict), int(longest)
 
+    def first_wrong(self, dfa: DFA, max_length: int | None = None) -> int:
+        """The shallowest labelled node (then the first numbered) whose label
+        ``dfa`` gets wrong, at most ``max_length`` deep; -1 if there is none.
+        One pass over the nodes in their order (parents first).
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> tree = Sample.from_words(ab, [(("a",), True), (("a", "b"), False)]).prefix_tree()
+        >>> tree.word(tree.first_wrong(DFA.universal(ab)))
+        ('a', 'b')
+        >>> tree.first_wrong(DFA.universal(ab), max_length=1)
+        -1
+        """
+        if dfa.alphabet != self.alphabet:
+            raise LearningError("the DFA and the prefix tree have different alphabets")
+        positive = self.positive if self.positive is not None else self.other
+        depth = np.iinfo(np.int64).max if max_length is None else max_length
+        return int(
+            _first_wrong(
+                self.parent, self.symbol, positive, self.positive is not None, self.other,
+                self._other_is_total, dfa.delta, dfa.initial, dfa.accepting, depth,
+            )
+        )  # fmt: skip
+
 
 @jit
 def _depth_first(
@@ -561,6 +586,43 @@ def _depth_first(
         if u + size[v] < p + size[parent[v]]:  # a sibling follows it in the range
             after[u] = u + size[v]
     return new_parent, new_symbol, first, after, order
+
+
+@jit
+def _first_wrong(
+    parent: NodeArray,
+    symbol: npt.NDArray[Any],
+    positive: npt.NDArray[Any],
+    has_positive: bool,
+    other: npt.NDArray[Any],
+    other_is_total: bool,
+    delta: npt.NDArray[np.int32],
+    initial: int,
+    accepting: npt.NDArray[np.bool_],
+    max_depth: int,
+) -> int:  # pragma: no cover - compiled
+    """See :meth:`PrefixTree.first_wrong`: parents come before their
+    children, so one pass in node order runs the automaton over every word."""
+    n = parent.size
+    states = np.empty(n, dtype=np.int32)
+    depth = np.zeros(n, dtype=np.int32)
+    best, best_depth = -1, 1 << 31
+    for v in range(n):
+        if v == 0:
+            q = initial
+        else:
+            q = delta[states[parent[v]], symbol[v]]
+            depth[v] = depth[parent[v]] + 1
+        states[v] = q
+        pos = positive[v] if has_positive else 0
+        neg = other[v] - pos if other_is_total else other[v]
+        if (
+            depth[v] < best_depth
+            and depth[v] <= max_depth
+            and ((pos > 0 and not accepting[q]) or (neg > 0 and accepting[q]))
+        ):
+            best, best_depth = v, depth[v]
+    return best
 
 
 @jit

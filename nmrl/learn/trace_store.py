@@ -99,39 +99,6 @@ def _depths(parent: Int32Array, n: int) -> Int32Array:  # pragma: no cover - com
     return depth
 
 
-@jit
-def _first_wrong(
-    parent: Int32Array,
-    symbol: npt.NDArray[Any],
-    visits: npt.NDArray[Any],
-    paid: npt.NDArray[Any],
-    n: int,
-    delta: npt.NDArray[np.int32],
-    initial: int,
-    accepting: npt.NDArray[np.bool_],
-    max_depth: int,
-) -> int:  # pragma: no cover - compiled
-    """The shallowest (then first stored) node at most ``max_depth`` deep whose
-    label ``delta`` gets wrong, or -1.
-
-    Parents are stored before their children, so one pass in node order runs
-    the automaton over every stored prefix."""
-    states = np.empty(n, dtype=np.int32)
-    depth = np.zeros(n, dtype=np.int32)
-    states[0] = initial
-    best, best_depth = -1, np.iinfo(np.int64).max
-    for v in range(1, n):
-        u = parent[v]
-        q = delta[states[u], symbol[v]]
-        states[v] = q
-        depth[v] = depth[u] + 1
-        pos = paid[v]
-        if (pos > 0 and not accepting[q]) or (visits[v] - pos > 0 and accepting[q]):
-            if depth[v] < best_depth and depth[v] <= max_depth:
-                best, best_depth = v, depth[v]
-    return best
-
-
 class TraceStore:
     """All labelled prefixes of all stored episodes, as one counted prefix tree.
 
@@ -554,16 +521,7 @@ class TraceStore:
         """
         if dfa.alphabet != self._alphabet:
             raise LearningError("the DFA and the trace store have different alphabets")
-        n = self._n
-        paid = self._paid.get(reward)
-        counts = paid[:n] if paid is not None else np.zeros(n, dtype=self._count_dtype)
-        node = int(
-            _first_wrong(
-                self._parent, self._symbol, self._visits, counts, n,
-                dfa.delta, dfa.initial, dfa.accepting,
-                np.iinfo(np.int64).max if max_length is None else max_length,
-            )
-        )  # fmt: skip
+        node = self.prefix_tree(reward).first_wrong(dfa, max_length)
         if node < 0:
             return None
         word = []

@@ -53,6 +53,19 @@ class LearningOptions(Options):
         self.require(self.replay_episodes >= 1, "replay_episodes", "must be at least 1")
 
 
+def check_merging(options: Options, max_states: int, retries: int, consistent: int | None) -> None:
+    """Check the state-merging options (``max_hypothesis_states``, ``retries``,
+    ``consistent_states``) that the EDSM source and the active sources'
+    passive model share."""
+    options.require(max_states >= 1, "max_hypothesis_states", "must be >= 1")
+    options.require(retries >= 0, "retries", "must be >= 0")
+    options.require(
+        consistent is None or consistent > max_states,
+        "consistent_states",
+        f"must be more than max_hypothesis_states ({max_states})",
+    )
+
+
 @dataclass
 class Backoff:
     """The gap, in episodes, before learning an automaton again.

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar, Literal
 
 from nmrl.agents.options import Options
-from nmrl.agents.sources import Backoff, LearningOptions
+from nmrl.agents.sources import Backoff, LearningOptions, check_merging
 from nmrl.agents.sources.edsm import edsm_retrying
 from nmrl.automata import DFA
 from nmrl.errors import LearningError
@@ -38,6 +38,8 @@ class ActiveOptions(LearningOptions):
         DFA of them), or negative (the paper's rule).
     max_hypothesis_states, retries : int
         For the passive model, as for the EDSM source.
+    consistent_states : int, optional
+        For the passive model, as for the EDSM source.
     max_relearn_every : int
         The passive model is relearned at most every 10 episodes at first;
         the gap doubles, up to this many, while each new model is seen wrong
@@ -49,14 +51,14 @@ class ActiveOptions(LearningOptions):
     unknown: Literal["passive", "negative"] = "passive"
     max_hypothesis_states: int = 20
     retries: int = 20
+    consistent_states: int | None = None
     max_relearn_every: int = 640
 
     def validate(self) -> None:
         super().validate()
         self.require(self.attempts >= 1, "attempts", "must be at least 1")
         self.require(self.max_relearn_every >= 1, "max_relearn_every", "must be at least 1")
-        self.require(self.max_hypothesis_states >= 1, "max_hypothesis_states", "must be >= 1")
-        self.require(self.retries >= 0, "retries", "must be >= 0")
+        check_merging(self, self.max_hypothesis_states, self.retries, self.consistent_states)
 
 
 class ActiveSource:
@@ -214,8 +216,9 @@ class ActiveSource:
             # Seen wrong within twice its gap: wait longer before the next one.
             if episodes - episode <= 2 * gap:
                 backoff.lengthen()
+        o = self.options
         learned = edsm_retrying(
-            store, reward, self.options.max_hypothesis_states, self.options.retries
+            store, reward, o.max_hypothesis_states, o.retries, consistent_states=o.consistent_states
         )
         if learned is None:
             if held is not None:

@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from nmrl.agents.options import Options
-from nmrl.agents.sources import Backoff, LearningOptions, Plan
+from nmrl.agents.sources import Backoff, LearningOptions, Plan, check_merging
 from nmrl.agents.sources.novelty import Novelty
 from nmrl.automata import DFA
 from nmrl.envs.contract import horizon_of
@@ -53,6 +53,12 @@ class EDSMOptions(LearningOptions):
         EDSM fails beyond this many states (the old automaton stays).
     retries : int
         Attempts with halved negative lengths after a failure.
+    consistent_states : int, optional
+        When an attempt with negatives left out learns an automaton that
+        some stored trace refutes, EDSM on every stored trace with up to
+        this many states, whose automaton, if found, is taken instead (None,
+        the default: the paper's policy, which keeps the refuted one; see
+        ``docs/agents.md`` for when each is better).
     max_negatives : int, optional
         The FIFO bound on stored negative traces.
     max_positives : int, optional
@@ -108,6 +114,7 @@ class EDSMOptions(LearningOptions):
     min_positive: int = 3
     max_hypothesis_states: int = 20
     retries: int = 20
+    consistent_states: int | None = None
     max_negatives: int | None = 5000
     max_positives: int | None = None
     length_factor: float | None = 2.0
@@ -137,8 +144,7 @@ class EDSMOptions(LearningOptions):
             f"must be at least relearn_every ({self.relearn_every})",
         )
         self.require(self.min_positive >= 0, "min_positive", "must be >= 0")
-        self.require(self.max_hypothesis_states >= 1, "max_hypothesis_states", "must be >= 1")
-        self.require(self.retries >= 0, "retries", "must be >= 0")
+        check_merging(self, self.max_hypothesis_states, self.retries, self.consistent_states)
         negatives = self.max_negatives
         self.require(negatives is None or negatives >= 0, "max_negatives", "must be >= 0")
         positives = self.max_positives
@@ -158,16 +164,22 @@ class EDSMOptions(LearningOptions):
 
 
 def edsm_retrying(
-    store: TraceStore, reward: str, max_hypothesis_states: int, retries: int, search: int = 0
+    store: TraceStore,
+    reward: str,
+    max_hypothesis_states: int,
+    retries: int,
+    search: int = 0,
+    consistent_states: int | None = None,
 ) -> tuple[DFA, int | None] | None:
     """EDSM on the store's tree (read where it lies) with the paper's retry
-    policy (:func:`nmrl.learn.edsm.merge_retrying`), a word labelled both
-    ways counted as a failed attempt. The DFA and the bound on negatives it
-    was learned with (None: all of them), or None."""
+    policy (:func:`nmrl.learn.edsm.merge_retrying`, ``consistent_states``
+    there), a word labelled both ways counted as a failed attempt. The DFA
+    and the bound on negatives it was learned with (None: all of them), or
+    None."""
     log.debug("EDSM for %s", reward)
     return merge_retrying(
         store.prefix_tree(reward), EDSM, max_hypothesis_states, retries, "sink", True, search,
-        conflicts_retry=True,
+        conflicts_retry=True, consistent_states=consistent_states,
     )  # fmt: skip
 
 
@@ -464,7 +476,9 @@ class EDSMSource:
     def _learn(self, reward: str) -> DFA | None:
         """EDSM with the retry policy (``keep_samples``: remember the sample that succeeded)."""
         o = self.options
-        learned = edsm_retrying(self.store, reward, o.max_hypothesis_states, o.retries, o.search)
+        learned = edsm_retrying(
+            self.store, reward, o.max_hypothesis_states, o.retries, o.search, o.consistent_states
+        )
         if learned is None:
             return None
         if o.keep_samples:
