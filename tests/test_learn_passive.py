@@ -367,8 +367,11 @@ def weighted_samples(draw):
     max_red=st.integers(1, 8),
     plan=st.lists(st.integers(0, 2), max_size=3),
     room=st.sampled_from([1, 2, 1 << 12]),
+    most_deps=st.sampled_from([1, 1 << 16]),
 )
-def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, plan, room):
+def test_the_merging_kernel_makes_the_reference_merges(
+    sample, mode, max_red, plan, room, most_deps
+):
     import numpy as np
 
     from nmrl.learn import _merging
@@ -377,8 +380,9 @@ def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, pl
     order, weighted = mode
     expected = reference_merging(sample, order, weighted, max_red, plan)
     code = _merging.EDSM if order == "edsm" else _merging.RPNI
+    moves = np.array(plan, dtype=np.int8)
     delta, positive, _ = _run(
-        sample, code, weighted, max_red, np.array(plan, dtype=np.int8), check=True, room=room
+        sample, code, weighted, max_red, moves, check=True, room=room
     )  # every score the kernel keeps from round to round is folded again and compared;
     # a small room makes folds fill the undo log and the stack, and fold again
     if expected is None:
@@ -386,6 +390,14 @@ def test_the_merging_kernel_makes_the_reference_merges(sample, mode, max_red, pl
     else:
         assert delta.tolist() == expected[0]
         assert positive.tolist() == expected[1]
+    # Nor does the room change what is folded (the work that max_work bounds),
+    # when scores are not kept (most_deps) either.
+    small, large = (
+        _run(sample, code, weighted, max_red, moves, most_deps=most_deps, room=r)
+        for r in (room, 1 << 20)
+    )
+    assert small[2] == large[2]
+    assert small[0].tolist() == large[0].tolist()
 
 
 @settings(max_examples=150, deadline=None)

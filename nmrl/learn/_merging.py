@@ -459,58 +459,6 @@ def _outdate(e: int, dep: Int32Array, version: Int32Array) -> int:
 
 
 @inline_jit
-def _fold_in_room(
-    count: Counts,
-    rows: Int32Array,
-    head: Int32Array,
-    extra: Int32Array,
-    n_extra: int,
-    first: Int32Array,
-    after: Int32Array,
-    symbol: npt.NDArray[np.integer],
-    absent: int,
-    red: int,
-    blue: int,
-    stack: Int32Array,
-    log: Int32Array,
-    gather: Int32Array,
-    weighted: bool,
-    weight: IntArray,
-    slot_at: Int32Array,
-    version: Int32Array,
-    merge: bool,
-    deps: Int32Array,
-    node_deps: Int32Array,
-    dep: Int32Array,
-    log_cap: int,
-) -> tuple[int, int, int, int, int, bool, Int32Array, Int32Array, Int32Array]:
-    """:func:`_fold`, taken back and done again with twice the room for as
-    long as its log, stack or extras fill; also returns the stack, log and
-    extras used. (A fold that stays and is done again has dropped some
-    weights and moved on some versions twice: that only makes scores be
-    folded again.)"""
-    while True:
-        kept = n_extra
-        score, n_log, n_extra, n_deps, n_pairs, logged = _fold(
-            count, rows, head, extra, n_extra, first, after, symbol, absent, red, blue,
-            stack, log, gather, weighted, weight, slot_at, version, merge, deps,
-            node_deps, dep, log_cap,
-        )  # fmt: skip
-        if score != NO_ROOM:
-            return score, n_log, n_extra, n_deps, n_pairs, logged, stack, log, extra
-        full = n_extra == extra.shape[0]
-        n_extra = _take_back(
-            count, rows, head, extra, n_extra, first, after, symbol, absent, red, blue,
-            stack, log, gather, n_log, n_pairs, logged,
-        )  # fmt: skip
-        stack, log = _doubled(stack), _doubled(log)
-        if full:  # the extras stay: copied, unlike the log and the stack
-            grown = _doubled(extra)
-            grown[:kept] = extra[:kept]
-            extra = grown
-
-
-@inline_jit
 def _doubled(array: Int32Array) -> Int32Array:
     """A table of twice the rows of ``array``, unset: a fold that found no
     room is taken back and done again from its start, so nothing is copied."""
@@ -572,6 +520,289 @@ def _add_blue(
     return n_blue + 1
 
 
+#: What :func:`_rounds` returns: the run is over; more than ``max_red`` red
+#: states were needed; the folds went past ``max_work``; or a table must grow
+#: before it goes on (a fold's log, stack or extras; the stack of a weight's
+#: walk; the kept scores' slots; the dependency entries).
+_DONE, _TOO_MANY, _TOO_MUCH_WORK, _GROW_FOLD, _GROW_STACK, _GROW_SLOTS, _GROW_DEP = range(7)
+#: Where :func:`_rounds` goes on: a new round, the scan where it stopped, or
+#: the merge it could not make.
+_NEW_ROUND, _IN_SCAN, _IN_MERGE = range(3)
+# The run's state between calls of :func:`_rounds` (an int64 array).
+(_N_RED, _N_BLUE, _N_SLOTS, _N_DEP, _DECISION, _WORK, _N_EXTRA, _RESUME, _BI, _I,
+ _BEST_SCORE, _BEST_BLUE, _BEST_RED, _SECOND_SCORE, _SECOND_BLUE, _SECOND_RED,
+ _MERGEABLE, _BOUNDED, _B, _I_PARENT, _A, _EXTRAS_FULL) = range(22)  # fmt: skip
+
+
+@inline_jit
+def _make_red(
+    v: int,
+    n_red: int,
+    n_blue: int,
+    red: IntArray,
+    rows: Int32Array,
+    head: Int32Array,
+    extra: Int32Array,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    count: Counts,
+    absent: int,
+    gather: Int32Array,
+    blue: IntArray,
+    blue_parent: IntArray,
+    blue_symbol: IntArray,
+    blue_depth: IntArray,
+    parent: Int32Array,
+) -> int:
+    """Promote node ``v`` to red state ``n_red``: a dense row of its
+    transitions, whose targets join the fringe; the fringe's new size."""
+    red[n_red] = v
+    for j in range(_children(v, head, extra, first, after, symbol, count, absent, gather)):
+        a, c = gather[j, 0], gather[j, 1]
+        rows[n_red, a] = c
+        n_blue = _add_blue(
+            blue, blue_parent, blue_symbol, blue_depth, n_blue, c, n_red, a, parent, symbol
+        )
+    head[v] = -2 - n_red  # (its extras are in its row now)
+    return n_blue
+
+
+@jit
+def _rounds(
+    parent: Int32Array,
+    first: Int32Array,
+    after: Int32Array,
+    symbol: npt.NDArray[np.integer],
+    count: Counts,
+    absent: int,
+    order: int,
+    weighted: bool,
+    max_red: int,
+    plan: LogKinds,
+    check: bool,
+    max_work: int,
+    red: IntArray,
+    rows: Int32Array,
+    head: Int32Array,
+    extra: Int32Array,
+    stack: Int32Array,
+    log: Int32Array,
+    log_cap: int,
+    gather: Int32Array,
+    weight: IntArray,
+    blue: IntArray,
+    blue_parent: IntArray,
+    blue_symbol: IntArray,
+    blue_depth: IntArray,
+    slot_at: Int32Array,
+    cache: IntArray,
+    version: Int32Array,
+    cached_version: Int32Array,
+    deps: Int32Array,
+    node_deps: Int32Array,
+    symbol_deps: Int32Array,
+    dep: Int32Array,
+    state: IntArray,
+) -> int:
+    """The merge rounds of :func:`blue_fringe`, from where ``state`` says,
+    until the run ends or a table is full: then the status says which, and
+    ``state`` where to go on once it has grown (a fold that found no room is
+    taken back first). Apart from :func:`blue_fringe`, so that no array it
+    reads is reassigned in its loop: with the tables grown inside the loop,
+    the same merges took three times as long (3.8 s against 1.2 s on a
+    331,011-node tree over 6,301 symbols; benchmarks/RESULTS.md)."""
+    k = rows.shape[1]
+    n_red, n_blue, n_slots = state[_N_RED], state[_N_BLUE], state[_N_SLOTS]
+    n_dep, decision, work = state[_N_DEP], state[_DECISION], state[_WORK]
+    n_extra = state[_N_EXTRA]
+    resume = state[_RESUME]
+    status = _DONE
+    while True:
+        if resume != _IN_MERGE:
+            if n_blue == 0:
+                break
+            if resume == _IN_SCAN:
+                first_bi, first_i = state[_BI], state[_I]
+                best_score, best_blue = state[_BEST_SCORE], state[_BEST_BLUE]
+                best_red, second_score = state[_BEST_RED], state[_SECOND_SCORE]
+                second_blue, second_red = state[_SECOND_BLUE], state[_SECOND_RED]
+            else:
+                first_bi, first_i = 0, 0
+                best_score, best_blue, best_red = -1, -1, -1
+                second_score, second_blue, second_red = -1, -1, -1
+            promote = -1
+            gone = -1
+            for bi in range(first_bi, n_blue):
+                b, i_parent, a = blue[bi], blue_parent[bi], blue_symbol[bi]
+                resumed = resume == _IN_SCAN and bi == first_bi
+                mergeable = resumed and state[_MERGEABLE] == 1
+                start_i = first_i if bi == first_bi else 0
+                resume = _NEW_ROUND
+                # (A plan may take the second-best merge: then every score counts.)
+                bounded = order == EDSM and best_score >= 0 and decision >= plan.size
+                if resumed and state[_BOUNDED] >= 0:  # (best_score may be this node's now)
+                    bounded = state[_BOUNDED] == 1
+                place = i_parent * k + a
+                if bounded and not (resumed and state[_BOUNDED] >= 0):
+                    if weight[place] < 0:
+                        w = _weight(b, count, head, extra, first, after, absent, stack, weighted)
+                        if w < 0:
+                            status = _GROW_STACK
+                        else:
+                            weight[place] = w
+                    bounded = status == _DONE and weight[place] <= best_score
+                slot = slot_at[place]
+                if status != _DONE:
+                    pass
+                elif slot < 0:
+                    if n_slots == cache.shape[0]:
+                        status = _GROW_SLOTS
+                    else:
+                        slot = slot_at[place] = n_slots
+                        n_slots += 1
+                elif cached_version[slot] != version[slot]:
+                    for i in range(n_red):
+                        if cache[slot, i] >= 0:
+                            cache[slot, i] = _UNKNOWN
+                    cached_version[slot] = version[slot]
+                if status != _DONE:  # before any fold of this node
+                    start_i = n_red
+                for i in range(start_i, n_red):
+                    r = red[i]
+                    score = cache[slot, i]
+                    if score == _UNKNOWN or check:
+                        if n_dep + deps.size > dep.shape[0]:
+                            status, start_i = _GROW_DEP, i
+                            break
+                        rows[i_parent, a] = r  # try the merge, then take it back
+                        fresh, n_log, n_extra, n_deps, n_pairs, logged = _fold(
+                            count, rows, head, extra, n_extra, first, after, symbol, absent,
+                            r, b, stack, log, gather, weighted, weight, slot_at, version, False,
+                            deps, node_deps, dep, log_cap,
+                        )  # fmt: skip
+                        state[_EXTRAS_FULL] = n_extra == extra.shape[0]
+                        n_extra = _take_back(
+                            count, rows, head, extra, n_extra, first, after, symbol, absent, r, b,
+                            stack, log, gather, n_log, n_pairs, logged,
+                        )  # fmt: skip
+                        rows[i_parent, a] = b
+                        if fresh == NO_ROOM:
+                            status, start_i = _GROW_FOLD, i
+                            break
+                        work += n_pairs
+                        if 0 <= max_work < work:
+                            status = _TOO_MUCH_WORK
+                            break
+                        if score != _UNKNOWN:  # checking
+                            if fresh != score:
+                                raise AssertionError("a kept score is not what the fold gives now")
+                            n_deps = 0
+                        score = fresh
+                        if n_deps <= deps.size or score < 0:  # kept (a conflict always is)
+                            cache[slot, i] = score
+                        if 0 < n_deps <= deps.size and score >= 0:
+                            for e in range(n_deps):
+                                key = deps[e]
+                                dep[n_dep, 0], dep[n_dep, 1] = slot, version[slot]
+                                if key >= 0:
+                                    dep[n_dep, 2] = node_deps[key]
+                                    node_deps[key] = n_dep
+                                else:
+                                    dep[n_dep, 2] = symbol_deps[-1 - key]
+                                    symbol_deps[-1 - key] = n_dep
+                                n_dep += 1
+                    if score >= 0:
+                        mergeable = True
+                        if score > best_score:
+                            second_score, second_blue, second_red = best_score, best_blue, best_red
+                            best_score, best_blue, best_red = score, bi, r
+                        elif score > second_score:
+                            second_score, second_blue, second_red = score, bi, r
+                        if order == RPNI or bounded:
+                            break
+                if status != _DONE:
+                    if status != _TOO_MUCH_WORK:  # go on here once the table has grown
+                        if status == _GROW_STACK or status == _GROW_SLOTS:
+                            start_i = 0
+                        state[_BOUNDED] = -1 if status == _GROW_STACK else (1 if bounded else 0)
+                        state[_RESUME], state[_BI], state[_I] = _IN_SCAN, bi, start_i
+                        state[_BEST_SCORE], state[_BEST_BLUE] = best_score, best_blue
+                        state[_BEST_RED], state[_SECOND_SCORE] = best_red, second_score
+                        state[_SECOND_BLUE], state[_SECOND_RED] = second_blue, second_red
+                        state[_MERGEABLE] = 1 if mergeable else 0
+                    break
+                if not mergeable:
+                    promote = b
+                    gone = bi
+                    break
+                if order == RPNI:
+                    break
+            if status != _DONE:
+                break
+            if promote < 0:
+                move = plan[decision] if decision < plan.size else 0
+                if move == 1 and second_blue >= 0:
+                    best_blue, best_red = second_blue, second_red
+                elif move == 2:
+                    promote = blue[best_blue]
+                decision += 1
+                gone = best_blue
+            b, i_parent, a = blue[gone], blue_parent[gone], blue_symbol[gone]
+            n_blue -= 1  # the blue state promoted or merged leaves the fringe
+            for j in range(gone, n_blue):
+                blue[j], blue_parent[j] = blue[j + 1], blue_parent[j + 1]
+                blue_symbol[j], blue_depth[j] = blue_symbol[j + 1], blue_depth[j + 1]
+            if promote >= 0:
+                n_blue = _make_red(
+                    promote, n_red, n_blue, red, rows, head, extra, first, after, symbol, count,
+                    absent, gather, blue, blue_parent, blue_symbol, blue_depth, parent,
+                )  # fmt: skip
+                n_red += 1
+                if n_red > max_red:
+                    status = _TOO_MANY
+                    break
+                continue
+        else:
+            b, i_parent, a, best_red = state[_B], state[_I_PARENT], state[_A], state[_BEST_RED]
+        resume = _NEW_ROUND
+        rows[i_parent, a] = best_red
+        score, n_log, n_extra, _, n_pairs, logged = _fold(
+            count, rows, head, extra, n_extra, first, after, symbol, absent,
+            best_red, b, stack, log, gather, weighted, weight, slot_at, version, True, deps,
+            node_deps, dep, log_cap,
+        )  # fmt: skip
+        if score == NO_ROOM:  # (it has dropped some weights and moved on some versions:
+            # that only makes scores be folded again)
+            state[_EXTRAS_FULL] = n_extra == extra.shape[0]
+            n_extra = _take_back(
+                count, rows, head, extra, n_extra, first, after, symbol, absent, best_red, b,
+                stack, log, gather, n_log, n_pairs, logged,
+            )  # fmt: skip
+            state[_RESUME], state[_B], state[_I_PARENT], state[_A] = _IN_MERGE, b, i_parent, a
+            state[_BEST_RED] = best_red
+            status = _GROW_FOLD
+            break
+        work += n_pairs
+        node_deps[b] = _outdate(node_deps[b], dep, version)  # b is folded away
+        for e in range(n_log):  # what the merge changed
+            kind, x, y = _entry(log, e)
+            if kind == _RED:  # a transition hung on a red state: a new blue node
+                n_blue = _add_blue(
+                    blue, blue_parent, blue_symbol, blue_depth, n_blue, rows[x, y], x, y,
+                    parent, symbol,
+                )  # fmt: skip
+                symbol_deps[x * k + y] = _outdate(symbol_deps[x * k + y], dep, version)
+                x = red[x]  # (its dependencies from before it was red)
+            node_deps[x] = _outdate(node_deps[x], dep, version)
+    if status == _DONE or status == _TOO_MANY or status == _TOO_MUCH_WORK:
+        state[_RESUME] = _NEW_ROUND
+    state[_N_RED], state[_N_BLUE], state[_N_SLOTS] = n_red, n_blue, n_slots
+    state[_N_DEP], state[_DECISION], state[_WORK] = n_dep, decision, work
+    state[_N_EXTRA] = n_extra
+    return status
+
+
 @jit
 def blue_fringe(
     parent: Int32Array,
@@ -631,7 +862,6 @@ def blue_fringe(
     rows = np.full((n_rows, k), -1, dtype=np.int32)
     head = np.full(n, -1, dtype=np.int32)
     extra = np.empty((min(n + 1, room), 3), dtype=np.int32)
-    n_extra = 0
     stack = np.empty((min(n + 1, room), 2), dtype=np.int32)
     log = np.empty((min(2 * n + 2, room), 2), dtype=np.int32)
     log_cap = max(room, n >> 3)  # (past it, a fold's counts are not logged: 1 byte a node)
@@ -660,158 +890,53 @@ def blue_fringe(
     cache = np.full((64, n_rows), _UNKNOWN, dtype=np.int64)
     version = np.zeros(64, dtype=np.int32)
     cached_version = np.zeros(64, dtype=np.int32)
-    n_slots = 0
     deps = np.empty(min(2 * n + 2, most_deps), dtype=np.int32)  # a fold's: two a node at most
     node_deps = np.full(n, -1, dtype=np.int32)  # list heads by key
     symbol_deps = np.full(n_rows * k, -1, dtype=np.int32)
     dep = np.empty((1024, 3), dtype=np.int32)  # slot, its version, next
-    n_dep = 0
-    promote = 0
-    n_red = 0
-    n_blue = 0  # kept up to date as states are promoted and merged, never rescanned
-    decision = 0
-    work = 0
-    while True:
-        if promote >= 0:  # a dense row for the new red state; its children are blue
-            red[n_red] = promote
-            for j in range(
-                _children(promote, head, extra, first, after, symbol, count, absent, gather)
-            ):
-                a, c = gather[j, 0], gather[j, 1]
-                rows[n_red, a] = c
-                n_blue = _add_blue(
-                    blue, blue_parent, blue_symbol, blue_depth, n_blue, c, n_red, a, parent, symbol
-                )
-            head[promote] = -2 - n_red  # (its extras are in its row now)
-            n_red += 1
-            if n_red > max_red:
-                empty = np.empty(0, dtype=np.int64)
-                return empty, np.empty((0, k), dtype=np.int64), empty, work
-        if n_blue == 0:
-            break
-        best_score, best_blue, best_red = -1, -1, -1
-        second_score, second_blue, second_red = -1, -1, -1
-        promote = -1
-        gone = -1
-        for bi in range(n_blue):
-            b, i_parent, a = blue[bi], blue_parent[bi], blue_symbol[bi]
-            mergeable = False
-            # (A plan may take the second-best merge: then every score counts.)
-            bounded = order == EDSM and best_score >= 0 and decision >= plan.size
-            place = i_parent * k + a
-            if bounded:
-                while weight[place] < 0:
-                    weight[place] = _weight(
-                        b, count, head, extra, first, after, absent, stack, weighted
-                    )
-                    if weight[place] < 0:
-                        stack = _doubled(stack)
-                bounded = weight[place] <= best_score
-            slot = slot_at[place]
-            if slot < 0:
-                if n_slots == cache.shape[0]:
-                    grown_cache = np.full((2 * n_slots, n_rows), _UNKNOWN, dtype=np.int64)
-                    grown_cache[:n_slots] = cache
-                    cache = grown_cache
-                    version = np.concatenate((version, np.zeros_like(version)))
-                    cached_version = np.concatenate((cached_version, np.zeros_like(cached_version)))
-                slot = slot_at[place] = n_slots
-                n_slots += 1
-            elif cached_version[slot] != version[slot]:
-                for i in range(n_red):
-                    if cache[slot, i] >= 0:
-                        cache[slot, i] = _UNKNOWN
-                cached_version[slot] = version[slot]
-            for i in range(n_red):
-                r = red[i]
-                score = cache[slot, i]
-                if score == _UNKNOWN or check:
-                    rows[i_parent, a] = r  # try the merge, then take it back
-                    fresh, n_log, n_extra, n_deps, n_pairs, logged, stack, log, extra = (
-                        _fold_in_room(
-                            count, rows, head, extra, n_extra, first, after, symbol, absent,
-                            r, b, stack, log, gather, weighted, weight, slot_at, version, False,
-                            deps, node_deps, dep, log_cap,
-                        )
-                    )  # fmt: skip
-                    n_extra = _take_back(
-                        count, rows, head, extra, n_extra, first, after, symbol, absent, r, b,
-                        stack, log, gather, n_log, n_pairs, logged,
-                    )  # fmt: skip
-                    rows[i_parent, a] = b
-                    work += n_pairs
-                    if 0 <= max_work < work:
-                        empty = np.empty(0, dtype=np.int64)
-                        return empty, np.empty((0, k), dtype=np.int64), empty, work
-                    if score != _UNKNOWN:  # checking
-                        if fresh != score:
-                            raise AssertionError("a kept score is not what the fold gives now")
-                        n_deps = 0
-                    score = fresh
-                    if n_deps <= deps.size or score < 0:  # kept (a conflict always is)
-                        cache[slot, i] = score
-                    if 0 < n_deps <= deps.size and score >= 0:
-                        if n_dep + n_deps > dep.shape[0]:
-                            grown_dep = np.empty((2 * (n_dep + n_deps), 3), dtype=np.int32)
-                            grown_dep[:n_dep] = dep[:n_dep]
-                            dep = grown_dep
-                        for e in range(n_deps):
-                            key = deps[e]
-                            dep[n_dep, 0], dep[n_dep, 1] = slot, version[slot]
-                            if key >= 0:
-                                dep[n_dep, 2] = node_deps[key]
-                                node_deps[key] = n_dep
-                            else:
-                                dep[n_dep, 2] = symbol_deps[-1 - key]
-                                symbol_deps[-1 - key] = n_dep
-                            n_dep += 1
-                if score >= 0:
-                    mergeable = True
-                    if score > best_score:
-                        second_score, second_blue, second_red = best_score, best_blue, best_red
-                        best_score, best_blue, best_red = score, bi, r
-                    elif score > second_score:
-                        second_score, second_blue, second_red = score, bi, r
-                    if order == RPNI or bounded:
-                        break
-            if not mergeable:
-                promote = b
-                gone = bi
-                break
-            if order == RPNI:
-                break
-        if promote < 0:
-            move = plan[decision] if decision < plan.size else 0
-            if move == 1 and second_blue >= 0:
-                best_blue, best_red = second_blue, second_red
-            elif move == 2:
-                promote = blue[best_blue]
-            decision += 1
-            gone = best_blue
-        b, i_parent, a = blue[gone], blue_parent[gone], blue_symbol[gone]
-        n_blue -= 1  # the blue state promoted or merged leaves the fringe
-        for j in range(gone, n_blue):
-            blue[j], blue_parent[j] = blue[j + 1], blue_parent[j + 1]
-            blue_symbol[j], blue_depth[j] = blue_symbol[j + 1], blue_depth[j + 1]
-        if promote < 0:
-            rows[i_parent, a] = best_red
-            _, n_log, n_extra, _, n_pairs, _, stack, log, extra = _fold_in_room(
-                count, rows, head, extra, n_extra, first, after, symbol, absent,
-                best_red, b, stack, log, gather, weighted, weight, slot_at, version, True, deps,
-                node_deps, dep, log_cap,
-            )  # fmt: skip
-            work += n_pairs
-            node_deps[b] = _outdate(node_deps[b], dep, version)  # b is folded away
-            for e in range(n_log):  # what the merge changed
-                kind, x, y = _entry(log, e)
-                if kind == _RED:  # a transition hung on a red state: a new blue node
-                    n_blue = _add_blue(
-                        blue, blue_parent, blue_symbol, blue_depth, n_blue, rows[x, y], x, y,
-                        parent, symbol,
-                    )  # fmt: skip
-                    symbol_deps[x * k + y] = _outdate(symbol_deps[x * k + y], dep, version)
-                    x = red[x]  # (its dependencies from before it was red)
-                node_deps[x] = _outdate(node_deps[x], dep, version)
+    state = np.zeros(22, dtype=np.int64)
+    state[_N_BLUE] = _make_red(
+        0, 0, 0, red, rows, head, extra, first, after, symbol, count, absent, gather,
+        blue, blue_parent, blue_symbol, blue_depth, parent,
+    )  # fmt: skip
+    state[_N_RED] = 1
+    status = _TOO_MANY if max_red < 1 else _rounds(
+        parent, first, after, symbol, count, absent, order, weighted, max_red, plan, check,
+        max_work, red, rows, head, extra, stack, log, log_cap, gather, weight, blue,
+        blue_parent, blue_symbol, blue_depth, slot_at, cache, version, cached_version, deps,
+        node_deps, symbol_deps, dep, state,
+    )  # fmt: skip
+    while status != _DONE:  # a table to grow before going on
+        if status == _TOO_MANY or status == _TOO_MUCH_WORK:
+            empty = np.empty(0, dtype=np.int64)
+            return empty, np.empty((0, k), dtype=np.int64), empty, state[_WORK]
+        if status == _GROW_FOLD:
+            stack, log = _doubled(stack), _doubled(log)
+            if state[_EXTRAS_FULL]:  # the extras stay: copied, unlike the log and the stack
+                grown = _doubled(extra)
+                grown[: state[_N_EXTRA]] = extra[: state[_N_EXTRA]]
+                extra = grown
+        elif status == _GROW_STACK:
+            stack = _doubled(stack)
+        elif status == _GROW_SLOTS:
+            n_slots = state[_N_SLOTS]
+            grown_cache = np.full((2 * n_slots, n_rows), _UNKNOWN, dtype=np.int64)
+            grown_cache[:n_slots] = cache
+            cache = grown_cache
+            version = np.concatenate((version, np.zeros_like(version)))
+            cached_version = np.concatenate((cached_version, np.zeros_like(cached_version)))
+        else:  # _GROW_DEP: room for one more fold's dependencies
+            n_dep = state[_N_DEP]
+            grown_dep = np.empty((2 * (n_dep + deps.size), 3), dtype=np.int32)
+            grown_dep[:n_dep] = dep[:n_dep]
+            dep = grown_dep
+        status = _rounds(
+            parent, first, after, symbol, count, absent, order, weighted, max_red, plan, check,
+            max_work, red, rows, head, extra, stack, log, log_cap, gather, weight, blue,
+            blue_parent, blue_symbol, blue_depth, slot_at, cache, version, cached_version, deps,
+            node_deps, symbol_deps, dep, state,
+        )  # fmt: skip
+    n_red = state[_N_RED]
     delta = np.full((n_red, k), -1, dtype=np.int64)
     for i in range(n_red):
         for a in range(k):
@@ -819,7 +944,7 @@ def blue_fringe(
             if c >= 0:
                 delta[i, a] = _red_of(c, head)
     red = red[:n_red].copy()
-    return red, delta, np.maximum(count[red], 0).astype(np.int64), work
+    return red, delta, np.maximum(count[red], 0).astype(np.int64), state[_WORK]
 
 
 #: The plan of a purely greedy run.
