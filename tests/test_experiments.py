@@ -361,6 +361,32 @@ def test_a_failing_run_is_reported_and_the_others_are_kept(tiny, tmp_path, monke
     assert not (tmp_path / "out" / "failed" / "r3" / "rmax+edsm" / "run-1.txt").exists()
 
 
+def test_an_interrupt_inside_compiled_code_stops_the_sweep_and_fails_no_run(
+    tiny, tmp_path, monkeypatch, capsys
+):
+    # A SIGTERM or Ctrl-C handler that raises while a numba kernel hands back
+    # its result reaches Python as a SystemError caused by the KeyboardInterrupt
+    # (seen on a one-worker sweep stopped during EDSM): it was recorded as a
+    # failed run, and the sweep went on to the next.
+    from nmrl.experiments import runner
+
+    def interrupted_on_r3_edsm(plan):
+        if (plan.task, plan.agent, plan.run) == ("r3", "rmax+edsm", 1):
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as err:
+                raise SystemError("returned a result with an exception set") from err
+        return _real_run_one(plan)
+
+    monkeypatch.setattr(runner, "run_one", interrupted_on_r3_edsm)
+    out = tmp_path / "out"
+    assert main(["run", str(tiny), "--out", str(out), "--workers", "1", "--no-report"]) == 130
+    assert "interrupted; the finished runs are saved" in capsys.readouterr().err
+    assert not (out / "failed").exists()
+    done = {(r["task"], r["agent"], r["run"]) for r in read_results(out)}
+    assert ("r3", "rmax+edsm", 1) not in done and len(done) < 16
+
+
 def test_sigterm_stops_a_sweep_and_keeps_what_is_done(tiny, tmp_path):
     tiny.write_text(
         TINY.replace("runs = 2", "runs = 40").replace("steps = 20000", "steps = 200000")

@@ -368,11 +368,27 @@ def _save(out: Path, result: dict[str, Any]) -> None:
     write_atomically(out / "runs" / f"{plan.name}.json", json.dumps(result) + "\n")
 
 
+def _interrupted(err: BaseException) -> bool:
+    """Whether ``err`` comes of Ctrl-C or SIGTERM: a handler that raises while
+    compiled code hands back its result shows as a SystemError whose cause
+    is the KeyboardInterrupt."""
+    seen: BaseException | None = err
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
+
+
 def _attempt(plan: RunPlan) -> dict[str, Any]:
-    """:func:`run_one`, with an exception turned into a result that says what went wrong."""
+    """:func:`run_one`, with an exception turned into a result that says what
+    went wrong; an interrupt stays one (the sweep stops, the run is not
+    marked failed)."""
     try:
         return run_one(plan)
     except Exception as err:
+        if _interrupted(err):
+            raise KeyboardInterrupt from None
         return {
             "plan": asdict(plan),
             "error": f"{type(err).__name__}: {err}",
