@@ -185,6 +185,22 @@ def test_edsm_agents_do_not_keep_an_automaton_their_traces_refute():
     assert wrong is None and value > 0.99
 
 
+def test_an_edsm_agents_unseen_symbols_go_where_its_option_says():
+    from nmrl.agents.sources.edsm import edsm_retrying
+
+    learned = {}
+    for unseen in ("sink", "self-loop"):
+        env = gym.make(BANDIT, reward_spec="bandit/reward3")
+        agent = make("rmax+edsm", env, seed=0, epsilon_decay=1e-4, unseen=unseen).learn(5_000)
+        reward = agent.rewards[0]
+        expected = edsm_retrying(agent.store, reward, 20, 20, unseen=unseen)
+        assert expected is not None
+        assert agent.source._learn(reward) == expected[0]
+        learned[unseen] = expected[0]
+        if unseen == "self-loop":  # a symbol a state never read leaves it where it is
+            assert learned["sink"] != learned["self-loop"]
+
+
 def test_edsm_agents_keep_the_paper_limits_as_options():
     env = gym.make(BANDIT, reward_spec="bandit/reward3")
     options = {"seed": 0, "epsilon_decay": 1e-4, "max_negatives": 200}

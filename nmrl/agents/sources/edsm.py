@@ -18,7 +18,7 @@ from nmrl.errors import OptionError
 from nmrl.learn import Sample, TraceStore
 from nmrl.learn._merging import EDSM
 from nmrl.learn.coverage import TransitionTests
-from nmrl.learn.edsm import merge_retrying
+from nmrl.learn.edsm import Unseen, merge_retrying
 
 if TYPE_CHECKING:
     from nmrl.agents.agent import Agent
@@ -68,6 +68,10 @@ class EDSMOptions(LearningOptions):
         Cut stored traces at this multiple of the shortest paid prefix.
     search : int
         Passed to :func:`nmrl.learn.edsm` (0: greedy EDSM).
+    unseen : {"sink", "self-loop"}
+        Where a learned automaton goes on a symbol its state never read in
+        the stored traces: a rejecting sink (the default), or the same state
+        (see ``docs/agents.md``).
     extend_length : bool
         Let the length cut grow to cover the earliest step seen wrong.
     probe_every : int
@@ -119,6 +123,7 @@ class EDSMOptions(LearningOptions):
     max_positives: int | None = None
     length_factor: float | None = 2.0
     search: int = 0
+    unseen: Unseen = "sink"
     extend_length: bool = True
     probe_every: int = 4
     max_probe_every: int | None = 256
@@ -170,6 +175,7 @@ def edsm_retrying(
     retries: int,
     search: int = 0,
     consistent_states: int | None = None,
+    unseen: Unseen = "sink",
 ) -> tuple[DFA, int | None] | None:
     """EDSM on the store's tree (read where it lies) with the paper's retry
     policy (:func:`nmrl.learn.edsm.merge_retrying`, ``consistent_states``
@@ -178,7 +184,7 @@ def edsm_retrying(
     None."""
     log.debug("EDSM for %s", reward)
     return merge_retrying(
-        store.prefix_tree(reward), EDSM, max_hypothesis_states, retries, "sink", True, search,
+        store.prefix_tree(reward), EDSM, max_hypothesis_states, retries, unseen, True, search,
         conflicts_retry=True, consistent_states=consistent_states,
     )  # fmt: skip
 
@@ -477,8 +483,9 @@ class EDSMSource:
         """EDSM with the retry policy (``keep_samples``: remember the sample that succeeded)."""
         o = self.options
         learned = edsm_retrying(
-            self.store, reward, o.max_hypothesis_states, o.retries, o.search, o.consistent_states
-        )
+            self.store, reward, o.max_hypothesis_states, o.retries, o.search, o.consistent_states,
+            o.unseen,
+        )  # fmt: skip
         if learned is None:
             return None
         if o.keep_samples:
