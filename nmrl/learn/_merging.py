@@ -681,7 +681,8 @@ def _rounds(
                             r, b, stack, log, gather, weighted, weight, slot_at, version, False,
                             deps, node_deps, dep, log_cap,
                         )  # fmt: skip
-                        state[_EXTRAS_FULL] = n_extra == extra.shape[0]
+                        if fresh == NO_ROOM:  # (whether the extras filled, before they go)
+                            state[_EXTRAS_FULL] = n_extra == extra.shape[0]
                         n_extra = _take_back(
                             count, rows, head, extra, n_extra, first, after, symbol, absent, r, b,
                             stack, log, gather, n_log, n_pairs, logged,
@@ -900,16 +901,21 @@ def blue_fringe(
         blue, blue_parent, blue_symbol, blue_depth, parent,
     )  # fmt: skip
     state[_N_RED] = 1
-    status = _TOO_MANY if max_red < 1 else _rounds(
-        parent, first, after, symbol, count, absent, order, weighted, max_red, plan, check,
-        max_work, red, rows, head, extra, stack, log, log_cap, gather, weight, blue,
-        blue_parent, blue_symbol, blue_depth, slot_at, cache, version, cached_version, deps,
-        node_deps, symbol_deps, dep, state,
-    )  # fmt: skip
-    while status != _DONE:  # a table to grow before going on
+    empty = np.empty(0, dtype=np.int64)
+    if max_red < 1:
+        return empty, np.empty((0, k), dtype=np.int64), empty, 0
+    while True:
+        status = _rounds(
+            parent, first, after, symbol, count, absent, order, weighted, max_red, plan, check,
+            max_work, red, rows, head, extra, stack, log, log_cap, gather, weight, blue,
+            blue_parent, blue_symbol, blue_depth, slot_at, cache, version, cached_version, deps,
+            node_deps, symbol_deps, dep, state,
+        )  # fmt: skip
+        if status == _DONE:
+            break
         if status == _TOO_MANY or status == _TOO_MUCH_WORK:
-            empty = np.empty(0, dtype=np.int64)
             return empty, np.empty((0, k), dtype=np.int64), empty, state[_WORK]
+        # A table to grow before going on.
         if status == _GROW_FOLD:
             stack, log = _doubled(stack), _doubled(log)
             if state[_EXTRAS_FULL]:  # the extras stay: copied, unlike the log and the stack
@@ -930,12 +936,6 @@ def blue_fringe(
             grown_dep = np.empty((2 * (n_dep + deps.size), 3), dtype=np.int32)
             grown_dep[:n_dep] = dep[:n_dep]
             dep = grown_dep
-        status = _rounds(
-            parent, first, after, symbol, count, absent, order, weighted, max_red, plan, check,
-            max_work, red, rows, head, extra, stack, log, log_cap, gather, weight, blue,
-            blue_parent, blue_symbol, blue_depth, slot_at, cache, version, cached_version, deps,
-            node_deps, symbol_deps, dep, state,
-        )  # fmt: skip
     n_red = state[_N_RED]
     delta = np.full((n_red, k), -1, dtype=np.int64)
     for i in range(n_red):
