@@ -109,6 +109,8 @@ def test_the_shipped_configs_follow_the_paper():
         world.steps, world.eval_every, world.runs, world.seeds, world.agents)  # fmt: skip
     assert [t.text for t in paper.tasks] == [t.text for t in world.tasks]
     assert paper.options_for("rmax+edsm") == world.options_for("rmax+edsm")
+    growth = {"relearn_growth": 0.5}  # the L* agents' passive model over 6,301 labels
+    assert paper.options_for("rmax+lstar") == {**world.options_for("rmax+lstar"), **growth}
 
 
 def test_options_merge_from_common_to_agent(tiny):

@@ -1,5 +1,8 @@
 """Agents that learn their reward automata with L* (Algorithm 2), and the agent factory."""
 
+import importlib
+import itertools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -7,6 +10,7 @@ from hypothesis import example, given, settings
 
 from nmrl.agents import AGENTS, Agent, make
 from nmrl.agents.sources.active import LStarSource
+from nmrl.agents.sources.edsm import edsm_retrying
 from nmrl.automata import DFA
 from nmrl.envs import horizon_of
 from nmrl.errors import NmrlError, OptionError
@@ -592,6 +596,32 @@ def test_words_not_acted_out_are_answered_by_one_passive_model():
     for word, label in answers.items():
         expected = known[word] if known[word] is not None else model.accepts_indices(word)
         assert label == (expected if word else False), word
+
+
+@pytest.mark.parametrize("growth", [0.0, 3.0])
+def test_the_passive_model_is_relearned_only_once_the_store_has_grown(monkeypatch, growth):
+    """With ``relearn_growth=g`` each passive model is learned on a store
+    holding at least (1 + g) times the prefixes of the one before."""
+    active = importlib.import_module("nmrl.agents.sources.active")
+    sizes: list[int] = []
+
+    def counted(store, *args, **options):
+        sizes.append(store.n_nodes)
+        return edsm_retrying(store, *args, **options)
+
+    monkeypatch.setattr(active, "edsm_retrying", counted)
+    env = gym.make(BANDIT, reward_spec="bandit/reward3")
+    agent = make(
+        "qlearning+lstar", env, seed=0, attempts=1, epsilon_decay=1e-4, relearn_growth=growth
+    )
+    agent.source._tried = Hopeless()
+    agent.learn(20_000)
+    assert len(sizes) >= 3
+    ratios = [b / a for a, b in itertools.pairwise(sizes)]
+    if growth:
+        assert min(ratios) >= 1 + growth
+    else:  # without it, two models follow each other closer (the check above can fail)
+        assert min(ratios) < 4
 
 
 def test_lstar_with_passive_answers_reaches_the_optimum_on_robot_world():

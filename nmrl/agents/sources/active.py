@@ -44,6 +44,11 @@ class ActiveOptions(LearningOptions):
         The passive model is relearned at most every 10 episodes at first;
         the gap doubles, up to this many, while each new model is seen wrong
         again within it.
+    relearn_growth : float
+        Nor is it checked against the store or relearned before the store
+        holds this fraction more prefixes than when it was last checked or
+        learned: over a run, both then cost a constant times doing it once
+        on the final store.
     """
 
     attempts: int = 5
@@ -53,11 +58,13 @@ class ActiveOptions(LearningOptions):
     retries: int = 20
     consistent_states: int | None = None
     max_relearn_every: int = 640
+    relearn_growth: float = 0.0
 
     def validate(self) -> None:
         super().validate()
         self.require(self.attempts >= 1, "attempts", "must be at least 1")
         self.require(self.max_relearn_every >= 1, "max_relearn_every", "must be at least 1")
+        self.require(self.relearn_growth >= 0, "relearn_growth", "must be >= 0")
         check_merging(self, self.max_hypothesis_states, self.retries, self.consistent_states)
 
 
@@ -97,7 +104,8 @@ class ActiveSource:
         self.restarts = 0
         # Per reward type: the passive model, the store's size and the episode
         # when it was learned, and the least gap before learning it again.
-        self._passive: dict[str, tuple[DFA, int, int]] = {}
+        self._passive: dict[str, tuple[DFA | None, int, int]] = {}
+        self._looked_at: dict[str, int] = {}  # the store's size at each model's last check
         self._passive_gap: dict[str, Backoff] = {}
         self._guessed_by: dict[str, DFA | None] = {}
         self._tried: dict[tuple[int, ...], int] = {}
@@ -197,7 +205,8 @@ class ActiveSource:
 
     def _passive_model(self, reward: str) -> DFA | None:
         """EDSM's DFA of the stored traces for ``reward``, relearned when the
-        store has grown, the gap has passed and the store shows it wrong."""
+        store has grown (by ``relearn_growth``), the gap has passed and the
+        store shows it wrong."""
         store, episodes = self.store, self.agent.episodes
         if store.n_positive_traces == 0:
             return None
@@ -208,9 +217,14 @@ class ActiveSource:
         gap = backoff.episodes
         if held is not None:
             model, nodes, episode = held
-            if nodes == store.n_nodes or episodes - episode < gap:
+            if (
+                nodes == store.n_nodes
+                or episodes - episode < gap
+                or store.n_nodes < (1 + self.options.relearn_growth) * self._looked_at[reward]
+            ):
                 return model
-            if store.inconsistency(model, reward) is None:
+            self._looked_at[reward] = store.n_nodes
+            if model is not None and store.inconsistency(model, reward) is None:
                 self._passive[reward] = (model, store.n_nodes, episode)
                 return model
             # Seen wrong within twice its gap: wait longer before the next one.
@@ -220,10 +234,11 @@ class ActiveSource:
         learned = edsm_retrying(
             store, reward, o.max_hypothesis_states, o.retries, consistent_states=o.consistent_states
         )
-        if learned is None:
-            if held is not None:
-                self._passive[reward] = (held[0], store.n_nodes, episodes)
-            return held[0] if held is not None else None
+        self._looked_at[reward] = store.n_nodes
+        if learned is None:  # keep the model held (if any) until the next attempt
+            model = held[0] if held is not None else None
+            self._passive[reward] = (model, store.n_nodes, episodes)
+            return model
         log.info("passive model for %s: %d states", reward, learned[0].n_states)
         self._passive[reward] = (learned[0], store.n_nodes, episodes)
         return learned[0]
