@@ -9,13 +9,26 @@ Usage::
 
 For each (task, agent, seed) the agent learns in chunks of ``every`` steps;
 after each chunk its greedy policy is evaluated exactly
-(:meth:`nmrl.solve.Evaluator.normalised`: 0 is random play, 1 the optimum). The
-figure is the first checkpoint from which every later checkpoint, up to the
-budget, is at least 0.95: "steps to 95 %". Runs that never get there count as
-not reached (shown as ``>budget``); medians and percentiles are taken over
-all seeds, unreached runs ranked last. The table gives the
-median and the 25th–75th percentiles over the seeds, how many reached 95 %,
-and the ratio of the median to the oracle agent's with the same RL algorithm.
+(:meth:`nmrl.solve.Evaluator.evaluate`): its normalised value (0 is random
+play, 1 the optimum) and its expected non-Markovian payments per episode
+against an optimal policy's. A figure is the first checkpoint from which
+every later checkpoint, up to the budget, meets a target. Three targets, one
+table each:
+
+* the normalised value at least 0.95 ("steps to 95 %", the first version's);
+* the normalised value at least 0.99;
+* the payments at least 95 % of the optimum's ("paid within 5 %").
+
+The normalised value of a policy that ignores the non-Markovian reward can
+be near 1 where the costs of moving dominate the scale (vanilla R-max is at
+0.83-0.97 on Robot World rewards 3 and 4), so the vanilla agents (``rmax``,
+``qlearning``: the observation alone) run beside the others: a target
+separates where they do not reach it. Runs that never get there count as not
+reached (shown as ``>budget``); medians and percentiles are taken over all
+seeds, unreached runs ranked last. A table gives the median and the
+25th–75th percentiles over the seeds, how many reached the target, the ratio
+of the median to the oracle agent's with the same RL algorithm, and the
+interquartile mean at the budget of what the target measures.
 
 All agents with one RL algorithm on one environment share its settings
 (``SETTINGS``: exploration schedule and RL options, chosen so that the oracle
@@ -41,7 +54,7 @@ from typing import Any
 
 import nmrl
 from nmrl.experiments import ExperimentConfig, Task, run_sweep
-from nmrl.experiments.report import steps_table
+from nmrl.experiments.report import paid_fraction, steps_table
 from nmrl.experiments.results import read_results
 from nmrl.spec import load_spec
 
@@ -51,9 +64,11 @@ TASKS = {
     **{f"rw{i}": f"robot_world/reward{i}" for i in range(1, 5)},
 }
 AGENTS = (
+    "qlearning",
     "qlearning+oracle",
     "qlearning+lstar",
     "qlearning+edsm",
+    "rmax",
     "rmax+oracle",
     "rmax+lstar",
     "rmax+edsm",
@@ -83,6 +98,13 @@ SETTINGS: dict[str, dict[str, Any]] = {
         },
     },
 }
+
+# The targets, one table each: (title, column of paid_fraction's rows, level).
+TARGETS = (
+    ("normalised value >= 0.95", "normalised", 0.95),
+    ("normalised value >= 0.99", "normalised", 0.99),
+    ("payments within 5 % of the optimum's", "paid", 0.95),
+)
 
 
 def config(
@@ -166,17 +188,19 @@ def main() -> None:
         run_sweep(sweep, out, workers=args.workers, progress=Lines())
         rows = [r for r in read_results(out) if r["task"] in mine and r["agent"] in args.agents
                 and r["run"] < args.seeds]  # fmt: skip
-        tables.append((sweep.steps, steps_table(rows)))
-    print(f"{'task':8} {'agent':17} {'median':>8} {'25-75%':>15} {'reached':>8} "
-          f"{'x oracle':>8} {'final':>6}")  # fmt: skip
-    for budget, table in tables:
-        for e in table:
-            ratio = f"{e['ratio']:.2f}" if e["ratio"] is not None else "-"
-            print(
-                f"{e['task']:8} {e['agent']:17} {fmt(e['median'], budget):>8} "
-                f"{fmt(e['low'], budget) + '-' + fmt(e['high'], budget):>15} "
-                f"{e['reached']:>5}/{e['runs']:<2} {ratio:>8} {e['final_iqm']:6.3f}"
-            )
+        tables.append((sweep.steps, paid_fraction(rows)))
+    for title, column, level in TARGETS:
+        print(f"\n{title}")
+        print(f"{'task':8} {'agent':17} {'median':>8} {'25-75%':>15} {'reached':>8} "
+              f"{'x oracle':>8} {'final':>6}")  # fmt: skip
+        for budget, rows in tables:
+            for e in steps_table(rows, level, column):
+                ratio = f"{e['ratio']:.2f}" if e["ratio"] is not None else "-"
+                print(
+                    f"{e['task']:8} {e['agent']:17} {fmt(e['median'], budget):>8} "
+                    f"{fmt(e['low'], budget) + '-' + fmt(e['high'], budget):>15} "
+                    f"{e['reached']:>5}/{e['runs']:<2} {ratio:>8} {e['final_iqm']:6.3f}"
+                )
     print(f"total {time.perf_counter() - start:.0f} s")
 
 
