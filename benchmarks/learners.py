@@ -1,4 +1,4 @@
-"""Learner benchmark: nmrl's L*, KV and EDSM, side by side with AALpy 2.0.
+"""Learner benchmark: nmrl's L*, KV, L# and EDSM, side by side with AALpy 2.0.
 
 Usage::
 
@@ -9,13 +9,16 @@ AALpy is installed in its own virtual environment, never in nmrl's (see
 benchmarks/RESULTS.md). Three parts:
 
 1. Active learning of random minimal DFAs (``random_dfa(..., minimal=True)``
-   of 20, 50, 100, 200 states over 2 and 4 symbols, ``--seeds`` targets each)
+   of 20, 50, 100, 200 states over 2, 4 and 8 symbols, ``--seeds`` targets
+   each, drawn from ``--seed-base``; pass a new one to measure on targets no
+   one has tuned on)
    with a teacher that answers equivalence queries with a shortest
    counterexample. Membership queries are counted two ways: *words* (distinct
    words asked, the textbook count; counterexamples not included) and *resets* (queries
    asked when each answer also labels the word's prefixes, which is how AALpy's
-   cache counts). Seconds exclude the equivalence oracle, for both tools, and
-   are the best of 3 runs per target, averaged over the targets.
+   cache counts); equivalence queries and seconds are given for both. Seconds
+   exclude the equivalence oracle, for both tools, and are the best of 3 runs
+   per target, averaged over the targets.
 2. EDSM on Abbadingo-style problems (64- and 128-state targets, several
    training-set sizes, ``--seeds`` problems each): problems solved (test
    accuracy >= 99 %), learned states, seconds; also EDSM with its search
@@ -40,7 +43,16 @@ from pathlib import Path
 import numpy as np
 
 from nmrl.automata import Alphabet, random_dfa
-from nmrl.learn import KV, DFATeacher, LStar, TraceStore, abbadingo_problem, edsm, learn
+from nmrl.learn import (
+    KV,
+    DFATeacher,
+    LSharp,
+    LStar,
+    TraceStore,
+    abbadingo_problem,
+    edsm,
+    learn,
+)
 from nmrl.learn.edsm import warm_up
 from nmrl.spec import load_spec
 
@@ -63,22 +75,28 @@ class TimedTeacher(DFATeacher):
 
 
 def run_nmrl_active(learner_class, target, repeat: int = 3):  # type: ignore[no-untyped-def]
-    best = float("inf")
-    for _ in range(repeat):
-        teacher = TimedTeacher(target)
-        learner = learner_class(target.alphabet)
-        start = time.perf_counter()
-        dfa = learn(learner, teacher)
-        best = min(best, time.perf_counter() - start - teacher.equivalence_seconds)
-        assert dfa == target.minimize()
-    store = TraceStore(target.alphabet)
-    resets = learner_class(target.alphabet, store=store, reward="target")
-    assert learn(resets, DFATeacher(target, store=store)) == dfa
+    """Best-of-``repeat`` seconds and the counts, each answer labelling only its
+    word (*words*) and labelling its prefixes too (*resets*, through a store)."""
+    best = {"words": float("inf"), "resets": float("inf")}
+    runs = {}
+    for mode in best:
+        for _ in range(repeat):
+            store = TraceStore(target.alphabet) if mode == "resets" else None
+            teacher = TimedTeacher(target, store=store)
+            learner = learner_class(target.alphabet, store=store, reward="target")
+            start = time.perf_counter()
+            dfa = learn(learner, teacher)
+            seconds = time.perf_counter() - start - teacher.equivalence_seconds
+            best[mode] = min(best[mode], seconds)
+            assert dfa == target.minimize()
+        runs[mode] = learner.stats
     return {
-        "words": learner.stats.membership_queries,
-        "resets": resets.stats.membership_queries,
-        "equivalence_queries": learner.stats.equivalence_queries,
-        "seconds": best,
+        "words": runs["words"].membership_queries,
+        "resets": runs["resets"].membership_queries,
+        "equivalence_queries": runs["words"].equivalence_queries,
+        "equivalence_queries_resets": runs["resets"].equivalence_queries,
+        "seconds": best["words"],
+        "seconds_resets": best["resets"],
     }
 
 
@@ -100,22 +118,22 @@ def mean(values: list[float]) -> float:
 def active_part(args: argparse.Namespace) -> None:
     print("## Active learning: random minimal DFAs, shortest counterexamples\n")
     print(
-        "| k | n | learner | nmrl words | nmrl resets | AALpy resets | nmrl EQ | AALpy EQ "
-        "| nmrl s | AALpy s |"
+        "| k | n | learner | nmrl words | nmrl resets | AALpy resets "
+        "| nmrl EQ, words / resets | AALpy EQ | nmrl s, words / resets | AALpy s |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for k in (2, 4):
+    for k in args.symbols:
         alphabet = Alphabet.events([f"i{j}" for j in range(k)])
         for n in args.sizes:
             targets = [
-                random_dfa(alphabet, n, seed=1000 * k + 10 * n + s, minimal=True)
+                random_dfa(alphabet, n, seed=args.seed_base + 1000 * k + 10 * n + s, minimal=True)
                 for s in range(args.seeds)
             ]
-            for name, cls in (("L*", LStar), ("KV", KV)):
+            for name, cls in (("L*", LStar), ("KV", KV), ("L#", LSharp)):
                 ours = [run_nmrl_active(cls, t) for t in targets]
                 theirs = []
                 if args.aalpy_python:
-                    algorithm = "lstar" if cls is LStar else "kv"
+                    algorithm = {LStar: "lstar", KV: "kv", LSharp: "lsharp"}[cls]
                     for t in targets:
                         job = {
                             "kind": "active",
@@ -131,9 +149,11 @@ def active_part(args: argparse.Namespace) -> None:
                     f"| {mean([r['words'] for r in ours]):.0f} "
                     f"| {mean([r['resets'] for r in ours]):.0f} "
                     f"| {mean([r['membership_queries'] for r in theirs]):.0f} "
-                    f"| {mean([r['equivalence_queries'] for r in ours]):.1f} "
+                    f"| {mean([r['equivalence_queries'] for r in ours]):.1f} / "
+                    f"{mean([r['equivalence_queries_resets'] for r in ours]):.1f} "
                     f"| {mean([r['equivalence_queries'] for r in theirs]):.1f} "
-                    f"| {mean([r['seconds'] for r in ours]):.4f} "
+                    f"| {mean([r['seconds'] for r in ours]):.4f} / "
+                    f"{mean([r['seconds_resets'] for r in ours]):.4f} "
                     f"| {mean([r['seconds'] for r in theirs]):.4f} |",
                     flush=True,
                 )
@@ -245,6 +265,10 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5, help="targets or problems per row")
     parser.add_argument("--aalpy-edsm", type=int, default=1, help="AALpy EDSM runs per column")
     parser.add_argument("--sizes", type=int, nargs="+", default=[20, 50, 100, 200])
+    parser.add_argument("--symbols", type=int, nargs="+", default=[2, 4, 8])
+    parser.add_argument(
+        "--seed-base", type=int, default=0, help="added to every random target's seed"
+    )
     parser.add_argument("--search", type=int, default=8, help="EDSM search depth")
     parser.add_argument(
         "--search-max-target", type=int, default=64, help="run EDSM search up to this target size"

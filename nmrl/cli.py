@@ -34,7 +34,7 @@ if TYPE_CHECKING:  # the commands import them when they run: --help needs neithe
     from nmrl.automata import DFA, Alphabet, RewardMachine
     from nmrl.spec import Spec
 
-_LEARNERS = ("lstar", "kv", "edsm", "rpni")
+_LEARNERS = ("lstar", "kv", "lsharp", "edsm", "rpni")
 
 __all__ = ["main", "parse_trace"]
 
@@ -367,6 +367,7 @@ def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
     from nmrl.learn import (
         KV,
         DFATeacher,
+        LSharp,
         LStar,
         TraceStore,
         abbadingo_sample,
@@ -377,12 +378,12 @@ def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
     )
 
     stats: dict[str, object] = {"algorithm": args.algorithm}
-    if args.algorithm in ("lstar", "kv"):
+    if args.algorithm in ("lstar", "kv", "lsharp"):
         if args.target is None or args.sample is not None:
             raise FormatError(f"'learn {args.algorithm}' takes --target, not a sample file")
         target = _target(args)
         store = TraceStore(target.alphabet) if args.prefix_answers else None
-        learner_class = LStar if args.algorithm == "lstar" else KV
+        learner_class = {"lstar": LStar, "kv": KV, "lsharp": LSharp}[args.algorithm]
         learner = learner_class(target.alphabet, store=store, reward="target")
         start = time.perf_counter()
         dfa = learn(learner, DFATeacher(target, store=store))
@@ -672,20 +673,20 @@ def _parser() -> argparse.ArgumentParser:
     learn_ = commands.add_parser(
         "learn",
         parents=[reads],
-        help="learn a DFA with L*, Kearns-Vazirani, EDSM or RPNI",
-        description="Learn a DFA: actively (lstar, kv) from a target that answers queries, "
+        help="learn a DFA with L*, Kearns-Vazirani, L#, EDSM or RPNI",
+        description="Learn a DFA: actively (lstar, kv, lsharp) from a target that answers queries, "
         "or passively (edsm, rpni) from an Abbadingo-format sample.",
     )
     learn_.add_argument("algorithm", choices=_LEARNERS)
     learn_.add_argument("sample", nargs="?", help="edsm, rpni: the Abbadingo training file")
     learn_.add_argument(
-        "--target", help="lstar, kv: the target, a DFA JSON file or a spec (with --reward)"
+        "--target", help="lstar, kv, lsharp: the target, a DFA JSON file or a spec (with --reward)"
     )
     learn_.add_argument("--reward", help="the reward of a spec target")
     learn_.add_argument(
         "--prefix-answers",
         action="store_true",
-        help="lstar, kv: each membership query also labels the word's prefixes, as an "
+        help="lstar, kv, lsharp: each membership query also labels the word's prefixes, as an "
         "episode would (counts queries as resets)",
     )
     learn_.add_argument(

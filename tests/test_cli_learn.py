@@ -27,7 +27,7 @@ def problem(tmp_path):
     return problem
 
 
-@pytest.mark.parametrize("algorithm", ["lstar", "kv"])
+@pytest.mark.parametrize("algorithm", ["lstar", "kv", "lsharp"])
 def test_active_learning_from_a_dfa_file(capsys, tmp_path, problem, algorithm):
     status, out, _ = run(
         capsys, "learn", algorithm, "--target", tmp_path / "target.json", "--format", "json"

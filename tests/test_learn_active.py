@@ -1,4 +1,4 @@
-"""L* and Kearns–Vazirani: exact learning, query bounds, the driven interface."""
+"""L*, Kearns–Vazirani and L#: exact learning, query bounds, the driven interface."""
 
 import math
 
@@ -12,6 +12,7 @@ from nmrl.learn import (
     KV,
     DFATeacher,
     EquivalenceQuery,
+    LSharp,
     LStar,
     MembershipQuery,
     TraceStore,
@@ -20,7 +21,7 @@ from nmrl.learn import (
 from nmrl.spec import parse_spec
 from nmrl.testing import alphabets, dfas, spec_texts
 
-LEARNERS = [LStar, KV]
+LEARNERS = [LStar, KV, LSharp]
 AB = Alphabet.events("ab")
 
 
@@ -105,6 +106,26 @@ def test_prefix_answers_through_the_store_save_queries(learner_class):
     new_counterexamples = stats.words_used - stats.membership_queries - stats.from_store
     assert 0 <= new_counterexamples <= stats.equivalence_queries - 1
     assert shared.stats.membership_queries < alone.stats.membership_queries
+
+
+def test_lsharp_asks_fewer_queries_than_lstar_and_kv_when_prefixes_are_labelled():
+    """With each answer labelling its prefixes (the RL loop, AALpy's cache),
+    L# identifies the frontier with words chosen for all their prefixes'
+    labels: fewer membership queries than both other learners, and fewer
+    equivalence queries than KV, on every target here (counts are exact)."""
+    for seed in range(4):
+        target = random_dfa(Alphabet.events("abcd"), 40, seed=seed, minimal=True)
+        stats = {}
+        for learner_class in LEARNERS:
+            store = TraceStore(target.alphabet)
+            learner = learner_class(target.alphabet, store=store, reward="r")
+            assert learn(learner, DFATeacher(target, store=store, reward="r")) == target
+            stats[learner_class] = learner.stats
+        lsharp = stats[LSharp]
+        assert lsharp.membership_queries < min(
+            s.membership_queries for s in stats.values() if s is not lsharp
+        )
+        assert lsharp.equivalence_queries < stats[KV].equivalence_queries
 
 
 def test_store_answers_before_asking():

@@ -24,6 +24,7 @@ OPTIONS = {
     "qlearning+lstar": ({"epsilon_decay": 5e-6, "initial_value": 100.0}, 300_000),
     "sarsa+lstar": ({"epsilon_decay": 5e-6, "initial_value": 100.0}, 300_000),
     "rmax+kv": ({"epsilon_decay": 5e-6, "replan_interval": 2_000}, 100_000),
+    "rmax+lsharp": ({"epsilon_decay": 5e-6, "replan_interval": 2_000}, 100_000),
 }
 
 

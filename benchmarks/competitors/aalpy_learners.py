@@ -2,8 +2,9 @@
 
 Reads one job as JSON on standard input and prints one JSON result:
 
-- ``{"kind": "active", "algorithm": "lstar" | "kv", "dfa": {...}, "repeat": n}``: L* (Rivest-Schapire
-  counterexample processing, AALpy's defaults otherwise) or KV against a teacher
+- ``{"kind": "active", "algorithm": "lstar" | "kv" | "lsharp", "dfa": {...}, "repeat": n}``: L*
+  (Rivest-Schapire counterexample processing, AALpy's defaults otherwise), KV, or L# (AALpy's
+  defaults: separating-sequence extension, ADS separation) against a teacher
   that answers equivalence queries with a shortest counterexample (first in
   alphabet order, as nmrl's teacher). Prints AALpy's query counts (one per
   reset: its cache answers prefixes) and the learning time without the
@@ -19,7 +20,7 @@ from collections import deque
 
 from aalpy.automata import Dfa, DfaState
 from aalpy.base import Oracle
-from aalpy.learning_algs import run_EDSM, run_KV, run_Lstar
+from aalpy.learning_algs import run_EDSM, run_KV, run_Lsharp, run_Lstar
 from aalpy.SULs import AutomatonSUL
 
 
@@ -67,8 +68,10 @@ class ShortestCounterexample(Oracle):
 
 
 def active(job):
-    run = run_Lstar if job["algorithm"] == "lstar" else run_KV
-    options = {"cex_processing": "rs", "return_data": True, "print_level": 0}
+    run = {"lstar": run_Lstar, "kv": run_KV, "lsharp": run_Lsharp}[job["algorithm"]]
+    options = {"return_data": True, "print_level": 0}
+    if job["algorithm"] != "lsharp":
+        options["cex_processing"] = "rs"
     best = None
     for _ in range(job.get("repeat", 1)):
         target, symbols = to_aalpy(job["dfa"])

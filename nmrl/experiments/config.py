@@ -30,7 +30,7 @@ The keys::
 
     [options]                              # agent options: for every agent, then
     epsilon_decay = 1e-6                   # by RL algorithm, by automaton source
-    [options.qlearning]                    # (vanilla, oracle, lstar, kv, edsm) and by
+    [options.qlearning]                    # (vanilla, oracle, lstar, kv, lsharp, edsm) and by
     initial_value = 20.0                   # agent, each overriding the one before
     [options."rmax+edsm"]
     probe_every = 4

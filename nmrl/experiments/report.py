@@ -165,12 +165,15 @@ def _table_markdown(table: list[dict[str, Any]], final: str = "normalised") -> s
     return "\n".join(lines) + "\n"
 
 
-_KINDS = {"vanilla": "vanilla", "oracle": "oracle", "lstar": "L*", "kv": "KV", "edsm": "EDSM"}
+_KINDS = {
+    "vanilla": "vanilla", "oracle": "oracle", "lstar": "L*", "kv": "KV", "lsharp": "L#",
+    "edsm": "EDSM",
+}  # fmt: skip
 _COLOURS = {
     "vanilla": "tab:grey", "oracle": "black", "L*": "tab:red", "KV": "tab:orange",
-    "EDSM": "tab:blue",
+    "L#": "tab:purple", "EDSM": "tab:blue",
 }  # fmt: skip
-_STYLES = {"vanilla": ":", "oracle": "--", "L*": "-", "KV": "-", "EDSM": "-"}
+_STYLES = {"vanilla": ":", "oracle": "--", "L*": "-", "KV": "-", "L#": "-", "EDSM": "-"}
 _MODIFIER_STYLES: dict[tuple[str, ...], Any] = {
     ("crm",): "-.",
     ("rs",): (0, (6, 2)),

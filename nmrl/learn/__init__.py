@@ -26,6 +26,7 @@ from nmrl.learn.active import (
 )
 from nmrl.learn.edsm import Unseen, edsm, rpni
 from nmrl.learn.kv import KV
+from nmrl.learn.lsharp import LSharp
 from nmrl.learn.lstar import LStar
 from nmrl.learn.sample import PrefixTree, Sample
 from nmrl.learn.teachers import DFATeacher, learn
@@ -37,6 +38,7 @@ __all__ = [
     "ActiveLearner",
     "DFATeacher",
     "EquivalenceQuery",
+    "LSharp",
     "LStar",
     "LearnerStats",
     "MembershipQuery",

@@ -8,8 +8,8 @@ is the protocol; :data:`SOURCES` names the sources agent names may use:
   state alone, the *vanilla* agent;
 - ``oracle`` (:class:`~nmrl.agents.sources.fixed.GivenAutomata`): the true
   reward DFAs, or any automata given;
-- ``lstar`` and ``kv`` (:class:`~nmrl.agents.sources.active.ActiveSource`):
-  learned by L* or Kearns–Vazirani, whose queries the agent answers
+- ``lstar``, ``kv`` and ``lsharp`` (:class:`~nmrl.agents.sources.active.ActiveSource`):
+  learned by L*, Kearns–Vazirani or L#, whose queries the agent answers
   (Algorithm 2 of Gaon & Brafman, 2020);
 - ``edsm`` (:class:`~nmrl.agents.sources.edsm.EDSMSource`): learned by EDSM
   from the stored traces (Algorithm 1).
@@ -162,11 +162,11 @@ class AutomatonSource(Protocol):
 
 
 def _registry() -> dict[str, Any]:
-    from nmrl.agents.sources.active import KVSource, LStarSource
+    from nmrl.agents.sources.active import KVSource, LSharpSource, LStarSource
     from nmrl.agents.sources.edsm import EDSMSource
     from nmrl.agents.sources.fixed import GivenAutomata, NoAutomata
 
-    sources = (NoAutomata, GivenAutomata, LStarSource, KVSource, EDSMSource)
+    sources = (NoAutomata, GivenAutomata, LStarSource, KVSource, LSharpSource, EDSMSource)
     return {cls.name: cls for cls in sources}
 
 

@@ -11,7 +11,7 @@ from nmrl.agents.sources import Backoff, LearningOptions, check_merging
 from nmrl.agents.sources.edsm import edsm_retrying
 from nmrl.automata import DFA
 from nmrl.errors import LearningError
-from nmrl.learn import KV, ActiveLearner, EquivalenceQuery, LStar, MembershipQuery
+from nmrl.learn import KV, ActiveLearner, EquivalenceQuery, LSharp, LStar, MembershipQuery
 
 if TYPE_CHECKING:
     from nmrl.agents.agent import Agent
@@ -302,3 +302,10 @@ class KVSource(ActiveSource):
 
     name = "kv"
     learner_class = KV
+
+
+class LSharpSource(ActiveSource):
+    """Automata learned by L# (apartness on the tree of the answered words)."""
+
+    name = "lsharp"
+    learner_class = LSharp
