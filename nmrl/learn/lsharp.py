@@ -28,9 +28,6 @@ class _Tree:
         self.parent: list[int] = [-1]
         self.symbol: list[int] = [-1]
         self.label: list[int] = [_UNKNOWN]
-        #: When each node's subtree last gained a label (a counter).
-        self.stamp: list[int] = [0]
-        self.clock = 0
 
     def node(self, word: IWord) -> int:
         """The node of ``word``, made (with its prefixes) if not there."""
@@ -44,27 +41,25 @@ class _Tree:
                 self.parent.append(n)
                 self.symbol.append(a)
                 self.label.append(_UNKNOWN)
-                self.stamp.append(0)
             n = m
         return n
 
-    def find(self, word: IWord) -> int:
-        """The node of ``word``, or -1."""
-        k, child, n = self.k, self.child, 0
+    def find(self, word: IWord, start: int = 0) -> int:
+        """The node of ``word`` read from ``start`` (the root), or -1."""
+        k, child, n = self.k, self.child, start
         for a in word:
             n = child[n * k + a]
             if n < 0:
                 return -1
         return n
 
-    def set_label(self, node: int, value: bool) -> None:
-        if self.label[node] != _UNKNOWN:  # labels come from the learner's cache: never both ways
-            return
+    def set_label(self, node: int, value: bool) -> bool:
+        """Label ``node``; False if it was labelled (the learner's cache never
+        labels a word both ways)."""
+        if self.label[node] != _UNKNOWN:
+            return False
         self.label[node] = int(value)
-        self.clock += 1
-        while node >= 0:
-            self.stamp[node] = self.clock
-            node = self.parent[node]
+        return True
 
     def word(self, node: int) -> IWord:
         out = []
@@ -169,35 +164,63 @@ class LSharp(ActiveLearner):
         is_basis: dict[int, int] = {0: 0}  # node -> basis index
         access: list[IWord] = [()]
         # Per frontier node: the basis indices it is not (yet) apart from, and
-        # how many basis nodes it has been compared with. Apartness lasts; a
-        # pair found not apart is looked at again only once the tree under
-        # either node has changed.
+        # how many basis nodes it has been compared with; per basis index, the
+        # frontier nodes that have it as a candidate. A pair is compared whole
+        # once; after that, each new label is checked against the pairs it
+        # could make apart (apartness lasts).
         candidates: dict[int, list[int]] = {}
         compared: dict[int, int] = {}
-        checked: dict[tuple[int, int], int] = {}
+        holders: dict[int, set[int]] = {0: set()}
         # Known witnesses between basis nodes (they stay apart for good).
         witnesses: dict[tuple[int, int], IWord] = {}
+
+        def labelled(node: int, value: bool) -> None:
+            """Label ``node`` and drop the candidates the label shows apart:
+            for each ancestor a with node = a·w, a frontier node's candidates
+            b with b·w labelled otherwise, or a basis node's holders f with
+            f·w labelled otherwise."""
+            if not tree.set_label(node, value):
+                return
+            label, parent, symbol = tree.label, tree.parent, tree.symbol
+            other = 1 - int(value)
+
+            def differs(start: int, w: IWord) -> bool:
+                m = tree.find(w, start)
+                return m >= 0 and label[m] == other
+
+            path: list[int] = []
+            a = node
+            while True:
+                cands = candidates.get(a)
+                if cands:
+                    w = tuple(reversed(path))
+                    for c in [c for c in cands if differs(basis[c], w)]:
+                        cands.remove(c)
+                        holders[c].discard(a)
+                b = is_basis.get(a)
+                if b is not None and holders[b]:
+                    w = tuple(reversed(path))
+                    for f in [f for f in holders[b] if differs(f, w)]:
+                        candidates[f].remove(b)
+                        holders[b].discard(f)
+                if a == 0:
+                    return
+                path.append(symbol[a])
+                a = parent[a]
 
         def add(words: tuple[IWord, ...]) -> None:
             for word in words:
                 node = tree.node(word)
-                tree.set_label(node, self._cache[word])
+                labelled(node, self._cache[word])
                 if self._store is not None:  # prefixes the store labels come free
                     n = tree.parent[node]
                     for length in range(len(word) - 1, -1, -1):
                         if tree.label[n] == _UNKNOWN and self._known(word[:length]):
-                            tree.set_label(n, self._cache[word[:length]])
+                            labelled(n, self._cache[word[:length]])
                         n = tree.parent[n]
 
-        def apart(f: int, b: int) -> bool:
-            key = (f, b)
-            if checked.get(key, -1) >= max(tree.stamp[f], tree.stamp[basis[b]]):
-                return False
-            checked[key] = tree.clock
-            return tree.witness(f, basis[b]) is not None
-
         def refresh() -> None:
-            """The frontier's candidates, after the tree or the basis changed."""
+            """New frontier nodes, and new basis nodes, compared whole."""
             for b_node in basis:
                 base = b_node * k
                 for a in range(k):
@@ -206,9 +229,10 @@ class LSharp(ActiveLearner):
                         candidates[f] = []
                         compared[f] = 0
             for f, cands in candidates.items():
-                cands[:] = [b for b in cands if not apart(f, b)]
-                seen = compared[f]
-                cands.extend(b for b in range(seen, len(basis)) if not apart(f, b))
+                for b in range(compared[f], len(basis)):
+                    if tree.witness(f, basis[b]) is None:
+                        cands.append(b)
+                        holders[b].add(f)
                 compared[f] = len(basis)
 
         def witness(b1: int, b2: int) -> IWord:
@@ -348,6 +372,7 @@ class LSharp(ActiveLearner):
                     yield (word,)
                     add((word,))
                 is_basis[f] = len(basis)
+                holders[len(basis)] = set()
                 basis.append(f)
                 access.append(word)
                 del candidates[f], compared[f]
