@@ -34,7 +34,8 @@ if TYPE_CHECKING:  # the commands import them when they run: --help needs neithe
     from nmrl.automata import DFA, Alphabet, RewardMachine
     from nmrl.spec import Spec
 
-_LEARNERS = ("lstar", "kv", "lsharp", "edsm", "rpni")
+_ACTIVE_LEARNERS = ("lstar", "kv", "lsharp")
+_LEARNERS = (*_ACTIVE_LEARNERS, "edsm", "rpni")
 
 __all__ = ["main", "parse_trace"]
 
@@ -378,7 +379,7 @@ def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
     )
 
     stats: dict[str, object] = {"algorithm": args.algorithm}
-    if args.algorithm in ("lstar", "kv", "lsharp"):
+    if args.algorithm in _ACTIVE_LEARNERS:
         if args.target is None or args.sample is not None:
             raise FormatError(f"'learn {args.algorithm}' takes --target, not a sample file")
         target = _target(args)

@@ -366,8 +366,7 @@ class LSharp(ActiveLearner):
             # Promotion: a frontier node apart from the whole basis joins it.
             new = [f for f, cands in candidates.items() if not cands]
             if new:
-                f = min(new, key=lambda n: (len(tree.word(n)), tree.word(n)))
-                word = tree.word(f)
+                _, word, f = min((len(w), w, n) for n in new for w in (tree.word(n),))
                 if tree.label[f] == _UNKNOWN:  # told apart by its suffixes alone
                     yield (word,)
                     add((word,))
@@ -417,10 +416,10 @@ class LSharp(ActiveLearner):
                 node = tree.find(word)
                 if tree.parent[node] in is_basis and node not in is_basis:
                     break
-                cut = 0
-                while tree.find(word[: cut + 1]) in is_basis:
+                cut, n = 0, 0
+                while n in is_basis:  # word[:cut] is the first prefix outside the basis
+                    n = tree.child[n * k + word[cut]]
                     cut += 1
-                cut += 1  # word[:cut] is in the frontier
                 half = (cut + len(word)) // 2
                 first, rest = word[:half], word[half:]
                 q = run(delta, first)
