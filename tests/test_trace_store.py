@@ -49,6 +49,26 @@ def test_reward_types_seen_late_count_earlier_traces_as_negative():
     assert store.n_positive_traces == 1 and store.shortest_positive == 2
 
 
+def test_bad_entries_are_refused_and_leave_the_store_as_it_was():
+    store = TraceStore(AB)
+    store.add_indices([0, 1], [None, "r"])
+    with pytest.raises(LearningError, match=r"symbol index 2 is not in 0\.\.1"):
+        store.add_indices([0, 0, 2], [None, None, None])
+    with pytest.raises(LearningError, match="non-empty string"):
+        store.add("a", [""])
+    assert store.n_nodes == 3 and store.n_traces == 1
+    assert store.counts("a", "r") == (0, 1) and store.counts("aa", "r") == (0, 0)
+
+
+def test_reward_types_are_kept_in_order_of_first_payment():
+    store = TraceStore(AB)
+    store.add_indices([0, 1, 0], [None, ("z", "b"), "a"])
+    store.add_indices([1], [frozenset()])
+    assert store.rewards == ("b", "z", "a")
+    assert store.shortest_positive_prefix == 2 and store.n_positive_traces == 1
+    assert store.counts("ab", "z") == (1, 0) and store.counts("b", "a") == (0, 1)
+
+
 def test_contradictory_labels_are_an_error():
     store = TraceStore(AB)
     store.add("ab", [None, "r"])

@@ -61,7 +61,10 @@ _Built = TypeVar("_Built", bound=tuple[Any, ...])
 # overhead dominates below it).
 _SMALL_CELLS = 1 << 9
 # Moore rounds compare signatures exactly (no hashing) up to this many cells.
-_EXACT_MOORE_CELLS = 1 << 12
+# Above plain Python's range, hashed rounds are the faster ones at every size
+# (a 200-state table over 8 symbols: 0.17 ms against 0.44 ms for numpy's exact
+# row comparison and 0.26 ms for plain Python).
+_EXACT_MOORE_CELLS = _SMALL_CELLS
 # Dense lookup tables for explored state codes are used up to this many codes.
 _DENSE_CODES = 1 << 25
 # When to use the compiled kernels of :mod:`nmrl.automata._kernels`. Loading

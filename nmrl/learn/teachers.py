@@ -65,10 +65,18 @@ class DFATeacher:
                 return self.target.accepts(word)  # not plain symbols: let the DFA check them
             return bool(self._accepting[state])
         word = tuple(word)
-        states = self.target.trace(word)
-        accepting = self.target.accepting
-        self.store.add(word, [self.reward if accepting[q] else None for q in states[1:]])
-        return bool(accepting[states[-1]])
+        try:
+            indices = list(map(self._symbol_index.__getitem__, word))
+        except (KeyError, TypeError):
+            indices = self.target.alphabet.encode(word).tolist()
+        state, delta, accepting = self.target.initial, self._delta, self._accepting
+        reward = self.reward
+        paid: list[str | None] = []
+        for i in indices:
+            state = delta[state][i]
+            paid.append(reward if accepting[state] else None)
+        self.store.add_indices(indices, paid)
+        return bool(accepting[state])
 
     def equivalence(self, hypothesis: DFA) -> Word | None:
         """A shortest word the hypothesis gets wrong, or None if it is the target."""

@@ -67,12 +67,17 @@ def _insert(
     visits: npt.NDArray[Any],
     n_nodes: int,
     word: IntArray,
+    k: int,
     path: Int32Array,
 ) -> int:  # pragma: no cover - compiled
     """Walk ``word`` down the tree, adding nodes as needed (there is room for
     ``len(word)`` more), counting a visit at each; ``path`` gets the nodes.
     A new node goes first in its parent's list of children. Returns the new
-    number of nodes."""
+    number of nodes, or ``-1 - t`` (and changes nothing) if ``word[t]`` is
+    the first symbol outside ``0..k - 1``."""
+    for t in range(word.shape[0]):
+        if word[t] < 0 or word[t] >= k:
+            return -1 - t
     node = 0
     for t in range(word.shape[0]):
         a = word[t]
@@ -224,8 +229,7 @@ class TraceStore:
     def _reward_counts(self, reward: str) -> npt.NDArray[Any]:
         counts = self._paid.get(reward)
         if counts is None:
-            if not isinstance(reward, str) or not reward:
-                raise LearningError(f"a reward type is a non-empty string, not {reward!r}")
+            _check_reward(reward)
             counts = self._paid[reward] = np.zeros(self._parent.shape[0], dtype=self._count_dtype)
         return counts
 
@@ -294,60 +298,73 @@ class TraceStore:
         if len(paid) != len(trace):
             raise LearningError(f"{len(trace)} steps but {len(paid)} entries of what was paid")
         indices = self._alphabet.encode(trace).tolist()
-        sets = [_as_set(x) for x in paid]
+        paid = list(paid)
         if effective is not None:
             if len(effective) != len(trace):
                 raise LearningError(f"{len(trace)} steps but {len(effective)} effect flags")
             if self.drop_no_effect:
                 kept = [t for t, e in enumerate(effective) if e]
                 indices = [indices[t] for t in kept]
-                sets = [sets[t] for t in kept]
+                paid = [paid[t] for t in kept]
         if self.max_length is not None:
             indices = indices[: self.max_length]
-            sets = sets[: self.max_length]
-        self._store(indices, sets)
+            paid = paid[: self.max_length]
+        self._store(indices, paid)
 
     def add_indices(self, indices: Sequence[int], paid: Sequence[Paid]) -> None:
         """Like :meth:`add`, for a trace given as symbol indices (no effect flags)."""
         if len(paid) != len(indices):
             raise LearningError(f"{len(indices)} steps but {len(paid)} entries of what was paid")
         cut = len(indices) if self.max_length is None else self.max_length
-        self._store([int(a) for a in indices[:cut]], [_as_set(x) for x in paid[:cut]])
+        self._store(indices[:cut], paid[:cut])
 
-    def _store(self, indices: list[int], paid: list[frozenset[str]]) -> None:
-        k = self._k
+    def _store(self, indices: Sequence[int], paid: Sequence[Paid]) -> None:
         word = np.asarray(indices, dtype=np.int64)
-        if word.size and (word.min() < 0 or word.max() >= k):
-            bad = next(a for a in indices if not 0 <= a < k)
-            raise LearningError(f"symbol index {bad} is not in 0..{k - 1}")
-        self._reserve(len(indices))
+        if word.ndim != 1:
+            raise LearningError("a trace's symbol indices are a flat sequence of integers")
+        # The steps paid, by reward type in order of first payment (ties sorted).
+        steps_paid: dict[str, list[int]] = {}
+        for step, entry in enumerate(paid):
+            if entry is None:
+                continue
+            if isinstance(entry, str):
+                steps_paid.setdefault(entry, []).append(step)
+            else:
+                for reward in sorted(_as_set(entry)):
+                    steps_paid.setdefault(reward, []).append(step)
+        for reward in steps_paid:
+            if reward not in self._paid:
+                _check_reward(reward)
+        self._reserve(word.shape[0])
         if self._added >= _COUNT_LIMIT and self._count_dtype is not np.int64:
             self._widen_counts()
-        path = np.empty(len(indices), dtype=np.int32)
-        self._n = _insert(
+        path = np.empty(word.shape[0], dtype=np.int32)
+        n = _insert(
             self._parent, self._symbol, self._first, self._after, self._visits, self._n,
-            word, path,
+            word, self._k, path,
         )  # fmt: skip
+        if n < 0:
+            raise LearningError(f"symbol index {word[-1 - n]} is not in 0..{self._k - 1}")
+        self._n = n
         self._added += 1
-        positive = False
-        paid_at: dict[str, list[int]] = {}
-        for step, rewards in enumerate(paid, start=1):
-            if not rewards:
-                continue
-            for reward in sorted(rewards):
-                self._reward_counts(reward)[path[step - 1]] += 1
-                paid_at.setdefault(reward, []).append(int(path[step - 1]))
-            positive = True
-            if self._first_paid is None or step < self._first_paid:
-                self._first_paid = step
+        nodes = path.tolist()
+        for reward, steps in steps_paid.items():
+            counts = self._reward_counts(reward)
+            for step in steps:  # a few steps: scalar adds beat a fancy index here
+                counts[nodes[step]] += 1
+        positive = bool(steps_paid)
+        if positive:
+            first = 1 + min(steps[0] for steps in steps_paid.values())
+            if self._first_paid is None or first < self._first_paid:
+                self._first_paid = first
         self._n_traces += 1
         if positive:
             self._n_positive_traces += 1
             if self._shortest_positive is None or len(path) < self._shortest_positive:
                 self._shortest_positive = len(path)
             if self._max_positives is not None:
-                nodes = {r: np.array(v, dtype=np.int32) for r, v in paid_at.items()}
-                self._positive_traces.append((path, nodes))
+                paid_at = {r: path[steps] for r, steps in steps_paid.items()}
+                self._positive_traces.append((path, paid_at))
                 while len(self._positive_traces) > self._max_positives:
                     old, old_paid = self._positive_traces.popleft()
                     np.subtract.at(self._visits, old, 1)
@@ -599,6 +616,11 @@ def _check_bound(name: str, value: int | None, unrecorded: int, kind: str) -> No
             f"this store was made without {name} and holds {unrecorded} {kind} "
             f"traces it cannot take out again: give {name} when making it"
         )
+
+
+def _check_reward(reward: object) -> None:
+    if not isinstance(reward, str) or not reward:
+        raise LearningError(f"a reward type is a non-empty string, not {reward!r}")
 
 
 def _as_set(paid: Paid) -> frozenset[str]:
