@@ -63,13 +63,17 @@ class KV(ActiveLearner):
         child: list[list[int]] = [[-1, -1]]
         state_at: list[int] = [-1]
         access: list[IWord] = []
+        accepted: list[bool] = []
         leaf_of: list[int] = []
-        target: list[list[int]] = []
+        # target[q, a]: the tree node that transition's sift has reached; the
+        # rows grow by doubling, so the hypothesis is one fancy index away.
+        target = np.zeros((1, k), dtype=np.int64)
         # The transitions that point at each leaf, and those still sifting.
         arrived: dict[int, list[tuple[int, int]]] = {}
         sifting: list[tuple[int, int]] = []
 
         def new_state(word: IWord, parent: int, side: int) -> int:
+            nonlocal target
             leaf = len(suffix)
             suffix.append(None)
             child.append([-1, -1])
@@ -78,8 +82,11 @@ class KV(ActiveLearner):
             arrived[leaf] = []
             sifting.extend((len(access), a) for a in range(k))
             leaf_of.append(leaf)
+            if len(access) == target.shape[0]:
+                target = np.concatenate([target, np.zeros_like(target)])
+            target[len(access)] = 0
             access.append(word)
-            target.append([0] * k)
+            accepted.append(bool(label[word]))
             return leaf
 
         yield ((),)
@@ -90,26 +97,24 @@ class KV(ActiveLearner):
                 open_ = sorted(sifting)
                 sifting.clear()
                 words = [(*access[q], a) for q, a in open_]
+                rows, columns = zip(*open_, strict=True)
+                nodes: list[int] = target[rows, columns].tolist()
                 yield tuple(
-                    w + suffix[target[q][a]]  # type: ignore[operator]
-                    for w, (q, a) in zip(words, open_, strict=True)
+                    w + suffix[node]  # type: ignore[operator]
+                    for w, node in zip(words, nodes, strict=True)
                 )
-                for w, (q, a) in zip(words, open_, strict=True):
-                    node = target[q][a]
+                for w, (q, a), node in zip(words, open_, nodes, strict=True):
                     side = int(label[w + suffix[node]])  # type: ignore[operator]
                     nxt = child[node][side]
                     if nxt < 0:
                         nxt = new_state(w, node, side)
-                    target[q][a] = nxt
+                    target[q, a] = nxt
                     if state_at[nxt] < 0:
                         sifting.append((q, a))
                     else:
                         arrived[nxt].append((q, a))
-            delta = np.array(
-                [[state_at[target[q][a]] for a in range(k)] for q in range(len(access))],
-                dtype=np.int64,
-            )
-            accepting = np.array([label[u] for u in access], dtype=bool)
+            delta = np.array(state_at, dtype=np.int64)[target[: len(access)]]
+            accepting = np.array(accepted, dtype=bool)
             hypothesis = self._minimal(delta, accepting)
             if counterexample is None or not self._is_counterexample(counterexample, hypothesis):
                 counterexample = yield self._conjecture(hypothesis)
