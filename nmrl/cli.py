@@ -237,6 +237,12 @@ def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
             documents.append(document)
         payload = documents[0] if len(documents) == 1 else documents
         out.write(json.dumps(payload, indent=2) + "\n")
+    elif args.format == "hoa":
+        from nmrl.spec.hoa import hoa_text
+
+        for _, _, rewards in selected:
+            for reward in rewards:
+                out.write(hoa_text(reward.dfa, name=reward.name))
     else:
         for _, _, rewards in selected:
             for reward in rewards:
@@ -341,10 +347,14 @@ def _read_dfa(path: str) -> DFA:
 
 
 def _target(args: argparse.Namespace) -> DFA:
-    """The target of an active learner: a DFA JSON file, or one reward of a spec."""
-    if args.target.endswith(".json"):
+    """The target of an active learner: a DFA JSON or HOA file, or one reward of a spec."""
+    if args.target.endswith((".json", ".hoa")):
         if args.reward is not None:
             raise FormatError("--reward applies to a spec target, not a DFA file")
+        if args.target.endswith(".hoa"):
+            from nmrl.spec.hoa import load_hoa
+
+            return load_hoa(args.target)
         return _read_dfa(args.target)
     from nmrl.spec import load_spec
 
@@ -634,10 +644,11 @@ def _parser() -> argparse.ArgumentParser:
     compile_.add_argument("spec", nargs="+", help="spec file, folder of specs, or shipped name")
     compile_.add_argument(
         "--format",
-        choices=("summary", "table", "json", "dot", "nmr", "task"),
+        choices=("summary", "table", "json", "dot", "hoa", "nmr", "task"),
         default="summary",
         help="summary (default): each reward and its DFA size; table: also the "
-        "transition tables; json: the DFAs; dot: Graphviz drawings; nmr: the rewards as "
+        "transition tables; json: the DFAs; dot: Graphviz drawings; hoa: the DFAs in the "
+        "Hanoi Omega-Automata format, as Spot writes finite automata; nmr: the rewards as "
         "one minimal reward machine in nmrl's syntax; task: the same in the reward-machine "
         "benchmarks' task-file format. Reward machine files (.txt task files, .nmr "
         "machines) are compiled too: summary, table, nmr or task",
@@ -681,7 +692,9 @@ def _parser() -> argparse.ArgumentParser:
     learn_.add_argument("algorithm", choices=_LEARNERS)
     learn_.add_argument("sample", nargs="?", help="edsm, rpni: the Abbadingo training file")
     learn_.add_argument(
-        "--target", help="lstar, kv, lsharp: the target, a DFA JSON file or a spec (with --reward)"
+        "--target",
+        help="lstar, kv, lsharp: the target, a DFA JSON or HOA (.hoa) file or a spec (with "
+        "--reward)",
     )
     learn_.add_argument("--reward", help="the reward of a spec target")
     learn_.add_argument(

@@ -45,6 +45,26 @@ def test_compile_dot_reads_back(capsys):
     assert dfa.n_states == 4
 
 
+def test_compile_hoa_reads_back_and_is_a_learning_target(capsys, tmp_path):
+    from nmrl.spec import load_spec, parse_hoa
+
+    status, out, _ = run(capsys, "compile", "bandit/reward4", "--format", "hoa")
+    spec = load_spec("bandit/reward4")
+    texts = [t + "--END--\n" for t in out.split("--END--\n") if t.strip()]
+    assert status == 0 and len(texts) == len(spec.rewards) == 2
+    for text, reward in zip(texts, spec.rewards.values(), strict=True):
+        assert f'name: "{reward.name}"' in text
+        assert parse_hoa(text) == reward.dfa
+    (tmp_path / "r.hoa").write_text(texts[0])
+    status, out, _ = run(capsys, "learn", "kv", "--target", str(tmp_path / "r.hoa"))
+    assert status == 0 and out.startswith(
+        f"learned {spec.rewards['four_then_three'].dfa.n_states} states"
+    )
+    (tmp_path / "bad.hoa").write_text('HOA: v1\nAP: 1 "p"\n--BODY--\nState: 0\n[1] 0\n--END--\n')
+    status, _, err = run(capsys, "learn", "kv", "--target", str(tmp_path / "bad.hoa"))
+    assert status == 2 and "bad.hoa:5:2: error: proposition 1 is not declared" in err
+
+
 def test_compile_folder_with_tables(capsys):
     status, out, _ = run(capsys, "compile", "specs", "--format", "table")
     assert status == 0

@@ -16,6 +16,7 @@ False
 
 from nmrl.spec import ast
 from nmrl.spec.compile import compile_body, compile_ltlf, compile_ppltl, compile_regex
+from nmrl.spec.hoa import hoa_text, load_hoa, parse_hoa
 from nmrl.spec.machine_file import (
     check_machine_syntax,
     is_machine_text,
@@ -41,9 +42,11 @@ __all__ = [
     "compile_ltlf",
     "compile_ppltl",
     "compile_regex",
+    "hoa_text",
     "in_language",
     "is_machine_text",
     "is_nmr_machine_text",
+    "load_hoa",
     "load_machine",
     "load_spec",
     "ltlf_holds",
@@ -53,6 +56,7 @@ __all__ = [
     "nmr_machine_text",
     "paid_steps",
     "parse_body",
+    "parse_hoa",
     "parse_machine",
     "parse_nmr_machine",
     "parse_spec",

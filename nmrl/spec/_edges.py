@@ -53,7 +53,7 @@ def _events_formula(alphabet: Alphabet, mask: BoolArray, nothing: str | None, sp
     return min(forms, key=len)
 
 
-def _cubes(mask: BoolArray, names: tuple[str, ...]) -> list[list[str]]:
+def cubes(mask: BoolArray, names: tuple[str, ...]) -> list[list[str]]:
     """A disjoint cover of the valuations in ``mask`` by conjunctions of literals.
 
     ``mask`` is over the valuations of ``names`` in binary counting (bit ``i``
@@ -68,8 +68,8 @@ def _cubes(mask: BoolArray, names: tuple[str, ...]) -> list[list[str]]:
     low, high = mask[:half], mask[half:]
     last, rest = names[-1], names[:-1]
     if np.array_equal(low, high):
-        return _cubes(low, rest)
-    return [[*c, f"!{last}"] for c in _cubes(low, rest)] + [[*c, last] for c in _cubes(high, rest)]
+        return cubes(low, rest)
+    return [[*c, f"!{last}"] for c in cubes(low, rest)] + [[*c, last] for c in cubes(high, rest)]
 
 
 def guard_text(
@@ -95,4 +95,4 @@ def guard_text(
     if alphabet.kind == "events":
         return _events_formula(alphabet, mask, nothing, spaced)
     bar, amp = (" | ", " & ") if spaced else ("|", "&")
-    return bar.join(amp.join(cube) or true for cube in _cubes(mask, alphabet.names))
+    return bar.join(amp.join(cube) or true for cube in cubes(mask, alphabet.names))

@@ -53,7 +53,6 @@ import lark
 import numpy as np
 import numpy.typing as npt
 
-from nmrl._files import InputError, read_input
 from nmrl._resources import lalr_parser
 from nmrl.automata.alphabet import MAX_PROPOSITIONS, Alphabet
 from nmrl.automata.machine import RewardMachine, value_name
@@ -61,7 +60,7 @@ from nmrl.errors import AlphabetError, SpecFileError, SpecSemanticError
 from nmrl.spec._edges import guard_text, place_edge
 from nmrl.spec.nmr_machine import is_nmr_machine_text, parse_nmr_machine
 from nmrl.spec.parser import syntax_error
-from nmrl.spec.specfile import resolve_spec
+from nmrl.spec.specfile import read_located, resolve_spec
 
 __all__ = [
     "check_machine_syntax",
@@ -423,13 +422,8 @@ def load_machine(
     ('a', 'b')
     """
     filename = str(path)
-    try:
-        found = machine_path(path)
-        text = read_input(found or resolve_spec(path, suffix=".txt"), what="reward machine file")
-    except InputError as exc:
-        raise SpecFileError(
-            exc.message, source=exc.text, filename=filename, line=exc.line, column=exc.column
-        ) from None
+    found = machine_path(path) or resolve_spec(path, suffix=".txt")
+    text = read_located(found, what="reward machine file", filename=filename)
     return parse_machine(text, alphabet=alphabet, nothing=nothing, filename=filename)
 
 

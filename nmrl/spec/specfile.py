@@ -350,12 +350,23 @@ def load_spec(name_or_path: str | Path, *, max_states: int | None = None) -> Spe
     >>> spec.rewards["four_then_three"].dfa.n_states
     6
     """
-    path = resolve_spec(name_or_path)
     filename = str(name_or_path)
+    text = read_located(resolve_spec(name_or_path), what="spec file", filename=filename)
+    return parse_spec(text, filename=filename, max_states=max_states)
+
+
+def read_located(path: str | Path, *, what: str, filename: str) -> str:
+    """The text of a user's file, or a :class:`SpecFileError` naming ``filename``
+    (and the line and column of a byte that is not UTF-8).
+
+    Raises
+    ------
+    SpecFileError
+        If the file is missing, unreadable, too large or not UTF-8.
+    """
     try:
-        text = read_input(path, what="spec file")
+        return read_input(path, what=what)
     except InputError as exc:
         raise SpecFileError(
             exc.message, source=exc.text, filename=filename, line=exc.line, column=exc.column
         ) from None
-    return parse_spec(text, filename=filename, max_states=max_states)
