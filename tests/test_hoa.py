@@ -260,6 +260,22 @@ def test_bad_input_is_located(text, error, message, where):
     assert info.value.filename == "aut.hoa"
 
 
+@settings(max_examples=300, deadline=None)
+@given(
+    cut=st.integers(0, len(SPOT_FINITE_2)),
+    length=st.integers(0, 12),
+    insert=st.text(alphabet='0123456789 &|!t[]{}()"@:-\nFInfAPStae', max_size=8),
+)
+def test_damaged_files_give_errors_never_tracebacks(cut, length, insert):
+    text = SPOT_FINITE_2[:cut] + insert + SPOT_FINITE_2[cut + length :]
+    try:
+        parse_hoa(text, filename="damaged.hoa")
+    except (SpecSyntaxError, SpecSemanticError) as error:
+        assert error.filename == "damaged.hoa" and error.line is not None
+    except AlphabetError:
+        pass
+
+
 def test_an_alphabet_without_a_proposition_of_the_file_is_refused():
     with pytest.raises(AlphabetError, match="'b' of the automaton is not in the alphabet"):
         parse_hoa(SPOT_FINITE, alphabet=Alphabet.propositions("a"))
