@@ -202,7 +202,7 @@ def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
             )
         _machine_formats(args, out, name, load_machine(name))
     files = [name for name in files if name not in machines]
-    specs = [(name, load_spec(name, max_states=limit)) for name in files]
+    specs = [(name, load_spec(name, max_states=limit, syntax=args.syntax)) for name in files]
     if args.format in ("nmr", "task"):
         from nmrl.automata import RewardMachine
         from nmrl.envs.wrappers import joint_of
@@ -302,7 +302,7 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
         indices = parse_trace(args.trace, alphabet)
         paid, ended = _machine_paid(machine, indices)
     else:
-        spec = load_spec(args.spec, max_states=args.max_states)
+        spec = load_spec(args.spec, max_states=args.max_states, syntax=args.syntax)
         alphabet = spec.alphabet
         indices = parse_trace(args.trace, alphabet)
         paid = spec.paid(alphabet.decode(indices))
@@ -654,6 +654,7 @@ def _parser() -> argparse.ArgumentParser:
         "machines) are compiled too: summary, table, nmr or task",
     )
     compile_.add_argument("--reward", help="only this reward")
+    compile_.add_argument("--syntax", **_SYNTAX)
     compile_.add_argument("--max-states", type=_at_least(1), help=_MAX_STATES_HELP)
     compile_.set_defaults(run=_cmd_compile)
 
@@ -671,6 +672,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     check.add_argument("--format", choices=("text", "json"), default="text")
     check.add_argument("--max-states", type=_at_least(1), help=_MAX_STATES_HELP)
+    check.add_argument("--syntax", **_SYNTAX)
     check.set_defaults(run=_cmd_check)
 
     agents = commands.add_parser(
@@ -821,6 +823,14 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The --syntax option of the commands that read specs.
+_SYNTAX: dict[str, Any] = {
+    "choices": ("nmrl", "spot"),
+    "default": "nmrl",
+    "help": "the syntax of the specs' LTLf bodies: nmrl (default), or spot, read as Spot "
+    "reads a formula (its X is nmrl's weak WX, its X[!] nmrl's X; regex and PPLTL "
+    "bodies stay nmrl's)",
+}
 _MAX_STATES_HELP = (
     "fail if compiling builds an automaton of more states than this "
     f"(default: {DEFAULT_MAX_STATES:,})"

@@ -65,6 +65,17 @@ def test_compile_hoa_reads_back_and_is_a_learning_target(capsys, tmp_path):
     assert status == 2 and "bad.hoa:5:2: error: proposition 1 is not declared" in err
 
 
+def test_spot_syntax_from_the_command_line(capsys, tmp_path):
+    path = tmp_path / "s.nmr"
+    path.write_text("alphabet propositions { p q }\nreward r = 1 ltlf { GFp -> X[!] q }\n")
+    status, out, _ = run(capsys, "check", str(path), "--syntax", "spot", "--trace", "p {p,q}")
+    assert status == 0 and "r (+1)" in out.splitlines()[2] and "-" in out.splitlines()[1]
+    status, _, err = run(capsys, "compile", str(path))
+    assert status == 2 and "s.nmr:2:29: error: unexpected '['" in err
+    status, out, _ = run(capsys, "compile", str(path), "--syntax", "spot", "--format", "table")
+    assert status == 0 and "6 states" in out
+
+
 def test_compile_folder_with_tables(capsys):
     status, out, _ = run(capsys, "compile", "specs", "--format", "table")
     assert status == 0

@@ -21,7 +21,7 @@ import lark
 from lark import Token, Transformer
 
 from nmrl._resources import lalr_parser
-from nmrl.errors import NmrlTypeError, SpecSemanticError, SpecSyntaxError
+from nmrl.errors import NmrlTypeError, SpecError, SpecSemanticError, SpecSyntaxError
 from nmrl.spec import ast
 
 __all__ = ["KEYWORDS", "ParsedReward", "ParsedSpec", "parse_body", "parse_spec_tree"]
@@ -478,7 +478,7 @@ def _parse(text: str, start: str, filename: str) -> Any:
         raise exc.located(text, filename) from None
 
 
-def parse_spec_tree(text: str, *, filename: str = "<string>") -> ParsedSpec:
+def parse_spec_tree(text: str, *, filename: str = "<string>", syntax: str = "nmrl") -> ParsedSpec:
     """Parse a whole spec file into its declarations (no semantic checks).
 
     The declarations are read by a scanner of regular expressions, and each
@@ -487,6 +487,9 @@ def parse_spec_tree(text: str, *, filename: str = "<string>") -> ParsedSpec:
     not read (a syntax error among others) is parsed whole with the spec
     grammar, which gives the same result or the error.
 
+    With ``syntax`` other than ``"nmrl"`` (see :func:`parse_body`), the LTLf
+    bodies are read in that tool's syntax.
+
     Raises
     ------
     SpecSyntaxError
@@ -494,6 +497,18 @@ def parse_spec_tree(text: str, *, filename: str = "<string>") -> ParsedSpec:
     """
     if not isinstance(text, str):
         raise NmrlTypeError(f"a spec text is a str, not {type(text).__name__}")
+    _check_syntax(syntax)
+    if syntax != "nmrl":
+        # No whole-file parse to fall back on: the spec grammar reads nmrl's
+        # LTLf, which would give another body another meaning.
+        outlined = _Outline(text, syntax, filename).read()
+        if outlined is None:
+            _parse(text, "spec", filename)  # the declarations' syntax error, if any
+            raise SpecSyntaxError(
+                "the declarations could not be read", source=text, filename=filename,
+                line=1, column=1,
+            )  # fmt: skip
+        return outlined
     try:
         outlined = _Outline(text).read()
     except (lark.exceptions.LarkError, SpecSyntaxError, SpecSemanticError):
@@ -501,6 +516,13 @@ def parse_spec_tree(text: str, *, filename: str = "<string>") -> ParsedSpec:
     if outlined is not None:
         return outlined
     return _parse(text, "spec", filename)  # type: ignore[no-any-return]
+
+
+def _check_syntax(syntax: str) -> None:
+    from nmrl.spec.dialects import SYNTAXES
+
+    if syntax != "nmrl" and syntax not in SYNTAXES:
+        raise ValueError(f"syntax must be 'nmrl' or one of {SYNTAXES}, not {syntax!r}")
 
 
 _WORD_END = r"(?![A-Za-z0-9_])"
@@ -523,8 +545,10 @@ _MOVED_HEIGHT = 200
 class _Outline:
     """The declarations of a spec text read by regular expressions, or None where they fail."""
 
-    def __init__(self, text: str) -> None:
+    def __init__(self, text: str, syntax: str = "nmrl", filename: str = "<string>") -> None:
         self.text = text
+        self.syntax = syntax
+        self.filename = filename
         self.at = 0
         self.line = 1
         self.line_start = 0  # the offset of the current line's first character
@@ -555,6 +579,20 @@ class _Outline:
             return True
         return False
 
+    def _body(self, text: str, language: str, token: Token) -> Any:
+        if self.syntax == "nmrl" or language != "ltlf":
+            return _parse(text, language, "<body>")
+        from nmrl.spec.dialects import parse_dialect
+
+        try:
+            return parse_dialect(text, self.syntax, filename="<body>")
+        except SpecError as exc:  # placed where the body stands in the file
+            line = int(token.line or 1) + (exc.line or 1) - 1
+            column = (exc.column or 1) + (int(token.column or 1) if exc.line in (None, 1) else 0)
+            raise type(exc)(
+                exc.message, source=self.text, filename=self.filename, line=line, column=column
+            ) from None
+
     def read(self) -> ParsedSpec | None:
         make = _ToAst()
         if self._token(_ALPHABET, "ALPHABET") is None:
@@ -582,8 +620,8 @@ class _Outline:
             key = (str(language), body[1:-1])
             relative = self.bodies.get(key)
             if relative is None:
-                relative = self.bodies[key] = _parse(key[1], key[0], "<body>")  # type: ignore[arg-type]
-            if relative.__dict__.get("_height", 0) > _MOVED_HEIGHT:
+                relative = self.bodies[key] = self._body(key[1], key[0], body)
+            if self.syntax == "nmrl" and relative.__dict__.get("_height", 0) > _MOVED_HEIGHT:
                 return None
             moved = _moved(relative, int(body.line or 1), int(body.column or 1) + 1)
             rewards.append(make._reward([name, number, moved], key[0], None))  # type: ignore[arg-type]
@@ -624,8 +662,15 @@ def _moved(node: Any, line: int, column: int) -> Any:
 _FIELDS: dict[type, tuple[str, ...]] = {}
 
 
-def parse_body(text: str, language: ast.Language, *, filename: str = "<string>") -> ast.Node:
+def parse_body(
+    text: str, language: ast.Language, *, filename: str = "<string>", syntax: str = "nmrl"
+) -> ast.Node:
     """Parse one reward body (the text between the braces) of the given language.
+
+    ``syntax`` reads an LTLf body as another tool writes it: ``"spot"`` as
+    Spot does (:mod:`nmrl.spec.dialects`; its ``X`` is nmrl's weak ``WX``,
+    its ``X[!]`` nmrl's ``X``). Regular expressions and PPLTL have nmrl's
+    syntax only.
 
     Examples
     --------
@@ -641,4 +686,11 @@ def parse_body(text: str, language: ast.Language, *, filename: str = "<string>")
     """
     if language not in ast.LANGUAGES:
         raise ValueError(f"language must be one of {ast.LANGUAGES}, not {language!r}")
+    _check_syntax(syntax)
+    if syntax != "nmrl":
+        if language != "ltlf":
+            raise ValueError(f"the {syntax} syntax is one of LTLf, not of {language}")
+        from nmrl.spec.dialects import parse_dialect
+
+        return parse_dialect(text, syntax, filename=filename)
     return _parse(text, language, filename)  # type: ignore[no-any-return]

@@ -155,7 +155,9 @@ class Spec:
         return json.dumps(self.to_json(), indent=2)
 
 
-def parse_spec(text: str, *, filename: str = "<string>", max_states: int | None = None) -> Spec:
+def parse_spec(
+    text: str, *, filename: str = "<string>", max_states: int | None = None, syntax: str = "nmrl"
+) -> Spec:
     """Parse, check and compile a spec text.
 
     Parameters
@@ -166,6 +168,9 @@ def parse_spec(text: str, *, filename: str = "<string>", max_states: int | None 
     max_states : int, optional
         The state limit of every automaton built while compiling (by default
         the one in force, :func:`nmrl.automata.max_states`).
+    syntax : {"nmrl", "spot"}
+        The syntax of the LTLf bodies (:func:`nmrl.spec.parse_body`); regular
+        expressions and PPLTL are always nmrl's.
 
     Raises
     ------
@@ -186,7 +191,7 @@ def parse_spec(text: str, *, filename: str = "<string>", max_states: int | None 
     # the cyclic garbage collector's passes over them made a file of many
     # rewards take quadratic time. They are paused for the call.
     with _collector_paused():
-        return _parse_spec(text, filename, max_states)
+        return _parse_spec(text, filename, max_states, syntax)
 
 
 @contextmanager
@@ -200,7 +205,7 @@ def _collector_paused() -> Iterator[None]:
             gc.enable()
 
 
-def _parse_spec(text: str, filename: str, max_states: int | None) -> Spec:
+def _parse_spec(text: str, filename: str, max_states: int | None, syntax: str) -> Spec:
     from nmrl.spec.nmr_machine import machine_keyword_at
 
     found = machine_keyword_at(text)
@@ -214,7 +219,7 @@ def _parse_spec(text: str, filename: str, max_states: int | None) -> Spec:
             line=found[0],
             column=found[1],
         )
-    parsed = parse_spec_tree(text, filename=filename)
+    parsed = parse_spec_tree(text, filename=filename, syntax=syntax)
 
     def error(message: str, pos: ast.Position) -> SpecSemanticError:
         return SpecSemanticError(
@@ -328,13 +333,15 @@ def resolve_spec(name_or_path: str | Path, *, suffix: str = ".nmr") -> Path:
     )
 
 
-def load_spec(name_or_path: str | Path, *, max_states: int | None = None) -> Spec:
+def load_spec(
+    name_or_path: str | Path, *, max_states: int | None = None, syntax: str = "nmrl"
+) -> Spec:
     """Read, parse, check and compile a spec file (a path or a shipped spec's name).
 
     Parameters
     ----------
     name_or_path : str or Path
-    max_states : int, optional
+    max_states, syntax : optional
         As for :func:`parse_spec`.
 
     Raises
@@ -352,7 +359,7 @@ def load_spec(name_or_path: str | Path, *, max_states: int | None = None) -> Spe
     """
     filename = str(name_or_path)
     text = read_located(resolve_spec(name_or_path), what="spec file", filename=filename)
-    return parse_spec(text, filename=filename, max_states=max_states)
+    return parse_spec(text, filename=filename, max_states=max_states, syntax=syntax)
 
 
 def read_located(path: str | Path, *, what: str, filename: str) -> str:
