@@ -4,11 +4,14 @@ import random
 import re
 
 import pytest
+from hypothesis import given, settings
 
 from nmrl.automata import Alphabet
 from nmrl.errors import SpecSemanticError, SpecSyntaxError
 from nmrl.spec import compile_body, load_spec, parse_body, parse_spec
+from nmrl.spec.dialects import dialect_text
 from nmrl.spec.hoa import parse_hoa
+from nmrl.testing import ltlf_formulas
 
 PQR = Alphabet.propositions("pqr")
 
@@ -109,6 +112,21 @@ def test_a_spec_file_in_spot_syntax_with_errors_where_they_stand(tmp_path):
         parse_body("a", "regex", syntax="spot")
 
 
+@settings(max_examples=150, deadline=None)
+@given(formula=ltlf_formulas(["p", "q", "Fr"], max_leaves=8))
+def test_written_in_spot_syntax_and_read_back(formula):
+    ab = Alphabet.propositions(["p", "q", "Fr"])
+    text = dialect_text(formula, "spot")
+    assert compile_body(parse_body(text, "ltlf", syntax="spot"), "ltlf", ab) == compile_body(
+        formula, "ltlf", ab
+    )
+
+
+def test_past_operators_have_no_spot_form():
+    with pytest.raises(ValueError, match="Once has no spot LTLf form"):
+        dialect_text(parse_body("O p", "ppltl"), "spot")
+
+
 spot = pytest.importorskip("spot", reason="Spot's wheel (spottl) is not installed")
 
 
@@ -149,3 +167,13 @@ def test_spot_itself_reads_random_formulas_as_nmrl_does():
         automaton = spot.translate(spot.from_ltlf(theirs), "deterministic", "sbacc")
         expected = parse_hoa(spot.to_finite(automaton).to_str("hoa"), alphabet=PQR)
         assert ours(text, "spot") == expected, text
+
+
+@settings(max_examples=60, deadline=None)
+@given(formula=ltlf_formulas(["p", "q", "Fr"], max_leaves=8))
+def test_spot_reads_what_nmrl_writes(formula):
+    ab = Alphabet.propositions(["p", "q", "Fr"])
+    text = dialect_text(formula, "spot")
+    automaton = spot.translate(spot.from_ltlf(spot.formula(text)), "deterministic", "sbacc")
+    theirs = parse_hoa(spot.to_finite(automaton).to_str("hoa"), alphabet=ab)
+    assert theirs == compile_body(formula, "ltlf", ab), text

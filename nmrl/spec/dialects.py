@@ -39,7 +39,7 @@ from collections.abc import Callable
 from nmrl.errors import SpecSyntaxError
 from nmrl.spec import ast
 
-__all__ = ["SYNTAXES", "parse_dialect"]
+__all__ = ["SYNTAXES", "dialect_text", "parse_dialect"]
 
 #: The formula syntaxes nmrl reads besides its own.
 SYNTAXES = ("spot",)
@@ -329,3 +329,64 @@ def parse_dialect(text: str, syntax: str, *, filename: str = "<string>") -> ast.
             column = offset - (before.rfind("\n") + 1) + 1
             return ast.Atom(name, pos=ast.Position(line, column))
         raise
+
+
+_SPOT_UNARY: dict[type[ast.Node], str] = {
+    ast.Not: "!", ast.Next: "X[!]", ast.WeakNext: "X", ast.Eventually: "F", ast.Always: "G",
+}  # fmt: skip
+_SPOT_BINARY: dict[type[ast.Node], str] = {
+    ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->",
+    ast.Until: "U", ast.Release: "R", ast.WeakUntil: "W",
+}  # fmt: skip
+
+
+def _spot_atom(name: str) -> str:
+    plain = re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) and name not in _KEYWORDS
+    # Spot reads F, G or X before a letter as an operator, so "Fa" is quoted.
+    glued = name[0] in "FGX" and len(name) > 1 and not name[1].isdigit()
+    if plain and not glued and name not in ("tt", "ff"):
+        return name
+    return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def dialect_text(node: ast.Node, syntax: str) -> str:
+    """An LTLf formula written in another tool's ``syntax``, fully parenthesised.
+
+    :func:`parse_dialect` (and the tool itself) reads it back as the same
+    formula: nmrl's ``X`` is written ``X[!]``, its ``WX`` ``X``, ``last``
+    ``!X[!] 1``.
+
+    Raises
+    ------
+    ValueError
+        If ``syntax`` is not one nmrl writes, or the formula has past
+        operators (PPLTL), which Spot's LTLf has not.
+
+    Examples
+    --------
+    >>> from nmrl.spec import parse_body
+    >>> dialect_text(parse_body("G (a -> X b) & WX last", "ltlf"), "spot")
+    '(G((a) -> (X[!](b)))) & (X(!(X[!](1))))'
+    """
+    if syntax not in SYNTAXES:
+        raise ValueError(f"syntax must be one of {SYNTAXES}, not {syntax!r}")
+    out: list[str] = []
+    stack: list[ast.Node | str] = [node]
+    while stack:  # without recursion: bodies may nest deep
+        item = stack.pop()
+        if isinstance(item, str):
+            out.append(item)
+        elif isinstance(item, ast.Atom):
+            out.append(_spot_atom(item.name))
+        elif isinstance(item, ast.Truth):
+            out.append("1" if item.value else "0")
+        elif isinstance(item, ast.Last):
+            out.append("!(X[!](1))")
+        elif type(item) in _SPOT_UNARY:
+            stack.extend([")", item.arg, _SPOT_UNARY[type(item)] + "("])  # type: ignore[attr-defined]
+        elif type(item) in _SPOT_BINARY:
+            left, right = item.left, item.right  # type: ignore[attr-defined]
+            stack.extend([")", right, f") {_SPOT_BINARY[type(item)]} (", left, "("])
+        else:
+            raise ValueError(f"{type(item).__name__} has no {syntax} LTLf form")
+    return "".join(out)
