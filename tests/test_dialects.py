@@ -5,6 +5,7 @@ import re
 
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from nmrl.automata import Alphabet
 from nmrl.errors import SpecSemanticError, SpecSyntaxError
@@ -112,12 +113,19 @@ def test_a_spec_file_in_spot_syntax_with_errors_where_they_stand(tmp_path):
         parse_body("a", "regex", syntax="spot")
 
 
+# Atoms each tool can name ("Fr": Spot would split it unless nmrl quotes it).
+ROUND_TRIP_ATOMS = {"spot": ["p", "q", "Fr"], "ltlf2dfa": ["p", "q", "r_1"]}
+
+
+@pytest.mark.parametrize("syntax", sorted(ROUND_TRIP_ATOMS))
 @settings(max_examples=150, deadline=None)
-@given(formula=ltlf_formulas(["p", "q", "Fr"], max_leaves=8))
-def test_written_in_spot_syntax_and_read_back(formula):
-    ab = Alphabet.propositions(["p", "q", "Fr"])
-    text = dialect_text(formula, "spot")
-    assert compile_body(parse_body(text, "ltlf", syntax="spot"), "ltlf", ab) == compile_body(
+@given(data=st.data())
+def test_written_in_a_dialect_and_read_back(syntax, data):
+    atoms = ROUND_TRIP_ATOMS[syntax]
+    formula = data.draw(ltlf_formulas(atoms, max_leaves=8))
+    ab = Alphabet.propositions(atoms)
+    text = dialect_text(formula, syntax)
+    assert compile_body(parse_body(text, "ltlf", syntax=syntax), "ltlf", ab) == compile_body(
         formula, "ltlf", ab
     )
 
@@ -125,6 +133,104 @@ def test_written_in_spot_syntax_and_read_back(formula):
 def test_past_operators_have_no_spot_form():
     with pytest.raises(ValueError, match="Once has no spot LTLf form"):
         dialect_text(parse_body("O p", "ppltl"), "spot")
+
+
+@pytest.mark.parametrize(
+    ("text", "nmrl"),
+    [
+        ("a -> b -> c", "(a -> b) -> c"),
+        ("a <-> b <-> c", "(a & b & c) | (!a & !b & !c)"),
+        ("a <=> b", "a <-> b"),
+        ("a U b U c", "a U (b U c)"),
+        ("a R b R c", "a R (b R c)"),
+        ("a U b R c", "a U (b R c)"),
+        ("a R b U c", "(a R b) U c"),
+        ("G a & b", "(G a) & b"),
+        ("GF a", "G F a"),
+        ("X a & WX b", "X a & WX b"),
+        ("~a || b && c => d", "(!a | (b & c)) -> d"),
+        ("TRUE & Last | False", "(true & last) | false"),
+        ("p1_x U p2", "p1_x U p2"),
+    ],
+)
+def test_ltlf2dfa_syntax_reads_as_ltlf2dfa_reads_it(text, nmrl):
+    atoms = sorted(set(re.findall(r"[a-z][a-z0-9_]*", nmrl)) - {"true", "false", "last"})
+    ab = Alphabet.propositions(atoms or ["a"])
+    assert ours(text, "ltlf2dfa", ab) == ours(nmrl, alphabet=ab)
+
+
+@pytest.mark.parametrize(
+    ("text", "where"),
+    [("lastly", (1, 5)), ("Ga", (1, 1)), ("a U", (1, 4)), ("A & b", (1, 1)), ("GFa", (1, 2))],
+)
+def test_ltlf2dfa_refuses_what_ltlf2dfa_refuses(text, where):
+    with pytest.raises(SpecSyntaxError) as info:
+        parse_body(text, "ltlf", syntax="ltlf2dfa")
+    assert (info.value.line, info.value.column) == where
+
+
+def test_ltlf2dfa_cannot_name_every_atom():
+    from nmrl.spec import ast
+
+    for name in ("Door", "lastly", "true_door", "door open"):
+        with pytest.raises(ValueError, match="cannot name the atom"):
+            dialect_text(ast.Always(ast.Atom(name)), "ltlf2dfa")
+
+
+def _mona_dfa(text, alphabet):
+    """The DFA of ltlf2dfa's MONA output (``to_dfa(mona_dfa_out=True)``), over non-empty words.
+
+    MONA's state 0 only reads the empty prefix (ltlf2dfa draws the automaton
+    from state 1); each transition gives one bit per free variable (the
+    atoms, upper-cased), X for either.
+    """
+    variables = [v.lower() for v in re.search(r"free variables:(.*)", text).group(1).split()]
+    accepting = {int(q) for q in re.search(r"Accepting states:(.*)", text).group(1).split()}
+    moves = re.findall(r"State (\d+): ([01X]*) -> state (\d+)", text)
+    n = 1 + max(max(int(a), int(b)) for a, _, b in moves)
+    delta = [[0] * len(alphabet) for _ in range(n + 1)]
+    for symbol in range(len(alphabet)):
+        true = alphabet.propositions_of(symbol)
+        bits = ["1" if v in true else "0" for v in variables]
+        for q, pattern, t in moves:
+            if all(p in ("X", b) for p, b in zip(pattern, bits, strict=True)):
+                delta[int(q)][symbol] = int(t)
+        delta[n][symbol] = delta[1][symbol]  # a fresh start: state 1 not accepting
+    from nmrl.automata import DFA
+
+    return DFA(alphabet=alphabet, delta=delta, initial=n, accepting=sorted(accepting)).minimize()
+
+
+def test_ltlf2dfa_itself_on_random_formulas():
+    ltlf2dfa = pytest.importorskip("ltlf2dfa.parser.ltlf", reason="ltlf2dfa is not installed")
+    import shutil
+
+    if shutil.which("mona") is None:
+        pytest.skip("MONA is not installed (Debian: apt-get install mona)")
+    parser = ltlf2dfa.LTLfParser()
+    rng = random.Random(2027)
+    ab = Alphabet.propositions(["p", "q", "r"])
+    strategy_atoms = ["p", "q", "r"]
+    for _ in range(40):
+        text = _random_ltlf2dfa(rng, strategy_atoms, 6)
+        expected = _mona_dfa(parser(text).to_dfa(mona_dfa_out=True), ab)
+        assert ours(text, "ltlf2dfa", ab) == expected, text
+        # And ltlf2dfa reads what nmrl writes as the same formula.
+        written = dialect_text(parse_body(text, "ltlf", syntax="ltlf2dfa"), "ltlf2dfa")
+        assert _mona_dfa(parser(written).to_dfa(mona_dfa_out=True), ab) == expected, written
+
+
+def _random_ltlf2dfa(rng, atoms, size):
+    """A random formula in ltlf2dfa's syntax, unparenthesised where ltlf2dfa allows."""
+    if size <= 1:
+        return rng.choice([*atoms, "true", "false", "last"])
+    if rng.random() < 0.35:
+        op = rng.choice(["G ", "F ", "X ", "WX ", "!", "~"])
+        return op + _random_ltlf2dfa(rng, atoms, size - 1)
+    op = rng.choice([" & ", " | ", " -> ", " <-> ", " U ", " R ", " && ", " => "])
+    left = rng.randint(1, size - 1)
+    text = _random_ltlf2dfa(rng, atoms, left) + op + _random_ltlf2dfa(rng, atoms, size - left)
+    return f"({text})" if rng.random() < 0.4 else text
 
 
 spot = pytest.importorskip("spot", reason="Spot's wheel (spottl) is not installed")

@@ -22,6 +22,17 @@
 SEREs and PSL (``{...}``, ``[*]``) are not LTLf and are refused. Errors give
 the line and column.
 
+``syntax="ltlf2dfa"`` reads a formula as ltlf2dfa 2 does
+(``LTLfParser()(text)``), with a lark grammar of its tokens
+(``grammars/ltlf2dfa.lark``): atoms ``[a-z][a-z0-9_]*``; ``true``,
+``false`` and ``last`` in any case; ``!`` ``~``, ``&`` ``&&``, ``|`` ``||``,
+``->`` ``=>``, ``<->`` ``<=>``; ``X`` (strong next, as nmrl's), ``WX``, ``F``,
+``G``, ``U``, ``R``, an operator letter being one only where no lower-case
+letter follows it. Loosest first: ``<->``, ``->``, ``|``, ``&``, ``U``,
+``R``, the prefix operators. A chain of one operator means what it means in
+ltlf2dfa: ``a -> b -> c`` is ``(a -> b) -> c``, ``a <-> b <-> c`` holds
+when all three agree, ``U`` and ``R`` chains group to the right.
+
 Examples
 --------
 >>> parse_dialect("X[!] a xor b", "spot")
@@ -35,14 +46,19 @@ from __future__ import annotations
 import re
 import sys
 from collections.abc import Callable
+from functools import cache
+from typing import Any
 
+import lark
+
+from nmrl._resources import lalr_parser
 from nmrl.errors import SpecSyntaxError
 from nmrl.spec import ast
 
 __all__ = ["SYNTAXES", "dialect_text", "parse_dialect"]
 
-#: The formula syntaxes nmrl reads besides its own.
-SYNTAXES = ("spot",)
+#: The formula syntaxes nmrl reads and writes besides its own.
+SYNTAXES = ("spot", "ltlf2dfa")
 
 _TOKEN = re.compile(
     r"""(?P<ws>\s+)
@@ -302,7 +318,7 @@ def parse_dialect(text: str, syntax: str, *, filename: str = "<string>") -> ast.
     ----------
     text : str
         The formula.
-    syntax : {"spot"}
+    syntax : {"spot", "ltlf2dfa"}
         Whose syntax it is written in (:data:`SYNTAXES`).
     filename : str
         Where it came from, for errors.
@@ -316,6 +332,8 @@ def parse_dialect(text: str, syntax: str, *, filename: str = "<string>") -> ast.
     """
     if syntax not in SYNTAXES:
         raise ValueError(f"syntax must be one of {SYNTAXES}, not {syntax!r}")
+    if syntax == "ltlf2dfa":
+        return _read_ltlf2dfa(text, filename)
     try:
         return _SpotParser(text, filename).parse()
     except SpecSyntaxError:
@@ -331,13 +349,19 @@ def parse_dialect(text: str, syntax: str, *, filename: str = "<string>") -> ast.
         raise
 
 
-_SPOT_UNARY: dict[type[ast.Node], str] = {
-    ast.Not: "!", ast.Next: "X[!]", ast.WeakNext: "X", ast.Eventually: "F", ast.Always: "G",
+_UNARY_TEXT: dict[str, dict[type[ast.Node], str]] = {
+    "spot": {ast.Not: "!", ast.Next: "X[!]", ast.WeakNext: "X", ast.Eventually: "F",
+             ast.Always: "G"},
+    "ltlf2dfa": {ast.Not: "!", ast.Next: "X", ast.WeakNext: "WX", ast.Eventually: "F",
+                 ast.Always: "G"},
 }  # fmt: skip
-_SPOT_BINARY: dict[type[ast.Node], str] = {
-    ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->",
-    ast.Until: "U", ast.Release: "R", ast.WeakUntil: "W",
+_BINARY_TEXT: dict[str, dict[type[ast.Node], str]] = {
+    "spot": {ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->", ast.Until: "U",
+             ast.Release: "R", ast.WeakUntil: "W"},
+    "ltlf2dfa": {ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->",
+                 ast.Until: "U", ast.Release: "R"},
 }  # fmt: skip
+_CONSTANT_TEXT = {"spot": ("1", "0", "!(X[!](1))"), "ltlf2dfa": ("true", "false", "last")}
 
 
 def _spot_atom(name: str) -> str:
@@ -349,18 +373,28 @@ def _spot_atom(name: str) -> str:
     return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+def _ltlf2dfa_atom(name: str) -> str:
+    # ltlf2dfa's names are lower case; one that starts with a keyword would
+    # be read as the keyword and the rest.
+    keyword = re.match(r"(?i:true|false|last)", name)
+    if not re.fullmatch(r"[a-z][a-z0-9_]*", name) or keyword:
+        raise ValueError(f"ltlf2dfa cannot name the atom {name!r} (its atoms are [a-z][a-z0-9_]*)")
+    return name
+
+
 def dialect_text(node: ast.Node, syntax: str) -> str:
     """An LTLf formula written in another tool's ``syntax``, fully parenthesised.
 
     :func:`parse_dialect` (and the tool itself) reads it back as the same
-    formula: nmrl's ``X`` is written ``X[!]``, its ``WX`` ``X``, ``last``
-    ``!X[!] 1``.
+    formula. In Spot's syntax nmrl's ``X`` is written ``X[!]``, its ``WX``
+    ``X``, ``last`` ``!X[!] 1``; in ltlf2dfa's ``a W b`` becomes
+    ``(a U b) | G a``.
 
     Raises
     ------
     ValueError
-        If ``syntax`` is not one nmrl writes, or the formula has past
-        operators (PPLTL), which Spot's LTLf has not.
+        If ``syntax`` is not one nmrl writes, the formula has past
+        operators (PPLTL), or an atom the tool cannot name.
 
     Examples
     --------
@@ -370,6 +404,9 @@ def dialect_text(node: ast.Node, syntax: str) -> str:
     """
     if syntax not in SYNTAXES:
         raise ValueError(f"syntax must be one of {SYNTAXES}, not {syntax!r}")
+    unary, binary = _UNARY_TEXT[syntax], _BINARY_TEXT[syntax]
+    true, false, last = _CONSTANT_TEXT[syntax]
+    atom = _spot_atom if syntax == "spot" else _ltlf2dfa_atom
     out: list[str] = []
     stack: list[ast.Node | str] = [node]
     while stack:  # without recursion: bodies may nest deep
@@ -377,16 +414,93 @@ def dialect_text(node: ast.Node, syntax: str) -> str:
         if isinstance(item, str):
             out.append(item)
         elif isinstance(item, ast.Atom):
-            out.append(_spot_atom(item.name))
+            out.append(atom(item.name))
         elif isinstance(item, ast.Truth):
-            out.append("1" if item.value else "0")
+            out.append(true if item.value else false)
         elif isinstance(item, ast.Last):
-            out.append("!(X[!](1))")
-        elif type(item) in _SPOT_UNARY:
-            stack.extend([")", item.arg, _SPOT_UNARY[type(item)] + "("])  # type: ignore[attr-defined]
-        elif type(item) in _SPOT_BINARY:
+            out.append(last)
+        elif type(item) in unary:
+            stack.extend([")", item.arg, unary[type(item)] + "("])  # type: ignore[attr-defined]
+        elif type(item) in binary:
             left, right = item.left, item.right  # type: ignore[attr-defined]
-            stack.extend([")", right, f") {_SPOT_BINARY[type(item)]} (", left, "("])
+            stack.extend([")", right, f") {binary[type(item)]} (", left, "("])
+        elif isinstance(item, ast.WeakUntil):  # not ltlf2dfa's: (a U b) | G a
+            a, b = item.left, item.right
+            stack.append(ast.Or(ast.Until(a, b), ast.Always(a)))
         else:
             raise ValueError(f"{type(item).__name__} has no {syntax} LTLf form")
     return "".join(out)
+
+
+# -- ltlf2dfa ------------------------------------------------------------------
+
+
+@cache
+def _ltlf2dfa_parser() -> lark.Lark:
+    return lalr_parser("ltlf2dfa", start="start", propagate_positions=True)
+
+
+def _read_ltlf2dfa(text: str, filename: str) -> ast.Node:
+    from nmrl.spec.parser import syntax_error
+
+    parser = _ltlf2dfa_parser()
+    try:
+        tree = parser.parse(text)
+    except lark.exceptions.UnexpectedInput as exc:
+        raise syntax_error(exc, parser, "ltlf2dfa", text, filename) from None
+    try:
+        return _from_ltlf2dfa(tree.children[0])
+    except RecursionError:
+        from nmrl.spec.compile import too_deep
+
+        raise too_deep("too", ast.Position(1, 1)).located(text, filename) from None
+
+
+def _where(item: Any) -> ast.Position:
+    if isinstance(item, lark.Token):
+        return ast.Position(int(item.line or 1), int(item.column or 1))
+    return ast.Position(int(getattr(item.meta, "line", 1)), int(getattr(item.meta, "column", 1)))
+
+
+_LTLF2DFA_PREFIX: dict[str, Callable[..., ast.Node]] = {
+    "ALWAYS": ast.Always, "EVENTUALLY": ast.Eventually, "NEXT": ast.Next,
+    "WEAK_NEXT": ast.WeakNext, "NOT": ast.Not,
+}  # fmt: skip
+
+
+def _from_ltlf2dfa(item: Any) -> ast.Node:
+    pos = _where(item)
+    if item.data == "d_atom":
+        token = item.children[0]
+        if token.type == "SYMBOL_NAME":
+            return ast.Atom(str(token), pos=pos)
+        if token.type == "LAST":
+            return ast.Last(pos=pos)
+        return ast.Truth(token.type == "TRUE", pos=pos)
+    if item.data == "d_prefix":
+        return _LTLF2DFA_PREFIX[item.children[0].type](_from_ltlf2dfa(item.children[1]), pos=pos)
+    if item.data == "d_unary":  # ( formula )
+        return _from_ltlf2dfa(item.children[1])
+    parts = [_from_ltlf2dfa(c) for c in item.children[::2]]
+    kind = item.data
+    if kind == "d_equivalence":
+        if len(parts) == 2:
+            return ast.Equiv(parts[0], parts[1], pos=pos)
+        every = _fold(ast.And, parts, pos)
+        none = _fold(ast.And, [ast.Not(p, pos=pos) for p in parts], pos)
+        return ast.Or(every, none, pos=pos)
+    if kind in ("d_until", "d_release"):
+        node = parts[-1]
+        temporal: Callable[..., ast.Node] = ast.Until if kind == "d_until" else ast.Release
+        for left in reversed(parts[:-1]):
+            node = temporal(left, node, pos=pos)
+        return node
+    binary = {"d_implication": ast.Implies, "d_or": ast.Or, "d_and": ast.And}[kind]
+    return _fold(binary, parts, pos)
+
+
+def _fold(binary: Callable[..., ast.Node], parts: list[ast.Node], pos: ast.Position) -> ast.Node:
+    node = parts[0]
+    for right in parts[1:]:
+        node = binary(node, right, pos=pos)
+    return node
