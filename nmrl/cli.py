@@ -825,11 +825,11 @@ def _parser() -> argparse.ArgumentParser:
 
 #: The --syntax option of the commands that read specs.
 _SYNTAX: dict[str, Any] = {
-    "choices": ("nmrl", "spot", "ltlf2dfa"),
+    "choices": ("nmrl", "spot", "ltlf2dfa", "lydia"),
     "default": "nmrl",
     "help": "the syntax of the specs' LTLf bodies: nmrl (default); spot, read as Spot "
-    "reads a formula (its X is nmrl's weak WX, its X[!] nmrl's X); ltlf2dfa, as "
-    "ltlf2dfa reads one (regex and PPLTL bodies stay nmrl's)",
+    "reads a formula (its X is nmrl's weak WX, its X[!] nmrl's X); ltlf2dfa or lydia, "
+    "as those tools read one (regex and PPLTL bodies stay nmrl's)",
 }
 _MAX_STATES_HELP = (
     "fail if compiling builds an automaton of more states than this "

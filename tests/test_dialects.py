@@ -114,7 +114,9 @@ def test_a_spec_file_in_spot_syntax_with_errors_where_they_stand(tmp_path):
 
 
 # Atoms each tool can name ("Fr": Spot would split it unless nmrl quotes it).
-ROUND_TRIP_ATOMS = {"spot": ["p", "q", "Fr"], "ltlf2dfa": ["p", "q", "r_1"]}
+ROUND_TRIP_ATOMS = {
+    "spot": ["p", "q", "Fr"], "ltlf2dfa": ["p", "q", "r_1"], "lydia": ["p", "tt1", "Door"],
+}  # fmt: skip
 
 
 @pytest.mark.parametrize("syntax", sorted(ROUND_TRIP_ATOMS))
@@ -175,6 +177,39 @@ def test_ltlf2dfa_cannot_name_every_atom():
     for name in ("Door", "lastly", "true_door", "door open"):
         with pytest.raises(ValueError, match="cannot name the atom"):
             dialect_text(ast.Always(ast.Atom(name)), "ltlf2dfa")
+
+
+@pytest.mark.parametrize(
+    ("text", "nmrl"),
+    [
+        ("a U b | c", "a U (b | c)"),
+        ("a | b U c", "(a | b) U c"),
+        ("a U b U c", "(a U b) U c"),
+        ("a -> b -> c", "a -> (b -> c)"),
+        ("a <-> b -> c", "a <-> (b -> c)"),
+        ("a -> b U c", "a -> (b U c)"),
+        ("a U b R c", "a U (b R c)"),
+        ("a R b U c", "(a R b) U c"),
+        ("F a U b", "(F a) U b"),
+        ("X[!] a & X b", "X a & WX b"),
+        ("GFa V b", "(G F a) R b"),
+        ("tt & true -> ff | false | end", "true -> false"),
+        ("~a || b && c => last", "(!a | (b & c)) -> last"),
+        ('"Door" & lastly', "Door & lastly"),
+    ],
+)
+def test_lydia_syntax_reads_by_lydias_grammar(text, nmrl):
+    atoms = sorted(set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", nmrl)) - {"true", "false", "last"})
+    atoms = [a for a in atoms if a not in ("U", "R", "F", "G", "X", "WX")]
+    ab = Alphabet.propositions(atoms or ["a"])
+    assert ours(text, "lydia", ab) == ours(nmrl, alphabet=ab)
+
+
+@pytest.mark.parametrize(("text", "where"), [("A & b", (1, 1)), ("a & (b", (1, 7)), ("1", (1, 1))])
+def test_lydia_refuses_with_a_place(text, where):
+    with pytest.raises(SpecSyntaxError) as info:
+        parse_body(text, "ltlf", syntax="lydia")
+    assert (info.value.line, info.value.column) == where
 
 
 def _mona_dfa(text, alphabet):

@@ -101,8 +101,17 @@ def test_command(command, shown, scratch, capsys, monkeypatch):
     monkeypatch.chdir(scratch)
     argv = shlex.split(command.split(">")[0])
     assert argv[0] == "nmrl"
-    if "classify" in argv and not (scratch / "learned.json").exists():
-        pytest.skip("needs the learn command before it")  # they run in README order
+    # A command may read what the README's earlier ones wrote (the Abbadingo
+    # problem, the learned DFA); under pytest-xdist those may have run in
+    # another worker's folder, so run them here first.
+    inputs = [
+        a for i, a in enumerate(argv[2:], 2)
+        if "." in a and not a.startswith("-") and argv[i - 1] != "--out"
+    ]  # fmt: skip
+    if any(not (scratch / a).exists() for a in inputs):
+        for earlier, _ in COMMANDS[: COMMANDS.index((command, shown))]:
+            assert main(shlex.split(earlier.split(">")[0])[1:]) == 0, earlier
+    capsys.readouterr()
     assert main(argv[1:]) == 0
     out = capsys.readouterr().out
     for line in shown:

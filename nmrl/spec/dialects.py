@@ -33,6 +33,18 @@ letter follows it. Loosest first: ``<->``, ``->``, ``|``, ``&``, ``U``,
 ltlf2dfa: ``a -> b -> c`` is ``(a -> b) -> c``, ``a <-> b <-> c`` holds
 when all three agree, ``U`` and ``R`` chains group to the right.
 
+``syntax="lydia"`` reads a formula by Lydia's LTLf grammar and lexer (its
+``lib/include/lydia/parser/ltlf`` bison and flex files): atoms
+``[a-z_][a-z0-9_]*`` or ``"word"``; ``tt`` ``true``, ``ff`` ``false``,
+``last``, ``end`` (true at no step of the word); ``!`` ``~``, ``&`` ``&&``,
+``|`` ``||``, ``->`` ``=>``, ``<->`` ``<=>``; ``X[!]`` (strong next), ``X``
+(weak next), ``F``, ``G``, ``U``, ``R`` ``V``. Loosest first: ``<->``
+(left), ``->`` (right), ``U`` (left), ``R`` (left), ``|``, ``&``, the
+prefix operators, so ``a U b | c`` is ``a U (b | c)``. Where Lydia's
+scanner skips a character it has no rule for, and stops at a newline
+between tokens, this reader reports the character and reads the newline as
+a space.
+
 Examples
 --------
 >>> parse_dialect("X[!] a xor b", "spot")
@@ -46,7 +58,7 @@ from __future__ import annotations
 import re
 import sys
 from collections.abc import Callable
-from functools import cache
+from functools import cache, partial
 from typing import Any
 
 import lark
@@ -58,7 +70,7 @@ from nmrl.spec import ast
 __all__ = ["SYNTAXES", "dialect_text", "parse_dialect"]
 
 #: The formula syntaxes nmrl reads and writes besides its own.
-SYNTAXES = ("spot", "ltlf2dfa")
+SYNTAXES = ("spot", "ltlf2dfa", "lydia")
 
 _TOKEN = re.compile(
     r"""(?P<ws>\s+)
@@ -318,7 +330,7 @@ def parse_dialect(text: str, syntax: str, *, filename: str = "<string>") -> ast.
     ----------
     text : str
         The formula.
-    syntax : {"spot", "ltlf2dfa"}
+    syntax : {"spot", "ltlf2dfa", "lydia"}
         Whose syntax it is written in (:data:`SYNTAXES`).
     filename : str
         Where it came from, for errors.
@@ -334,6 +346,8 @@ def parse_dialect(text: str, syntax: str, *, filename: str = "<string>") -> ast.
         raise ValueError(f"syntax must be one of {SYNTAXES}, not {syntax!r}")
     if syntax == "ltlf2dfa":
         return _read_ltlf2dfa(text, filename)
+    if syntax == "lydia":
+        return _LydiaParser(text, filename).parse()
     try:
         return _SpotParser(text, filename).parse()
     except SpecSyntaxError:
@@ -354,14 +368,21 @@ _UNARY_TEXT: dict[str, dict[type[ast.Node], str]] = {
              ast.Always: "G"},
     "ltlf2dfa": {ast.Not: "!", ast.Next: "X", ast.WeakNext: "WX", ast.Eventually: "F",
                  ast.Always: "G"},
+    "lydia": {ast.Not: "!", ast.Next: "X[!]", ast.WeakNext: "X", ast.Eventually: "F",
+              ast.Always: "G"},
 }  # fmt: skip
 _BINARY_TEXT: dict[str, dict[type[ast.Node], str]] = {
     "spot": {ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->", ast.Until: "U",
              ast.Release: "R", ast.WeakUntil: "W"},
     "ltlf2dfa": {ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->",
                  ast.Until: "U", ast.Release: "R"},
+    "lydia": {ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->",
+              ast.Until: "U", ast.Release: "R"},
 }  # fmt: skip
-_CONSTANT_TEXT = {"spot": ("1", "0", "!(X[!](1))"), "ltlf2dfa": ("true", "false", "last")}
+_CONSTANT_TEXT = {
+    "spot": ("1", "0", "!(X[!](1))"), "ltlf2dfa": ("true", "false", "last"),
+    "lydia": ("tt", "ff", "last"),
+}  # fmt: skip
 
 
 def _spot_atom(name: str) -> str:
@@ -371,6 +392,14 @@ def _spot_atom(name: str) -> str:
     if plain and not glued and name not in ("tt", "ff"):
         return name
     return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _lydia_atom(name: str) -> str:
+    if re.fullmatch(r"[a-z_][a-z0-9_]*", name) and name not in _LYDIA_WORDS:
+        return name
+    if re.fullmatch(r"\w+", name, re.ASCII):
+        return f'"{name}"'
+    raise ValueError(f"lydia cannot name the atom {name!r} (its atoms are words)")
 
 
 def _ltlf2dfa_atom(name: str) -> str:
@@ -406,7 +435,7 @@ def dialect_text(node: ast.Node, syntax: str) -> str:
         raise ValueError(f"syntax must be one of {SYNTAXES}, not {syntax!r}")
     unary, binary = _UNARY_TEXT[syntax], _BINARY_TEXT[syntax]
     true, false, last = _CONSTANT_TEXT[syntax]
-    atom = _spot_atom if syntax == "spot" else _ltlf2dfa_atom
+    atom = {"spot": _spot_atom, "ltlf2dfa": _ltlf2dfa_atom, "lydia": _lydia_atom}[syntax]
     out: list[str] = []
     stack: list[ast.Node | str] = [node]
     while stack:  # without recursion: bodies may nest deep
@@ -424,7 +453,7 @@ def dialect_text(node: ast.Node, syntax: str) -> str:
         elif type(item) in binary:
             left, right = item.left, item.right  # type: ignore[attr-defined]
             stack.extend([")", right, f") {binary[type(item)]} (", left, "("])
-        elif isinstance(item, ast.WeakUntil):  # not ltlf2dfa's: (a U b) | G a
+        elif isinstance(item, ast.WeakUntil):  # not theirs: (a U b) | G a
             a, b = item.left, item.right
             stack.append(ast.Or(ast.Until(a, b), ast.Always(a)))
         else:
@@ -504,3 +533,108 @@ def _fold(binary: Callable[..., ast.Node], parts: list[ast.Node], pos: ast.Posit
     for right in parts[1:]:
         node = binary(node, right, pos=pos)
     return node
+
+
+# -- Lydia ---------------------------------------------------------------------
+
+_LYDIA_TOKEN = re.compile(
+    r"""(?P<ws>\s+)
+      | (?P<op>X\[!\]|<=>|<->|=>|->|&&|\|\||[XURVFG&|!~()])
+      | (?P<name>[a-z_][a-z0-9_]*)
+      | (?P<quoted>"\w+")
+    """,
+    re.VERBOSE,
+)
+_LYDIA_WORDS = {"tt": "true", "true": "true", "ff": "false", "false": "false",
+                "last": "last", "end": "end"}  # fmt: skip
+_LYDIA_SPELLINGS = {"<=>": _EQUIV, "<->": _EQUIV, "=>": _IMPLIES, "->": _IMPLIES, "&&": _AND,
+                    "&": _AND, "||": _OR, "|": _OR, "~": _NOT, "V": "R"}  # fmt: skip
+#: Lydia's binary operators: (precedence, whether they group to the left).
+_LYDIA_BINARY = {_EQUIV: (1, True), _IMPLIES: (2, False), "U": (3, True), "R": (4, True),
+                 _OR: (5, True), _AND: (6, True)}  # fmt: skip
+
+
+class _LydiaParser(_SpotParser):
+    """Lydia's LTLf: its tokens, and its bison precedence climbed."""
+
+    def _lex(self) -> list[_Token]:
+        tokens: list[_Token] = []
+        at, line, line_start = 0, 1, 0
+        text = self.text
+        while at < len(text):
+            found = _LYDIA_TOKEN.match(text, at)
+            column = at - line_start + 1
+            if found is None:
+                raise self.error(
+                    f"unexpected character {text[at]!r} in a Lydia formula", line, column
+                )
+            kind, word = found.lastgroup or "", found.group()
+            if kind == "op":
+                tokens.append(_Token("op", _LYDIA_SPELLINGS.get(word, word), line, column))
+            elif kind == "name":
+                keyword = _LYDIA_WORDS.get(word)
+                tokens.append(_Token("op" if keyword else "atom", keyword or word, line, column))
+            elif kind == "quoted":
+                tokens.append(_Token("atom", word[1:-1], line, column))
+            newlines = word.count("\n")
+            if newlines:
+                line += newlines
+                line_start = at + word.rfind("\n") + 1
+            at = found.end()
+        tokens.append(_Token("end", "", line, len(text) - line_start + 1))
+        return tokens
+
+    def parse(self) -> ast.Node:
+        node = self.climb(1)
+        token = self.peek()
+        if token.kind != "end":
+            raise self.error(f"unexpected {token.text!r}", token.line, token.column)
+        return node
+
+    def climb(self, lowest: int) -> ast.Node:
+        left = self.prefix()
+        while True:
+            token = self.peek()
+            rule = _LYDIA_BINARY.get(token.text) if token.kind == "op" else None
+            if rule is None or rule[0] < lowest:
+                return left
+            self.take()
+            precedence, to_left = rule
+            right = self._nested(partial(self.climb, precedence + 1 if to_left else precedence))
+            left = _LYDIA_NODES[token.text](left, right, pos=_at(left))
+
+    def prefix(self) -> ast.Node:
+        token = self.peek()
+        if token.kind == "op" and token.text in ("X[!]", "X", "F", "G", _NOT):
+            self.take()
+            arg = self._nested(self.prefix)
+            return _LYDIA_NODES[token.text](arg, pos=token.pos)
+        token = self.take()
+        if token.kind == "atom":
+            return ast.Atom(token.text, pos=token.pos)
+        if token.kind == "op" and token.text in ("true", "false", "end"):
+            # "end" holds after the word's last step: at none of its steps.
+            return ast.Truth(token.text == "true", pos=token.pos)
+        if token.kind == "op" and token.text == "last":
+            return ast.Last(pos=token.pos)
+        if token.kind == "op" and token.text == "(":
+            node = self._nested(partial(self.climb, 1))
+            close = self.take()
+            if close.kind != "op" or close.text != ")":
+                raise self.error(
+                    f"expected ')', not {close.text or 'the end'!r}", close.line, close.column
+                )
+            return node
+        what = "the end of the formula" if token.kind == "end" else repr(token.text)
+        raise self.error(
+            f"unexpected {what}; expected an atom, a constant, '(' or a unary operator",
+            token.line,
+            token.column,
+        )
+
+
+_LYDIA_NODES: dict[str, Callable[..., ast.Node]] = {
+    _EQUIV: ast.Equiv, _IMPLIES: ast.Implies, "U": ast.Until, "R": ast.Release, _OR: ast.Or,
+    _AND: ast.And, "X[!]": ast.Next, "X": ast.WeakNext, "F": ast.Eventually, "G": ast.Always,
+    _NOT: ast.Not,
+}  # fmt: skip
