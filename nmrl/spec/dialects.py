@@ -180,7 +180,7 @@ class _SpotParser:
         return token
 
     def parse(self) -> ast.Node:
-        node = self.implication()
+        node = self.formula()
         token = self.peek()
         if token.kind != "end":
             raise self.error(f"unexpected {token.text!r}", token.line, token.column)
@@ -278,14 +278,21 @@ class _SpotParser:
             return _bounded(token.text[0], arg, low, high, pos)
         return self.atom()
 
+    def formula(self) -> ast.Node:
+        """A whole formula (inside parentheses, or the text)."""
+        return self.implication()
+
     def atom(self) -> ast.Node:
         token = self.take()
         if token.kind == "atom":
             return ast.Atom(token.text, pos=token.pos)
-        if token.kind == "op" and token.text in ("true", "false"):
+        if token.kind == "op" and token.text in ("true", "false", "end"):
+            # Lydia's "end" holds after the word's last step: at none of its steps.
             return ast.Truth(token.text == "true", pos=token.pos)
+        if token.kind == "op" and token.text == "last":
+            return ast.Last(pos=token.pos)
         if token.kind == "op" and token.text == "(":
-            node = self._nested(self.implication)
+            node = self._nested(self.formula)
             close = self.take()
             if close.kind != "op" or close.text != ")":
                 raise self.error(
@@ -584,12 +591,8 @@ class _LydiaParser(_SpotParser):
         tokens.append(_Token("end", "", line, len(text) - line_start + 1))
         return tokens
 
-    def parse(self) -> ast.Node:
-        node = self.climb(1)
-        token = self.peek()
-        if token.kind != "end":
-            raise self.error(f"unexpected {token.text!r}", token.line, token.column)
-        return node
+    def formula(self) -> ast.Node:
+        return self.climb(1)
 
     def climb(self, lowest: int) -> ast.Node:
         left = self.prefix()
@@ -609,28 +612,7 @@ class _LydiaParser(_SpotParser):
             self.take()
             arg = self._nested(self.prefix)
             return _LYDIA_NODES[token.text](arg, pos=token.pos)
-        token = self.take()
-        if token.kind == "atom":
-            return ast.Atom(token.text, pos=token.pos)
-        if token.kind == "op" and token.text in ("true", "false", "end"):
-            # "end" holds after the word's last step: at none of its steps.
-            return ast.Truth(token.text == "true", pos=token.pos)
-        if token.kind == "op" and token.text == "last":
-            return ast.Last(pos=token.pos)
-        if token.kind == "op" and token.text == "(":
-            node = self._nested(partial(self.climb, 1))
-            close = self.take()
-            if close.kind != "op" or close.text != ")":
-                raise self.error(
-                    f"expected ')', not {close.text or 'the end'!r}", close.line, close.column
-                )
-            return node
-        what = "the end of the formula" if token.kind == "end" else repr(token.text)
-        raise self.error(
-            f"unexpected {what}; expected an atom, a constant, '(' or a unary operator",
-            token.line,
-            token.column,
-        )
+        return self.atom()
 
 
 _LYDIA_NODES: dict[str, Callable[..., ast.Node]] = {
