@@ -17,6 +17,14 @@ from nmrl.testing import ltlf_formulas
 PQR = Alphabet.propositions("pqr")
 
 
+def same(ours, theirs, formula):
+    """Equal DFAs, or a failure that shows the shortest word on which they differ."""
+    word = ours.counterexample(theirs)
+    assert word is None, (
+        f"{formula}: nmrl and the tool differ on {word!r} (nmrl: {ours.accepts(word)})"
+    )
+
+
 def ours(text, syntax="nmrl", alphabet=PQR):
     return compile_body(parse_body(text, "ltlf", syntax=syntax), "ltlf", alphabet)
 
@@ -249,10 +257,10 @@ def test_ltlf2dfa_itself_on_random_formulas():
     for _ in range(40):
         text = _random_ltlf2dfa(rng, strategy_atoms, 6)
         expected = _mona_dfa(parser(text).to_dfa(mona_dfa_out=True), ab)
-        assert ours(text, "ltlf2dfa", ab) == expected, text
+        same(ours(text, "ltlf2dfa", ab), expected, text)
         # And ltlf2dfa reads what nmrl writes as the same formula.
         written = dialect_text(parse_body(text, "ltlf", syntax="ltlf2dfa"), "ltlf2dfa")
-        assert _mona_dfa(parser(written).to_dfa(mona_dfa_out=True), ab) == expected, written
+        same(expected, _mona_dfa(parser(written).to_dfa(mona_dfa_out=True), ab), written)
 
 
 def _random_ltlf2dfa(rng, atoms, size):
@@ -307,7 +315,7 @@ def test_spot_itself_reads_random_formulas_as_nmrl_does():
         theirs = spot.formula(text)
         automaton = spot.translate(spot.from_ltlf(theirs), "deterministic", "sbacc")
         expected = parse_hoa(spot.to_finite(automaton).to_str("hoa"), alphabet=PQR)
-        assert ours(text, "spot") == expected, text
+        same(ours(text, "spot"), expected, text)
 
 
 @settings(max_examples=60, deadline=None)
@@ -317,4 +325,4 @@ def test_spot_reads_what_nmrl_writes(formula):
     text = dialect_text(formula, "spot")
     automaton = spot.translate(spot.from_ltlf(spot.formula(text)), "deterministic", "sbacc")
     theirs = parse_hoa(spot.to_finite(automaton).to_str("hoa"), alphabet=ab)
-    assert theirs == compile_body(formula, "ltlf", ab), text
+    same(compile_body(formula, "ltlf", ab), theirs, text)

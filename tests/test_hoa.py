@@ -15,6 +15,14 @@ PQR = Alphabet.propositions("pqr")
 EVENTS = Alphabet.events(["go", "stop", "wait"])
 
 
+def same(ours, theirs, formula):
+    """Equal DFAs, or a failure that shows the shortest word on which they differ."""
+    word = ours.counterexample(theirs)
+    assert word is None, (
+        f"{formula}: nmrl and the tool differ on {word!r} (nmrl: {ours.accepts(word)})"
+    )
+
+
 def ltlf(formula, alphabet):
     return compile_body(parse_body(formula, "ltlf"), "ltlf", alphabet)
 
@@ -317,11 +325,11 @@ def test_spot_itself_on_random_ltlf_formulas():
         ours = ltlf(_nmrl_syntax(formula), alphabet)
         automaton = spot.translate(spot.from_ltlf(formula), "deterministic", "sbacc")
         finite = spot.to_finite(automaton).to_str("hoa")
-        assert parse_hoa(finite, alphabet=alphabet) == ours, str(formula)
+        same(ours, parse_hoa(finite, alphabet=alphabet), formula)
         if "alive" in [str(ap) for ap in automaton.ap()]:  # (Spot drops it from constants)
-            assert parse_hoa(automaton.to_str("hoa"), alphabet=alphabet) == ours, str(formula)
+            same(ours, parse_hoa(automaton.to_str("hoa"), alphabet=alphabet), formula)
         # And back: Spot reads nmrl's text, and writes it again as the same automaton.
         back = spot.automaton(hoa_text(ours)).to_str("hoa")
-        assert parse_hoa(back, alphabet=alphabet) == ours, str(formula)
+        same(ours, parse_hoa(back, alphabet=alphabet), formula)
         checked += 1
     assert checked == 60
