@@ -332,9 +332,14 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _read_dfa(path: str) -> DFA:
-    """A DFA from a JSON file: a DFA document, or the output of ``nmrl learn``."""
+    """A DFA from a JSON file (a DFA document, or the output of ``nmrl learn``) or a
+    ``.hoa`` file."""
     from nmrl.automata import DFA
 
+    if path.endswith(".hoa"):
+        from nmrl.spec.hoa import load_hoa
+
+        return load_hoa(path)
     data = parse_json(read_input(path, what="DFA file"), where=path)
     if isinstance(data, dict) and "dfa" in data:
         data = data["dfa"]
@@ -351,10 +356,6 @@ def _target(args: argparse.Namespace) -> DFA:
     if args.target.endswith((".json", ".hoa")):
         if args.reward is not None:
             raise FormatError("--reward applies to a spec target, not a DFA file")
-        if args.target.endswith(".hoa"):
-            from nmrl.spec.hoa import load_hoa
-
-            return load_hoa(args.target)
         return _read_dfa(args.target)
     from nmrl.spec import load_spec
 
@@ -439,6 +440,13 @@ def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
             if key not in ("algorithm", "states", "seconds"):
                 out.write(f"  {key.replace('_', ' ')}: {value}\n")
         _write_table(out, dfa)
+    return 0
+
+
+def _cmd_decompile(args: argparse.Namespace, out: TextIO) -> int:
+    from nmrl.spec.decompile import dfa_regex
+
+    out.write(dfa_regex(_read_dfa(args.dfa)) + "\n")
     return 0
 
 
@@ -731,6 +739,16 @@ def _parser() -> argparse.ArgumentParser:
     learn_.add_argument("--format", choices=("text", "json"), default="text")
     learn_.set_defaults(run=_cmd_learn)
 
+    decompile = commands.add_parser(
+        "decompile",
+        parents=[reads],
+        help="write a DFA as a regular expression",
+        description="Write a DFA (a DFA JSON file, the output of 'nmrl learn', or a .hoa "
+        "file) as a regular expression in nmrl's regex syntax, which compiles back to it.",
+    )
+    decompile.add_argument("dfa", help="a DFA JSON file, 'nmrl learn' output, or a .hoa file")
+    decompile.set_defaults(run=_cmd_decompile)
+
     classify = commands.add_parser(
         "classify",
         parents=[reads],
@@ -738,7 +756,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Print 1 or 0 for each word of an Abbadingo file: whether the DFA accepts "
         "it (the file's labels are ignored), or with --accuracy how many labels it matches.",
     )
-    classify.add_argument("dfa", help="a DFA JSON file (or the output of 'nmrl learn')")
+    classify.add_argument("dfa", help="a DFA JSON file (or the output of 'nmrl learn'), or .hoa")
     classify.add_argument("words", help="an Abbadingo-format file")
     classify.add_argument(
         "--accuracy",

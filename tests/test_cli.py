@@ -76,6 +76,17 @@ def test_spot_syntax_from_the_command_line(capsys, tmp_path):
     assert status == 0 and "6 states" in out
 
 
+def test_decompile_a_learned_dfa(capsys, tmp_path):
+    out_file = tmp_path / "learned.json"
+    status, _, _ = run(capsys, "learn", "lstar", "--target", "bandit/reward3", "--out",
+                       str(out_file))  # fmt: skip
+    assert status == 0
+    status, out, _ = run(capsys, "decompile", str(out_file))
+    assert status == 0 and out == "any* a3{2} a2\n"
+    status, _, err = run(capsys, "decompile", str(tmp_path / "missing.json"))
+    assert status == 2 and "cannot read" in err
+
+
 def test_compile_folder_with_tables(capsys):
     status, out, _ = run(capsys, "compile", "specs", "--format", "table")
     assert status == 0
