@@ -83,7 +83,7 @@ def test_operator_letters_glued_to_a_name_and_names_that_are_not():
 @pytest.mark.parametrize(
     ("text", "message", "where"),
     [
-        ("p U", "unexpected the end of the formula", (1, 4)),
+        ("p U", "unexpected end of text; expected '('", (1, 4)),
         ("p & (q | r", "expected ')'", (1, 11)),
         ("p\n  & q #", "unexpected character '#'", (2, 7)),
         ("{p;q}", "unexpected character '{'", (1, 1)),
@@ -105,7 +105,7 @@ def test_a_spec_file_in_spot_syntax_with_errors_where_they_stand(tmp_path):
     with pytest.raises(SpecSyntaxError):
         parse_spec(text)
     bad = "alphabet propositions { p q }\nreward r = 1 ltlf {\n  p U }\n"
-    with pytest.raises(SpecSyntaxError, match="unexpected the end") as info:
+    with pytest.raises(SpecSyntaxError, match="unexpected end of text") as info:
         parse_spec(bad, syntax="spot", filename="bad.nmr")
     assert (info.value.filename, info.value.line, info.value.column) == ("bad.nmr", 3, 7)
     unknown = "alphabet propositions { p q }\nreward r = 1 ltlf { G s }\n"

@@ -1,5 +1,8 @@
 """LTLf written as other tools write it, read into nmrl's syntax tree.
 
+Each syntax is read with a lark grammar of the tool's tokens and precedence
+(``grammars/ltlf_spot.lark``, ``ltlf2dfa.lark``, ``ltlf_lydia.lark``).
+
 ``syntax="spot"`` reads a formula as Spot 2 does (``spot.formula``, then
 ``spot.from_ltlf`` for its finite-word meaning):
 
@@ -23,8 +26,7 @@ SEREs and PSL (``{...}``, ``[*]``) are not LTLf and are refused. Errors give
 the line and column.
 
 ``syntax="ltlf2dfa"`` reads a formula as ltlf2dfa 2 does
-(``LTLfParser()(text)``), with a lark grammar of its tokens
-(``grammars/ltlf2dfa.lark``): atoms ``[a-z][a-z0-9_]*``; ``true``,
+(``LTLfParser()(text)``): atoms ``[a-z][a-z0-9_]*``; ``true``,
 ``false`` and ``last`` in any case; ``!`` ``~``, ``&`` ``&&``, ``|`` ``||``,
 ``->`` ``=>``, ``<->`` ``<=>``; ``X`` (strong next, as nmrl's), ``WX``, ``F``,
 ``G``, ``U``, ``R``, an operator letter being one only where no lower-case
@@ -56,9 +58,8 @@ Always(arg=Eventually(arg=Atom(name='a')))
 from __future__ import annotations
 
 import re
-import sys
 from collections.abc import Callable
-from functools import cache, partial
+from functools import cache
 from typing import Any
 
 import lark
@@ -72,239 +73,144 @@ __all__ = ["SYNTAXES", "dialect_text", "parse_dialect"]
 #: The formula syntaxes nmrl reads and writes besides its own.
 SYNTAXES = ("spot", "ltlf2dfa", "lydia")
 
-_TOKEN = re.compile(
-    r"""(?P<ws>\s+)
-      | (?P<quoted>"(?:[^"\\]|\\.)*")
-      | (?P<range>[FG]\s*\[\s*[0-9]+\s*:\s*(?:[0-9]+|\$)\s*\])
-      | (?P<xn>X\s*\[\s*(?:!|[0-9]+)\s*\])
-      | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
-      | (?P<op><-->|<->|<=>|-->|->|=>|\[\]|<>|&&|\|\||/\\|\\/|[!~&|*+^()01])
-    """,
-    re.VERBOSE,
-)
-
-_NOT, _AND, _OR, _XOR, _IMPLIES, _EQUIV = "!", "&", "|", "xor", "->", "<->"
-_SPELLINGS = {
-    "~": _NOT, "&&": _AND, "/\\": _AND, "*": _AND, "||": _OR, "\\/": _OR, "+": _OR,
-    "^": _XOR, "=>": _IMPLIES, "-->": _IMPLIES, "<=>": _EQUIV, "<-->": _EQUIV,
-    "[]": "G", "<>": "F", "V": "R", "1": "true", "0": "false",
-}  # fmt: skip
-_BINARY_TEMPORAL = frozenset("URWM")
+#: Lydia's words that are not atoms.
+_LYDIA_WORDS = frozenset({"tt", "ff", "true", "false", "last", "end"})
+#: Spot's words that are not atoms.
 _KEYWORDS = frozenset({"true", "false", "xor", "U", "R", "V", "W", "M", "X", "F", "G"})
-_UNARY = frozenset({_NOT, "X", "F", "G"})
-#: How deep a formula may nest (each level a few frames of this parser).
-_MAX_DEPTH = max(100, sys.getrecursionlimit() // 8)
 
 
-class _Token:
-    __slots__ = ("column", "kind", "line", "text")
-
-    def __init__(self, kind: str, text: str, line: int, column: int) -> None:
-        self.kind, self.text, self.line, self.column = kind, text, line, column
-
-    @property
-    def pos(self) -> ast.Position:
-        return ast.Position(self.line, self.column)
+@cache
+def _parser(grammar: str) -> lark.Lark:
+    return lalr_parser(grammar, start="start", propagate_positions=True)
 
 
-class _SpotParser:
-    def __init__(self, text: str, filename: str) -> None:
-        self.text = text
-        self.filename = filename
-        self.tokens = self._lex()
-        self.at = 0
-        self.depth = 0
+def _read(grammar: str, text: str, filename: str, convert: Callable[[Any], ast.Node]) -> ast.Node:
+    """``text`` parsed by ``grammar`` and its tree converted, with located errors."""
+    from nmrl.spec.parser import syntax_error
 
-    def error(self, message: str, line: int, column: int) -> SpecSyntaxError:
-        return SpecSyntaxError(
-            message, source=self.text, filename=self.filename, line=line, column=column
-        )
+    parser = _parser(grammar)
+    try:
+        tree = parser.parse(text)
+    except lark.exceptions.UnexpectedInput as exc:
+        raise syntax_error(exc, parser, grammar, text, filename) from None
+    try:
+        return convert(tree.children[0])
+    except RecursionError:
+        from nmrl.spec.compile import too_deep
 
-    def _lex(self) -> list[_Token]:
-        tokens: list[_Token] = []
-        at, line, line_start = 0, 1, 0
-        text = self.text
-        while at < len(text):
-            found = _TOKEN.match(text, at)
-            column = at - line_start + 1
-            if found is None:
-                raise self.error(
-                    f"unexpected character {text[at]!r} in a Spot formula", line, column
-                )
-            kind = found.lastgroup or ""
-            word = found.group()
-            if kind == "name" and word[0] in "FGX" and len(word) > 1 and not word[1].isdigit():
-                # As Spot reads them, F, G and X before a letter or "_" are
-                # operators: "GFa" is G F a ("G1" is a name).
-                tokens.append(_Token("op", word[0], line, column))
-                at += 1
-                continue
-            if kind == "name":
-                tokens.extend(self._split_name(word, line, column))
-            elif kind == "quoted":
-                inner = re.sub(r"\\(.)", r"\1", word[1:-1])
-                tokens.append(_Token("atom", inner, line, column))
-            elif kind == "op":
-                if word in "{}":  # pragma: no cover - not in the pattern
-                    raise self.error("SEREs are not LTLf", line, column)
-                tokens.append(_Token("op", _SPELLINGS.get(word, word), line, column))
-            elif kind in ("range", "xn"):
-                tokens.append(_Token(kind, re.sub(r"\s+", "", word), line, column))
-            newlines = word.count("\n")
-            if newlines:
-                line += newlines
-                line_start = at + word.rfind("\n") + 1
-            at = found.end()
-        tokens.append(_Token("end", "", line, len(text) - line_start + 1))
-        return tokens
+        raise too_deep("too", ast.Position(1, 1)).located(text, filename) from None
+    except SpecSyntaxError as exc:
+        raise exc.located(text, filename) from None
 
-    @staticmethod
-    def _split_name(word: str, line: int, column: int) -> list[_Token]:
-        """An identifier: a keyword or an atom."""
-        if word in ("true", "false"):
-            return [_Token("op", word, line, column)]
-        if word == "xor":
-            return [_Token("op", _XOR, line, column)]
-        if word in ("U", "R", "V", "W", "M", "X", "F", "G"):
-            return [_Token("op", _SPELLINGS.get(word, word), line, column)]
-        return [_Token("atom", word, line, column)]
 
-    # -- the grammar, loosest first ------------------------------------------
+def _where(item: Any) -> ast.Position:
+    if isinstance(item, lark.Token):
+        return ast.Position(int(item.line or 1), int(item.column or 1))
+    return ast.Position(int(getattr(item.meta, "line", 1)), int(getattr(item.meta, "column", 1)))
 
-    def peek(self) -> _Token:
-        return self.tokens[self.at]
 
-    def take(self) -> _Token:
-        token = self.tokens[self.at]
-        self.at += 1
-        return token
+# -- Spot ----------------------------------------------------------------------
 
-    def parse(self) -> ast.Node:
-        node = self.formula()
-        token = self.peek()
-        if token.kind != "end":
-            raise self.error(f"unexpected {token.text!r}", token.line, token.column)
-        return node
+_SPOT_PREFIX: dict[str, Callable[..., ast.Node]] = {
+    "!": ast.Not, "~": ast.Not, "X": ast.WeakNext, "F": ast.Eventually, "<>": ast.Eventually,
+    "G": ast.Always, "[]": ast.Always,
+}  # fmt: skip
 
-    def _nested(self, parse: Callable[[], ast.Node]) -> ast.Node:
-        self.depth += 1
-        if self.depth > _MAX_DEPTH:
-            from nmrl.spec.compile import too_deep
 
-            token = self.peek()
-            error = too_deep(f"more than {_MAX_DEPTH}", token.pos)
-            raise error.located(self.text, self.filename)
-        try:
-            return parse()
-        finally:
-            self.depth -= 1
+def _from_spot(item: Any) -> ast.Node:
+    pos = _where(item)
+    kind = item.data
+    if kind == "s_name":
+        token = item.children[0]
+        if token.type == "QUOTED":
+            return ast.Atom(re.sub(r"\\(.)", r"\1", str(token)[1:-1]), pos=pos)
+        return ast.Atom(str(token), pos=pos)
+    if kind == "s_constant":
+        return ast.Truth(item.children[0].type == "TRUE", pos=pos)
+    if kind == "s_atom":  # ( formula )
+        return _from_spot(item.children[1])
+    if kind == "s_prefix":
+        token, arg = item.children[0], _from_spot(item.children[1])
+        text = re.sub(r"\s+", "", str(token))
+        if token.type == "PREFIX":
+            return _SPOT_PREFIX[text](arg, pos=pos)
+        inside = text[2:-1]
+        if token.type == "NEXT_BRACKET":
+            return ast.Next(arg, pos=pos) if inside == "!" else _weak_nexts(arg, int(inside), pos)
+        low_text, high_text = inside.split(":")
+        low, high = int(low_text), None if high_text == "$" else int(high_text)
+        if high is not None and high < low:
+            raise SpecSyntaxError(
+                f"the range [{low}:{high}] is empty", line=token.line, column=token.column
+            )
+        return _bounded(text[0], arg, low, high, pos)
+    left, token, right = item.children
+    a, b = _from_spot(left), _from_spot(right)
+    op = str(token)
+    if token.type == "IMPLICATION":
+        return (ast.Equiv if "<" in op else ast.Implies)(a, b, pos=pos)
+    if token.type == "OR":
+        return ast.Or(a, b, pos=pos)
+    if token.type == "AND":
+        return ast.And(a, b, pos=pos)
+    if token.type == "XOR":
+        return ast.Not(ast.Equiv(a, b, pos=pos), pos=pos)
+    if op == "U":
+        return ast.Until(a, b, pos=pos)
+    if op in ("R", "V"):
+        return ast.Release(a, b, pos=pos)
+    if op == "W":
+        return ast.WeakUntil(a, b, pos=pos)
+    return ast.Until(b, ast.And(a, b, pos=pos), pos=pos)  # a M b, the strong release
 
-    def implication(self) -> ast.Node:
-        left = self.disjunction()
-        token = self.peek()
-        if token.kind == "op" and token.text in (_IMPLIES, _EQUIV):
-            self.take()
-            right = self._nested(self.implication)
-            kind = ast.Implies if token.text == _IMPLIES else ast.Equiv
-            return kind(left, right, pos=_at(left))
-        return left
 
-    def _chain(self, op: str, operand: Callable[[], ast.Node]) -> ast.Node:
-        node = operand()
-        while self.peek().kind == "op" and self.peek().text == op:
-            self.take()
-            right = operand()
-            if op == _AND:
-                node = ast.And(node, right, pos=_at(node))
-            elif op == _OR:
-                node = ast.Or(node, right, pos=_at(node))
-            else:
-                node = ast.Not(ast.Equiv(node, right, pos=_at(node)), pos=_at(node))
-        return node
+def _read_spot(text: str, filename: str) -> ast.Node:
+    try:
+        return _read("ltlf_spot", text, filename, _from_spot)
+    except SpecSyntaxError:
+        # Spot reads a formula that does not parse, but is one identifier
+        # (such as "FX"), as that atom.
+        name = text.strip()
+        if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) and name not in _KEYWORDS:
+            offset = len(text) - len(text.lstrip())
+            before = text[:offset]
+            line = before.count("\n") + 1
+            column = offset - (before.rfind("\n") + 1) + 1
+            return ast.Atom(name, pos=ast.Position(line, column))
+        raise
 
-    def disjunction(self) -> ast.Node:
-        return self._chain(_OR, self.exclusive)
 
-    def exclusive(self) -> ast.Node:
-        return self._chain(_XOR, self.conjunction)
+# -- Lydia ---------------------------------------------------------------------
 
-    def conjunction(self) -> ast.Node:
-        return self._chain(_AND, self.temporal)
+_LYDIA_PREFIX: dict[str, Callable[..., ast.Node]] = {
+    "X[!]": ast.Next, "X": ast.WeakNext, "F": ast.Eventually, "G": ast.Always, "!": ast.Not,
+    "~": ast.Not,
+}  # fmt: skip
+_LYDIA_BINARY: dict[str, Callable[..., ast.Node]] = {
+    "EQUIVALENCE": ast.Equiv, "IMPLICATION": ast.Implies, "UNTIL": ast.Until,
+    "RELEASE": ast.Release, "OR": ast.Or, "AND": ast.And,
+}  # fmt: skip
 
-    def temporal(self) -> ast.Node:
-        left = self.unary()
-        token = self.peek()
-        if token.kind == "op" and token.text in _BINARY_TEMPORAL:
-            self.take()
-            right = self._nested(self.temporal)
-            pos = _at(left)
-            if token.text == "U":
-                return ast.Until(left, right, pos=pos)
-            if token.text == "R":
-                return ast.Release(left, right, pos=pos)
-            if token.text == "W":
-                return ast.WeakUntil(left, right, pos=pos)
-            return ast.Until(right, ast.And(left, right, pos=pos), pos=pos)  # a M b
-        return left
 
-    def unary(self) -> ast.Node:
-        token = self.peek()
-        pos = token.pos
-        if token.kind == "op" and token.text in _UNARY:
-            self.take()
-            arg = self._nested(self.unary)
-            if token.text == _NOT:
-                return ast.Not(arg, pos=pos)
-            if token.text == "X":
-                return ast.WeakNext(arg, pos=pos)
-            if token.text == "F":
-                return ast.Eventually(arg, pos=pos)
-            return ast.Always(arg, pos=pos)
-        if token.kind == "xn":
-            self.take()
-            arg = self._nested(self.unary)
-            inside = token.text[2:-1]
-            if inside == "!":
-                return ast.Next(arg, pos=pos)
-            return _weak_nexts(arg, int(inside), pos)
-        if token.kind == "range":
-            self.take()
-            arg = self._nested(self.unary)
-            low_text, high_text = token.text[2:-1].split(":")
-            low = int(low_text)
-            high = None if high_text == "$" else int(high_text)
-            if high is not None and high < low:
-                raise self.error(f"the range [{low}:{high}] is empty", token.line, token.column)
-            return _bounded(token.text[0], arg, low, high, pos)
-        return self.atom()
-
-    def formula(self) -> ast.Node:
-        """A whole formula (inside parentheses, or the text)."""
-        return self.implication()
-
-    def atom(self) -> ast.Node:
-        token = self.take()
-        if token.kind == "atom":
-            return ast.Atom(token.text, pos=token.pos)
-        if token.kind == "op" and token.text in ("true", "false", "end"):
-            # Lydia's "end" holds after the word's last step: at none of its steps.
-            return ast.Truth(token.text == "true", pos=token.pos)
-        if token.kind == "op" and token.text == "last":
-            return ast.Last(pos=token.pos)
-        if token.kind == "op" and token.text == "(":
-            node = self._nested(self.formula)
-            close = self.take()
-            if close.kind != "op" or close.text != ")":
-                raise self.error(
-                    f"expected ')', not {close.text or 'the end'!r}", close.line, close.column
-                )
-            return node
-        what = "the end of the formula" if token.kind == "end" else repr(token.text)
-        raise self.error(
-            f"unexpected {what}; expected an atom, a constant, '(' or a unary operator",
-            token.line,
-            token.column,
-        )
+def _from_lydia(item: Any) -> ast.Node:
+    pos = _where(item)
+    kind = item.data
+    if kind == "y_name":
+        token = item.children[0]
+        name = str(token)[1:-1] if token.type == "QUOTED" else str(token)
+        return ast.Atom(name, pos=pos)
+    if kind == "y_constant":
+        word = str(item.children[0])
+        if word == "last":
+            return ast.Last(pos=pos)
+        # "end" holds after the word's last step: at none of its steps.
+        return ast.Truth(word in ("tt", "true"), pos=pos)
+    if kind == "y_atom":  # ( formula )
+        return _from_lydia(item.children[1])
+    if kind == "y_prefix":
+        return _LYDIA_PREFIX[str(item.children[0])](_from_lydia(item.children[1]), pos=pos)
+    left, token, right = item.children
+    return _LYDIA_BINARY[token.type](_from_lydia(left), _from_lydia(right), pos=pos)
 
 
 def _at(node: ast.Node) -> ast.Position | None:
@@ -352,22 +258,10 @@ def parse_dialect(text: str, syntax: str, *, filename: str = "<string>") -> ast.
     if syntax not in SYNTAXES:
         raise ValueError(f"syntax must be one of {SYNTAXES}, not {syntax!r}")
     if syntax == "ltlf2dfa":
-        return _read_ltlf2dfa(text, filename)
+        return _read("ltlf2dfa", text, filename, _from_ltlf2dfa)
     if syntax == "lydia":
-        return _LydiaParser(text, filename).parse()
-    try:
-        return _SpotParser(text, filename).parse()
-    except SpecSyntaxError:
-        # Spot reads a formula that does not parse, but is one identifier
-        # (such as "FX"), as that atom.
-        name = text.strip()
-        if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) and name not in _KEYWORDS:
-            offset = len(text) - len(text.lstrip())
-            before = text[:offset]
-            line = before.count("\n") + 1
-            column = offset - (before.rfind("\n") + 1) + 1
-            return ast.Atom(name, pos=ast.Position(line, column))
-        raise
+        return _read("ltlf_lydia", text, filename, _from_lydia)
+    return _read_spot(text, filename)
 
 
 _UNARY_TEXT: dict[str, dict[type[ast.Node], str]] = {
@@ -471,33 +365,6 @@ def dialect_text(node: ast.Node, syntax: str) -> str:
 # -- ltlf2dfa ------------------------------------------------------------------
 
 
-@cache
-def _ltlf2dfa_parser() -> lark.Lark:
-    return lalr_parser("ltlf2dfa", start="start", propagate_positions=True)
-
-
-def _read_ltlf2dfa(text: str, filename: str) -> ast.Node:
-    from nmrl.spec.parser import syntax_error
-
-    parser = _ltlf2dfa_parser()
-    try:
-        tree = parser.parse(text)
-    except lark.exceptions.UnexpectedInput as exc:
-        raise syntax_error(exc, parser, "ltlf2dfa", text, filename) from None
-    try:
-        return _from_ltlf2dfa(tree.children[0])
-    except RecursionError:
-        from nmrl.spec.compile import too_deep
-
-        raise too_deep("too", ast.Position(1, 1)).located(text, filename) from None
-
-
-def _where(item: Any) -> ast.Position:
-    if isinstance(item, lark.Token):
-        return ast.Position(int(item.line or 1), int(item.column or 1))
-    return ast.Position(int(getattr(item.meta, "line", 1)), int(getattr(item.meta, "column", 1)))
-
-
 _LTLF2DFA_PREFIX: dict[str, Callable[..., ast.Node]] = {
     "ALWAYS": ast.Always, "EVENTUALLY": ast.Eventually, "NEXT": ast.Next,
     "WEAK_NEXT": ast.WeakNext, "NOT": ast.Not,
@@ -540,83 +407,3 @@ def _fold(binary: Callable[..., ast.Node], parts: list[ast.Node], pos: ast.Posit
     for right in parts[1:]:
         node = binary(node, right, pos=pos)
     return node
-
-
-# -- Lydia ---------------------------------------------------------------------
-
-_LYDIA_TOKEN = re.compile(
-    r"""(?P<ws>\s+)
-      | (?P<op>X\[!\]|<=>|<->|=>|->|&&|\|\||[XURVFG&|!~()])
-      | (?P<name>[a-z_][a-z0-9_]*)
-      | (?P<quoted>"\w+")
-    """,
-    re.VERBOSE,
-)
-_LYDIA_WORDS = {"tt": "true", "true": "true", "ff": "false", "false": "false",
-                "last": "last", "end": "end"}  # fmt: skip
-_LYDIA_SPELLINGS = {"<=>": _EQUIV, "<->": _EQUIV, "=>": _IMPLIES, "->": _IMPLIES, "&&": _AND,
-                    "&": _AND, "||": _OR, "|": _OR, "~": _NOT, "V": "R"}  # fmt: skip
-#: Lydia's binary operators: (precedence, whether they group to the left).
-_LYDIA_BINARY = {_EQUIV: (1, True), _IMPLIES: (2, False), "U": (3, True), "R": (4, True),
-                 _OR: (5, True), _AND: (6, True)}  # fmt: skip
-
-
-class _LydiaParser(_SpotParser):
-    """Lydia's LTLf: its tokens, and its bison precedence climbed."""
-
-    def _lex(self) -> list[_Token]:
-        tokens: list[_Token] = []
-        at, line, line_start = 0, 1, 0
-        text = self.text
-        while at < len(text):
-            found = _LYDIA_TOKEN.match(text, at)
-            column = at - line_start + 1
-            if found is None:
-                raise self.error(
-                    f"unexpected character {text[at]!r} in a Lydia formula", line, column
-                )
-            kind, word = found.lastgroup or "", found.group()
-            if kind == "op":
-                tokens.append(_Token("op", _LYDIA_SPELLINGS.get(word, word), line, column))
-            elif kind == "name":
-                keyword = _LYDIA_WORDS.get(word)
-                tokens.append(_Token("op" if keyword else "atom", keyword or word, line, column))
-            elif kind == "quoted":
-                tokens.append(_Token("atom", word[1:-1], line, column))
-            newlines = word.count("\n")
-            if newlines:
-                line += newlines
-                line_start = at + word.rfind("\n") + 1
-            at = found.end()
-        tokens.append(_Token("end", "", line, len(text) - line_start + 1))
-        return tokens
-
-    def formula(self) -> ast.Node:
-        return self.climb(1)
-
-    def climb(self, lowest: int) -> ast.Node:
-        left = self.prefix()
-        while True:
-            token = self.peek()
-            rule = _LYDIA_BINARY.get(token.text) if token.kind == "op" else None
-            if rule is None or rule[0] < lowest:
-                return left
-            self.take()
-            precedence, to_left = rule
-            right = self._nested(partial(self.climb, precedence + 1 if to_left else precedence))
-            left = _LYDIA_NODES[token.text](left, right, pos=_at(left))
-
-    def prefix(self) -> ast.Node:
-        token = self.peek()
-        if token.kind == "op" and token.text in ("X[!]", "X", "F", "G", _NOT):
-            self.take()
-            arg = self._nested(self.prefix)
-            return _LYDIA_NODES[token.text](arg, pos=token.pos)
-        return self.atom()
-
-
-_LYDIA_NODES: dict[str, Callable[..., ast.Node]] = {
-    _EQUIV: ast.Equiv, _IMPLIES: ast.Implies, "U": ast.Until, "R": ast.Release, _OR: ast.Or,
-    _AND: ast.And, "X[!]": ast.Next, "X": ast.WeakNext, "F": ast.Eventually, "G": ast.Always,
-    _NOT: ast.Not,
-}  # fmt: skip
