@@ -32,6 +32,8 @@ def test_the_regex_compiles_back_to_the_dfa(dfa):
         ("bandit/reward2", "four_then_three_delayed", "any* a1{4} a3 any{3}"),
         ("bandit/reward3", "three_three_two", "any* a3{2} a2"),
         ("robot_world/reward3", "pick_after_two_rights", "any* right noop* right noop* pick"),
+        # A PPLTL spec (pick & Y O (clean & Y O clean)), read back as its regex.
+        ("robot_world/reward1", "pick_after_cleaning", "any* clean any* clean any* pick"),
     ],
 )
 def test_the_papers_rewards_read_like_their_specs(spec, reward, regex):
@@ -46,4 +48,5 @@ def test_the_edge_cases():
         DFA.universal(PQ) - DFA.epsilon(PQ)
     )
     assert dfa_regex(regex_dfa("a any*", EVENTS)) == "a any*"
+    assert dfa_regex(regex_dfa("any* a any* [b | c] any*", EVENTS)) == "any* a any* [!a] any*"
     assert dfa_regex(regex_dfa("[p & !q] q", PQ)) == "[p & !q] q"

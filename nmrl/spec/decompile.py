@@ -8,12 +8,12 @@ concatenations, ``r r*`` is ``r+``, a run of one factor is ``r{n}``, and a
 union of a regex with itself is that regex. States from which nothing is
 accepted are left out first. A language that is paid whenever its last
 steps match (``any* C``) or on every step after a match (``C any*``) has
-only its core C eliminated. The result always compiles back to the same
-DFA (tested on random DFAs). It reads like the spec for the paper's bandit
-rewards and Robot World's reward 3 (below); where a pattern has gaps that
-a DFA must track (``any* clean any* clean any* pick``) it spells out what
-the DFA tracks, and for automata with many cycles it grows large, as any
-regular expression of them must.
+only its core C eliminated, and a pattern with gaps (``any* clean any*
+clean any* pick``) is recognised as such. The result always compiles back
+to the same DFA (tested on random DFAs). It reads like the spec for the
+paper's bandit rewards and Robot World's rewards 1, 3 and 4 (below); for
+automata with many cycles it grows large, as any regular expression of
+them must.
 
 Examples
 --------
@@ -244,14 +244,40 @@ def _pick(alt: _Alt) -> _Re:
     return next(o for o in alt.options if o != _EPS)
 
 
+def _gapped(language: DFA) -> str | None:
+    """``any* s1 any* s2 ... any* sn`` (or with ``any*`` after it too), if that is
+    the language: the steps of a shortest accepted word, each the symbols that
+    move the DFA as its symbol does there. None if it is not."""
+    from nmrl.spec import compile_regex, parse_body
+
+    word = language.shortest_word()
+    if not word:
+        return None
+    alphabet = language.alphabet
+    delta = np.asarray(language.delta)
+    state, steps = language.initial, []
+    for symbol in word:
+        a = alphabet.index(symbol)
+        row = delta[state]
+        steps.append(_step(frozenset(np.flatnonzero(row == row[a]).tolist()), alphabet))
+        state = int(row[a])
+    core = "any* " + " any* ".join(steps)
+    for text in (core, core + " any*"):
+        if compile_regex(parse_body(text, "regex"), alphabet) == language:
+            return text
+    return None
+
+
 def dfa_regex(dfa: DFA) -> str:
     """A regular expression, in nmrl's regex syntax, of the DFA's language.
 
     ``parse_body(dfa_regex(dfa), "regex")`` compiles to ``dfa``'s minimal
     DFA. The empty language is ``none``, the empty word alone ``eps``.
 
-    A reward paid whenever the last steps match a pattern (a language L
-    with L = any* L) is written ``any* C``, C the words of L with no
+    A language of a pattern with gaps, ``any* s1 any* s2 ... any* sn`` (with
+    or without ``any*`` after it), is written so, its steps read off a
+    shortest accepted word. A reward paid whenever the last steps match a
+    pattern (a language L with L = any* L) is written ``any* C``, C the words of L with no
     proper suffix in L; one paid on every step after a pattern (L = L
     any*), ``C any*``, C the words with no proper prefix in L. Then only C
     goes through state elimination.
@@ -260,6 +286,9 @@ def dfa_regex(dfa: DFA) -> str:
 
     language = dfa.minimize()
     alphabet = language.alphabet
+    gapped = _gapped(language)
+    if gapped is not None:
+        return gapped
     every = DFA.universal(alphabet)
     steps = every - DFA.epsilon(alphabet)  # one step or more
     before = after = ""
