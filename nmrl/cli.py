@@ -446,7 +446,16 @@ def _cmd_learn(args: argparse.Namespace, out: TextIO) -> int:
 def _cmd_decompile(args: argparse.Namespace, out: TextIO) -> int:
     from nmrl.spec.decompile import dfa_regex
 
-    out.write(dfa_regex(_read_dfa(args.dfa)) + "\n")
+    dfa = _read_dfa(args.dfa)
+    if args.ppltl:
+        from nmrl.spec.decompile import dfa_ppltl
+
+        formula = dfa_ppltl(dfa)
+        if formula is None:
+            raise FormatError("no pure-past formula of the shapes tried", where=args.dfa)
+        out.write(formula + "\n")
+        return 0
+    out.write(dfa_regex(dfa) + "\n")
     return 0
 
 
@@ -747,6 +756,12 @@ def _parser() -> argparse.ArgumentParser:
         "file) as a regular expression in nmrl's regex syntax, which compiles back to it.",
     )
     decompile.add_argument("dfa", help="a DFA JSON file, 'nmrl learn' output, or a .hoa file")
+    decompile.add_argument(
+        "--ppltl",
+        action="store_true",
+        help="a pure-past LTL formula instead, where one of the shapes tried fits (exit 2 if "
+        "none does)",
+    )
     decompile.set_defaults(run=_cmd_decompile)
 
     classify = commands.add_parser(

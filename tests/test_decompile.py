@@ -5,8 +5,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nmrl.automata import DFA, Alphabet
-from nmrl.spec import compile_regex, load_spec, parse_body
-from nmrl.spec.decompile import dfa_regex
+from nmrl.spec import compile_body, compile_regex, load_spec, parse_body
+from nmrl.spec.decompile import dfa_ppltl, dfa_regex
 from nmrl.testing import dfas
 
 EVENTS = Alphabet.events(["a", "b", "c"])
@@ -50,3 +50,18 @@ def test_the_edge_cases():
     assert dfa_regex(regex_dfa("a any*", EVENTS)) == "a any*"
     assert dfa_regex(regex_dfa("any* a any* [b | c] any*", EVENTS)) == "any* a any* [!a] any*"
     assert dfa_regex(regex_dfa("[p & !q] q", PQ)) == "[p & !q] q"
+
+
+@settings(max_examples=100, deadline=None)
+@given(dfa=dfas(EVENTS, max_states=5))
+def test_a_ppltl_formula_found_is_the_dfa(dfa):
+    formula = dfa_ppltl(dfa)
+    if formula is not None:
+        assert compile_body(parse_body(formula, "ppltl"), "ppltl", EVENTS) == dfa.minimize()
+
+
+def test_ppltl_of_the_papers_rewards():
+    spec = load_spec("bandit/reward1")
+    assert dfa_ppltl(spec.rewards["four_then_three"].dfa) == "a3 & Y (a1 & Y (a1 & Y (a1 & Y a1)))"
+    assert dfa_ppltl(load_spec("bandit/reward2").rewards["four_then_three_delayed"].dfa) is None
+    assert dfa_ppltl(regex_dfa("any* a any* b any*", EVENTS)) == "O (b & Y O a)"

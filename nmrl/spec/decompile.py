@@ -35,7 +35,7 @@ import numpy as np
 from nmrl.automata import DFA, Alphabet
 from nmrl.spec._edges import cubes
 
-__all__ = ["dfa_regex"]
+__all__ = ["dfa_ppltl", "dfa_regex"]
 
 
 # A small regex algebra, kept simplified as it is built. Nodes are frozen
@@ -244,12 +244,10 @@ def _pick(alt: _Alt) -> _Re:
     return next(o for o in alt.options if o != _EPS)
 
 
-def _gapped(language: DFA) -> str | None:
-    """``any* s1 any* s2 ... any* sn`` (or with ``any*`` after it too), if that is
-    the language: the steps of a shortest accepted word, each the symbols that
-    move the DFA as its symbol does there. None if it is not."""
-    from nmrl.spec import compile_regex, parse_body
-
+def _shortest_steps(language: DFA) -> list[frozenset[int]] | None:
+    """The steps of a shortest accepted word, each the symbols that move the
+    DFA as that word's symbol does there (None: the language is empty or
+    holds the empty word)."""
     word = language.shortest_word()
     if not word:
         return None
@@ -259,8 +257,21 @@ def _gapped(language: DFA) -> str | None:
     for symbol in word:
         a = alphabet.index(symbol)
         row = delta[state]
-        steps.append(_step(frozenset(np.flatnonzero(row == row[a]).tolist()), alphabet))
+        steps.append(frozenset(np.flatnonzero(row == row[a]).tolist()))
         state = int(row[a])
+    return steps
+
+
+def _gapped(language: DFA) -> str | None:
+    """``any* s1 any* s2 ... any* sn`` (or with ``any*`` after it too), if that is
+    the language, its steps those of a shortest accepted word. None if not."""
+    from nmrl.spec import compile_regex, parse_body
+
+    found = _shortest_steps(language)
+    if found is None:
+        return None
+    alphabet = language.alphabet
+    steps = [_step(step, alphabet) for step in found]
     core = "any* " + " any* ".join(steps)
     for text in (core, core + " any*"):
         if compile_regex(parse_body(text, "regex"), alphabet) == language:
@@ -306,3 +317,49 @@ def dfa_regex(dfa: DFA) -> str:
     if text == "eps" and (before or after):
         return "any*"
     return before + text + after
+
+
+def _condition(symbols: frozenset[int], alphabet: Alphabet) -> str:
+    """A propositional formula, in nmrl's syntax, that holds on exactly ``symbols``."""
+    text = _step(symbols, alphabet)
+    if text == "any":
+        return "true"
+    return f"({text[1:-1]})" if text.startswith("[") else text
+
+
+def dfa_ppltl(dfa: DFA) -> str | None:
+    """A pure-past LTL formula, in nmrl's syntax, paid exactly where the DFA accepts,
+    or None if none of the shapes tried is.
+
+    Tried, with the steps ``s1 .. sn`` of a shortest accepted word: the last
+    steps are the pattern (``sn & Y (... & Y s1)``), the pattern with gaps
+    (``sn & Y O (... & Y O s1)``), and each of them at some step so far
+    (``O (...)``). Each is compiled and compared with the DFA; a DFA that
+    accepts the empty word has none (a formula is read at steps 1, 2, ...).
+
+    Examples
+    --------
+    >>> from nmrl.spec import load_spec
+    >>> dfa_ppltl(load_spec("bandit/reward3").rewards["three_three_two"].dfa)
+    'a2 & Y (a3 & Y a3)'
+    >>> dfa_ppltl(load_spec("robot_world/reward1").rewards["pick_after_cleaning"].dfa)
+    'pick & Y O (clean & Y O clean)'
+    """
+    from nmrl.spec import compile_body, parse_body
+
+    language = dfa.minimize()
+    found = _shortest_steps(language)
+    if found is None:
+        return None
+    conditions = [_condition(step, language.alphabet) for step in found]
+    candidates = []
+    for link in ("Y", "Y O"):
+        formula = conditions[0]
+        for condition in conditions[1:]:
+            inner = formula if " " not in formula or formula.startswith("(") else f"({formula})"
+            formula = f"{condition} & {link} {inner}"
+        candidates += [formula, f"O ({formula})"]
+    for text in candidates:
+        if compile_body(parse_body(text, "ppltl"), "ppltl", language.alphabet) == language:
+            return text
+    return None
