@@ -862,7 +862,7 @@ _SYNTAX: dict[str, Any] = {
     "default": "nmrl",
     "help": "the syntax of the specs' LTLf bodies: nmrl (default); spot, read as Spot "
     "reads a formula (its X is nmrl's weak WX, its X[!] nmrl's X); ltlf2dfa or lydia, "
-    "as those tools read one (regex and PPLTL bodies stay nmrl's)",
+    "as those tools read one (with ltlf2dfa the PPLTL bodies too; the rest stay nmrl's)",
 }
 _MAX_STATES_HELP = (
     "fail if compiling builds an automaton of more states than this "

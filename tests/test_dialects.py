@@ -12,7 +12,7 @@ from nmrl.errors import SpecSemanticError, SpecSyntaxError
 from nmrl.spec import compile_body, load_spec, parse_body, parse_spec
 from nmrl.spec.dialects import dialect_text
 from nmrl.spec.hoa import parse_hoa
-from nmrl.testing import ltlf_formulas
+from nmrl.testing import ltlf_formulas, ppltl_formulas
 
 PQR = Alphabet.propositions("pqr")
 
@@ -119,6 +119,8 @@ def test_a_spec_file_in_spot_syntax_with_errors_where_they_stand(tmp_path):
         parse_spec(text, syntax="lydia-ish")
     with pytest.raises(ValueError, match="one of LTLf"):
         parse_body("a", "regex", syntax="spot")
+    with pytest.raises(ValueError, match="one of LTLf and PPLTL, not of regex"):
+        parse_body("a", "regex", syntax="ltlf2dfa")
 
 
 # Atoms each tool can name ("Fr": Spot would split it unless nmrl quotes it).
@@ -220,6 +222,37 @@ def test_lydia_refuses_with_a_place(text, where):
     assert (info.value.line, info.value.column) == where
 
 
+@pytest.mark.parametrize(
+    ("text", "nmrl"),
+    [
+        ("a S b S c", "a S (b S c)"),
+        ("a P b", "!(!a S !b)"),
+        ("Y a & start", "Y a & first"),
+        ("WY a | H b -> O c", "(WY a | H b) -> O c"),
+        ("Start <=> ~Y TRUE", "first <-> !Y true"),
+    ],
+)
+def test_ltlf2dfa_ppltl_reads_as_ltlf2dfa_reads_it(text, nmrl):
+    ab = Alphabet.propositions("abc")
+    theirs = parse_body(text, "ppltl", syntax="ltlf2dfa")
+    assert compile_body(theirs, "ppltl", ab) == compile_body(parse_body(nmrl, "ppltl"), "ppltl", ab)
+
+
+@settings(max_examples=100, deadline=None)
+@given(formula=ppltl_formulas(["p", "q", "r_1"], max_leaves=8))
+def test_ppltl_written_in_ltlf2dfa_syntax_and_read_back(formula):
+    ab = Alphabet.propositions(["p", "q", "r_1"])
+    text = dialect_text(formula, "ltlf2dfa")
+    back = parse_body(text, "ppltl", syntax="ltlf2dfa")
+    assert compile_body(back, "ppltl", ab) == compile_body(formula, "ppltl", ab), text
+
+
+def test_ltlf2dfa_ppltl_refuses_what_it_refuses():
+    with pytest.raises(SpecSyntaxError) as info:
+        parse_body("a S b P c", "ppltl", syntax="ltlf2dfa")  # an S chain's right side is prefix
+    assert (info.value.line, info.value.column) == (1, 7)
+
+
 def _mona_dfa(text, alphabet):
     """The DFA of ltlf2dfa's MONA output (``to_dfa(mona_dfa_out=True)``), over non-empty words.
 
@@ -261,18 +294,34 @@ def test_ltlf2dfa_itself_on_random_formulas():
         # And ltlf2dfa reads what nmrl writes as the same formula.
         written = dialect_text(parse_body(text, "ltlf", syntax="ltlf2dfa"), "ltlf2dfa")
         same(expected, _mona_dfa(parser(written).to_dfa(mona_dfa_out=True), ab), written)
+    # Its PPLTL, which MONA reads at the last step: a reward's meaning.
+    past = pytest.importorskip("ltlf2dfa.parser.ppltl").PPLTLParser()
+    checked = 0
+    while checked < 30:
+        text = _random_ltlf2dfa(rng, strategy_atoms, 6, past=True)
+        try:
+            expected = _mona_dfa(past(text).to_dfa(mona_dfa_out=True), ab)
+        except RecursionError:  # ltlf2dfa 2 cannot negate "start" (its negate recurses)
+            continue
+        body = parse_body(text, "ppltl", syntax="ltlf2dfa")
+        same(compile_body(body, "ppltl", ab), expected, text)
+        checked += 1
 
 
-def _random_ltlf2dfa(rng, atoms, size):
-    """A random formula in ltlf2dfa's syntax, unparenthesised where ltlf2dfa allows."""
+def _random_ltlf2dfa(rng, atoms, size, past=False):
+    """A random formula in ltlf2dfa's LTLf (or PPLTL) syntax, parenthesised at random."""
     if size <= 1:
-        return rng.choice([*atoms, "true", "false", "last"])
+        return rng.choice([*atoms, "true", "false", "start" if past else "last"])
     if rng.random() < 0.35:
-        op = rng.choice(["G ", "F ", "X ", "WX ", "!", "~"])
-        return op + _random_ltlf2dfa(rng, atoms, size - 1)
-    op = rng.choice([" & ", " | ", " -> ", " <-> ", " U ", " R ", " && ", " => "])
+        ops = ["H ", "O ", "Y ", "WY "] if past else ["G ", "F ", "X ", "WX "]
+        return rng.choice([*ops, "!", "~"]) + _random_ltlf2dfa(rng, atoms, size - 1, past)
+    temporal = [" S ", " P "] if past else [" U ", " R "]
+    op = rng.choice([" & ", " | ", " -> ", " <-> ", " && ", " => ", *temporal])
     left = rng.randint(1, size - 1)
-    text = _random_ltlf2dfa(rng, atoms, left) + op + _random_ltlf2dfa(rng, atoms, size - left)
+    right = _random_ltlf2dfa(rng, atoms, size - left, past)
+    if op == " S " and not right.startswith("("):
+        right = f"({right})"  # an S chain's right side is a prefix formula there
+    text = _random_ltlf2dfa(rng, atoms, left, past) + op + right
     return f"({text})" if rng.random() < 0.4 else text
 
 

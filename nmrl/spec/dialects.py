@@ -68,15 +68,30 @@ from nmrl._resources import lalr_parser
 from nmrl.errors import SpecSyntaxError
 from nmrl.spec import ast
 
-__all__ = ["SYNTAXES", "dialect_text", "parse_dialect"]
+__all__ = ["SYNTAXES", "dialect_text", "parse_dialect", "reads"]
 
 #: The formula syntaxes nmrl reads and writes besides its own.
 SYNTAXES = ("spot", "ltlf2dfa", "lydia")
 
+#: Which syntaxes also have a PPLTL form nmrl reads.
+_PPLTL_TOO = {"spot": "", "lydia": "", "ltlf2dfa": " and PPLTL"}
 #: Lydia's words that are not atoms.
 _LYDIA_WORDS = frozenset({"tt", "ff", "true", "false", "last", "end"})
 #: Spot's words that are not atoms.
 _KEYWORDS = frozenset({"true", "false", "xor", "U", "R", "V", "W", "M", "X", "F", "G"})
+
+
+def reads(syntax: str, language: str) -> bool:
+    """Whether ``syntax`` is one nmrl reads bodies of ``language`` in (else nmrl's own).
+
+    Examples
+    --------
+    >>> reads("ltlf2dfa", "ppltl"), reads("spot", "ppltl"), reads("nmrl", "ltlf")
+    (True, False, False)
+    """
+    return syntax in SYNTAXES and (
+        language == "ltlf" or (language, syntax) == ("ppltl", "ltlf2dfa")
+    )
 
 
 @cache
@@ -236,7 +251,9 @@ def _bounded(kind: str, arg: ast.Node, low: int, high: int | None, pos: ast.Posi
     return _weak_nexts(inner, low, pos)
 
 
-def parse_dialect(text: str, syntax: str, *, filename: str = "<string>") -> ast.Node:
+def parse_dialect(
+    text: str, syntax: str, *, filename: str = "<string>", language: ast.Language = "ltlf"
+) -> ast.Node:
     """An LTLf formula written in another tool's ``syntax``, as nmrl's syntax tree.
 
     Parameters
@@ -257,6 +274,12 @@ def parse_dialect(text: str, syntax: str, *, filename: str = "<string>") -> ast.
     """
     if syntax not in SYNTAXES:
         raise ValueError(f"syntax must be one of {SYNTAXES}, not {syntax!r}")
+    if language == "ppltl" and syntax == "ltlf2dfa":
+        return _read("ppltl_ltlf2dfa", text, filename, _from_ltlf2dfa)
+    if language != "ltlf":
+        raise ValueError(
+            f"the {syntax} syntax is one of LTLf{_PPLTL_TOO[syntax]}, not of {language}"
+        )
     if syntax == "ltlf2dfa":
         return _read("ltlf2dfa", text, filename, _from_ltlf2dfa)
     if syntax == "lydia":
@@ -268,7 +291,8 @@ _UNARY_TEXT: dict[str, dict[type[ast.Node], str]] = {
     "spot": {ast.Not: "!", ast.Next: "X[!]", ast.WeakNext: "X", ast.Eventually: "F",
              ast.Always: "G"},
     "ltlf2dfa": {ast.Not: "!", ast.Next: "X", ast.WeakNext: "WX", ast.Eventually: "F",
-                 ast.Always: "G"},
+                 ast.Always: "G", ast.Yesterday: "Y", ast.WeakYesterday: "WY", ast.Once: "O",
+                 ast.Historically: "H"},
     "lydia": {ast.Not: "!", ast.Next: "X[!]", ast.WeakNext: "X", ast.Eventually: "F",
               ast.Always: "G"},
 }  # fmt: skip
@@ -276,7 +300,7 @@ _BINARY_TEXT: dict[str, dict[type[ast.Node], str]] = {
     "spot": {ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->", ast.Until: "U",
              ast.Release: "R", ast.WeakUntil: "W"},
     "ltlf2dfa": {ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->",
-                 ast.Until: "U", ast.Release: "R"},
+                 ast.Until: "U", ast.Release: "R", ast.Since: "S"},
     "lydia": {ast.And: "&", ast.Or: "|", ast.Implies: "->", ast.Equiv: "<->",
               ast.Until: "U", ast.Release: "R"},
 }  # fmt: skip
@@ -349,6 +373,8 @@ def dialect_text(node: ast.Node, syntax: str) -> str:
             out.append(true if item.value else false)
         elif isinstance(item, ast.Last):
             out.append(last)
+        elif isinstance(item, ast.First) and syntax == "ltlf2dfa":
+            out.append("start")
         elif type(item) in unary:
             stack.extend([")", item.arg, unary[type(item)] + "("])  # type: ignore[attr-defined]
         elif type(item) in binary:
@@ -365,41 +391,63 @@ def dialect_text(node: ast.Node, syntax: str) -> str:
 # -- ltlf2dfa ------------------------------------------------------------------
 
 
+def _past_release(a: ast.Node, b: ast.Node, *, pos: ast.Position) -> ast.Node:
+    """ltlf2dfa's ``a P b``: ``!(!a S !b)``."""
+    return ast.Not(ast.Since(ast.Not(a, pos=pos), ast.Not(b, pos=pos), pos=pos), pos=pos)
+
+
+# ltlf2dfa's two grammars (grammars/ltlf2dfa.lark, rules d_*, and
+# ppltl_ltlf2dfa.lark, rules p_*) share one reading: their token names differ.
 _LTLF2DFA_PREFIX: dict[str, Callable[..., ast.Node]] = {
     "ALWAYS": ast.Always, "EVENTUALLY": ast.Eventually, "NEXT": ast.Next,
-    "WEAK_NEXT": ast.WeakNext, "NOT": ast.Not,
+    "WEAK_NEXT": ast.WeakNext, "HISTORICALLY": ast.Historically, "ONCE": ast.Once,
+    "BEFORE": ast.Yesterday, "WEAK_BEFORE": ast.WeakYesterday, "NOT": ast.Not,
+}  # fmt: skip
+_LTLF2DFA_CONSTANT: dict[str, Callable[..., ast.Node]] = {"LAST": ast.Last, "START": ast.First}
+#: The chains that group to the right.
+_LTLF2DFA_TEMPORAL: dict[str, Callable[..., ast.Node]] = {
+    "d_until": ast.Until, "d_release": ast.Release, "p_since": ast.Since,
+    "p_pastrelease": _past_release,
+}  # fmt: skip
+_LTLF2DFA_BOOLEAN: dict[str, Callable[..., ast.Node]] = {
+    "implication": ast.Implies, "or": ast.Or, "and": ast.And,
 }  # fmt: skip
 
 
 def _from_ltlf2dfa(item: Any) -> ast.Node:
+    """A tree of either ltlf2dfa grammar as nmrl's syntax tree."""
     pos = _where(item)
-    if item.data == "d_atom":
+    kind = item.data[2:]
+    if kind == "atom":
         token = item.children[0]
         if token.type == "SYMBOL_NAME":
             return ast.Atom(str(token), pos=pos)
-        if token.type == "LAST":
-            return ast.Last(pos=pos)
+        if token.type in _LTLF2DFA_CONSTANT:
+            return _LTLF2DFA_CONSTANT[token.type](pos=pos)
         return ast.Truth(token.type == "TRUE", pos=pos)
-    if item.data == "d_prefix":
+    if kind == "prefix":
         return _LTLF2DFA_PREFIX[item.children[0].type](_from_ltlf2dfa(item.children[1]), pos=pos)
-    if item.data == "d_unary":  # ( formula )
+    if kind == "unary":  # ( formula )
         return _from_ltlf2dfa(item.children[1])
     parts = [_from_ltlf2dfa(c) for c in item.children[::2]]
-    kind = item.data
-    if kind == "d_equivalence":
-        if len(parts) == 2:
-            return ast.Equiv(parts[0], parts[1], pos=pos)
-        every = _fold(ast.And, parts, pos)
-        none = _fold(ast.And, [ast.Not(p, pos=pos) for p in parts], pos)
-        return ast.Or(every, none, pos=pos)
-    if kind in ("d_until", "d_release"):
+    if kind == "equivalence":
+        return _equivalence(parts, pos)
+    temporal = _LTLF2DFA_TEMPORAL.get(item.data)
+    if temporal is not None:
         node = parts[-1]
-        temporal: Callable[..., ast.Node] = ast.Until if kind == "d_until" else ast.Release
         for left in reversed(parts[:-1]):
             node = temporal(left, node, pos=pos)
         return node
-    binary = {"d_implication": ast.Implies, "d_or": ast.Or, "d_and": ast.And}[kind]
-    return _fold(binary, parts, pos)
+    return _fold(_LTLF2DFA_BOOLEAN[kind], parts, pos)
+
+
+def _equivalence(parts: list[ast.Node], pos: ast.Position) -> ast.Node:
+    """ltlf2dfa's ``a <-> b <-> ...``: all of them agree."""
+    if len(parts) == 2:
+        return ast.Equiv(parts[0], parts[1], pos=pos)
+    every = _fold(ast.And, parts, pos)
+    none = _fold(ast.And, [ast.Not(p, pos=pos) for p in parts], pos)
+    return ast.Or(every, none, pos=pos)
 
 
 def _fold(binary: Callable[..., ast.Node], parts: list[ast.Node], pos: ast.Position) -> ast.Node:

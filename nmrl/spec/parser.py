@@ -607,12 +607,14 @@ class _Outline:
         return False
 
     def _body(self, text: str, language: str, token: Token) -> Any:
-        if self.syntax == "nmrl" or language != "ltlf":
+        from nmrl.spec.dialects import reads
+
+        if not reads(self.syntax, language):
             return _parse(text, language, "<body>")
         from nmrl.spec.dialects import parse_dialect
 
         try:
-            return parse_dialect(text, self.syntax, filename="<body>")
+            return parse_dialect(text, self.syntax, filename="<body>", language=language)  # type: ignore[arg-type]
         except SpecError as exc:  # placed where the body stands in the file
             line = int(token.line or 1) + (exc.line or 1) - 1
             column = (exc.column or 1) + (int(token.column or 1) if exc.line in (None, 1) else 0)
@@ -715,9 +717,7 @@ def parse_body(
         raise ValueError(f"language must be one of {ast.LANGUAGES}, not {language!r}")
     _check_syntax(syntax)
     if syntax != "nmrl":
-        if language != "ltlf":
-            raise ValueError(f"the {syntax} syntax is one of LTLf, not of {language}")
         from nmrl.spec.dialects import parse_dialect
 
-        return parse_dialect(text, syntax, filename=filename)
+        return parse_dialect(text, syntax, filename=filename, language=language)
     return _parse(text, language, filename)  # type: ignore[no-any-return]
