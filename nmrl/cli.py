@@ -243,6 +243,12 @@ def _cmd_compile(args: argparse.Namespace, out: TextIO) -> int:
         for _, _, rewards in selected:
             for reward in rewards:
                 out.write(hoa_text(reward.dfa, name=reward.name))
+    elif args.format == "regex":
+        from nmrl.spec.decompile import dfa_regex
+
+        for _, _, rewards in selected:
+            for reward in rewards:
+                out.write(f"{reward.name}: {dfa_regex(reward.dfa)}\n")
     else:
         for _, _, rewards in selected:
             for reward in rewards:
@@ -661,11 +667,12 @@ def _parser() -> argparse.ArgumentParser:
     compile_.add_argument("spec", nargs="+", help="spec file, folder of specs, or shipped name")
     compile_.add_argument(
         "--format",
-        choices=("summary", "table", "json", "dot", "hoa", "nmr", "task"),
+        choices=("summary", "table", "json", "dot", "hoa", "regex", "nmr", "task"),
         default="summary",
         help="summary (default): each reward and its DFA size; table: also the "
         "transition tables; json: the DFAs; dot: Graphviz drawings; hoa: the DFAs in the "
-        "Hanoi Omega-Automata format, as Spot writes finite automata; nmr: the rewards as "
+        "Hanoi Omega-Automata format, as Spot writes finite automata; regex: each DFA as a "
+        "regular expression (nmrl decompile); nmr: the rewards as "
         "one minimal reward machine in nmrl's syntax; task: the same in the reward-machine "
         "benchmarks' task-file format. Reward machine files (.txt task files, .nmr "
         "machines) are compiled too: summary, table, nmr or task",

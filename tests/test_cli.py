@@ -85,6 +85,8 @@ def test_decompile_a_learned_dfa(capsys, tmp_path):
     assert status == 0 and out == "any* a3{2} a2\n"
     status, out, _ = run(capsys, "decompile", str(out_file), "--ppltl")
     assert status == 0 and out == "a2 & Y (a3 & Y a3)\n"
+    status, out, _ = run(capsys, "compile", "robot_world/reward1", "--format", "regex")
+    assert status == 0 and out == "pick_after_cleaning: any* clean any* clean any* pick\n"
     status, _, err = run(capsys, "decompile", str(tmp_path / "missing.json"))
     assert status == 2 and "cannot read" in err
 
