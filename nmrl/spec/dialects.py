@@ -43,9 +43,9 @@ when all three agree, ``U`` and ``R`` chains group to the right.
 (weak next), ``F``, ``G``, ``U``, ``R`` ``V``. Loosest first: ``<->``
 (left), ``->`` (right), ``U`` (left), ``R`` (left), ``|``, ``&``, the
 prefix operators, so ``a U b | c`` is ``a U (b | c)``. Where Lydia's
-scanner skips a character it has no rule for, and stops at a newline
-between tokens, this reader reports the character and reads the newline as
-a space.
+scanner skips a character it has no rule for, and returns a newline token
+its grammar has no place for, this reader reports the character and reads
+the newline as a space.
 
 Examples
 --------
