@@ -110,6 +110,20 @@ def test_shaping_by_the_machine_s_potential_keeps_the_optimal_action_values_up_t
     assert value_of(mdp, best) == pytest.approx(float(mdp.initial @ values), abs=1e-9)
 
 
+def _depth(mdp: ProductMDP) -> int:
+    """How many steps the farthest reachable product state is from the initial ones."""
+    frontier = set(np.flatnonzero(mdp.initial > 0).tolist())
+    seen, depth = set(frontier), 0
+    while frontier:
+        step = {int(t) for q in frontier for t in mdp.successors[q].ravel()} - seen
+        if not step:
+            break
+        seen |= step
+        frontier = {q for q in step if not mdp.terminal[q]}
+        depth += 1
+    return depth
+
+
 AGENTS = [
     "qlearning+oracle",
     "qlearning+oracle+crm",
@@ -130,11 +144,15 @@ def test_q_learning_with_crm_and_shaping_converges_to_an_optimal_policy(case):
     mdp, values, q = exact(env)
     optimum = float(mdp.initial @ values)
     assume(value_of(mdp, q.argmin(axis=1)) < optimum - 1e-3)  # a choice that matters
+    # Uniform exploration in episodes of 12 steps meets a product state first
+    # reached after d steps about once in 3^d episodes: keep the cases whose
+    # every state is within 5 steps, which 30,000 steps cover many times.
+    assume(_depth(mdp) <= 5)
     for name in AGENTS:
         # Uniform exploration and full steps: every entry is backed up exactly, again and again.
         agent = make(name, env, seed=0, gamma=GAMMA, alpha=1.0, epsilon_start=1.0, epsilon_end=1.0)
         assert agent.compiled
-        agent.learn(6_000)
+        agent.learn(30_000)
         actions = agent.greedy_policy().actions
         assert value_of(mdp, actions) == pytest.approx(optimum, abs=1e-6), name
 
