@@ -87,6 +87,12 @@ def test_decompile_a_learned_dfa(capsys, tmp_path):
     assert status == 0 and out == "a2 & Y (a3 & Y a3)\n"
     status, out, _ = run(capsys, "compile", "robot_world/reward1", "--format", "regex")
     assert status == 0 and out == "pick_after_cleaning: any* clean any* clean any* pick\n"
+    from nmrl.automata import random_dfa
+
+    big = tmp_path / "big.json"
+    big.write_text(json.dumps(random_dfa(Alphabet.events("abc"), 40, seed=3).to_json()))
+    status, _, err = run(capsys, "decompile", str(big))
+    assert status == 2 and "too large to write as a regular expression" in err
     status, _, err = run(capsys, "decompile", str(tmp_path / "missing.json"))
     assert status == 2 and "cannot read" in err
 

@@ -65,3 +65,12 @@ def test_ppltl_of_the_papers_rewards():
     assert dfa_ppltl(spec.rewards["four_then_three"].dfa) == "a3 & Y (a1 & Y (a1 & Y (a1 & Y a1)))"
     assert dfa_ppltl(load_spec("bandit/reward2").rewards["four_then_three_delayed"].dfa) is None
     assert dfa_ppltl(regex_dfa("any* a any* b any*", EVENTS)) == "O (b & Y O a)"
+
+
+def test_a_dfa_too_large_for_a_regex_is_refused():
+    from nmrl.automata import random_dfa
+    from nmrl.errors import AutomatonError
+
+    big = random_dfa(EVENTS, 40, seed=3, minimal=True)
+    with pytest.raises(AutomatonError, match="too large to write as a regular expression"):
+        dfa_regex(big)

@@ -572,6 +572,23 @@ class DFA:
             self._alphabet, table, ~self._accepting, class_of, initial=self._initial
         )
 
+    def live_states(self) -> npt.NDArray[np.bool_]:
+        """A mask of the states from which some word is accepted (the others are sinks).
+
+        Examples
+        --------
+        >>> ab = Alphabet.events("ab")
+        >>> DFA(alphabet=ab, delta=[[1, 2], [1, 1], [2, 2]], accepting=[1]).live_states().tolist()
+        [True, True, False]
+        """
+        delta = np.asarray(self.delta)
+        live = np.asarray(self._accepting, dtype=bool).copy()
+        while True:  # backwards from the accepting states, one step a round
+            grown: npt.NDArray[np.bool_] = live | live[delta].any(axis=1)
+            if (grown == live).all():
+                return grown
+            live = grown
+
     def shortest_word(self) -> Word | None:
         """The shortest accepted word (the first in alphabet order), or None if empty.
 

@@ -33,9 +33,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from nmrl.automata import DFA, Alphabet
-from nmrl.spec._edges import cubes
+from nmrl.errors import AutomatonError
+from nmrl.spec._edges import guard_text
 
-__all__ = ["dfa_ppltl", "dfa_regex"]
+__all__ = ["MAX_STATES", "dfa_ppltl", "dfa_regex"]
+
+#: The most live states :func:`dfa_regex` eliminates (a random DFA of 17
+#: states already gives a regex of about 34,000 characters).
+MAX_STATES = 24
 
 
 # A small regex algebra, kept simplified as it is built. Nodes are frozen
@@ -136,15 +141,15 @@ def _eliminated(dfa: DFA) -> _Re | None:
     delta = np.asarray(dfa.delta)
     n, k = delta.shape
     accepting = np.asarray(dfa.accepting, dtype=bool)
-    # The states that reach an accepting one.
-    alive = accepting.copy()
-    while True:
-        grown = alive | alive[delta].any(axis=1)
-        if (grown == alive).all():
-            break
-        alive = grown
+    alive = dfa.live_states()
     if not alive[dfa.initial]:
         return None
+    if alive.sum() > MAX_STATES:
+        raise AutomatonError(
+            f"a DFA of {int(alive.sum())} live states is too large to write as a regular "
+            f"expression (at most {MAX_STATES}): state elimination's result grows about "
+            f"threefold with every three states"
+        )
     start, final = n, n + 1
     edges: dict[int, dict[int, _Re | None]] = {q: {} for q in range(n + 2)}
     edges[start][dfa.initial] = _EPS
@@ -185,24 +190,11 @@ def _eliminated(dfa: DFA) -> _Re | None:
 
 
 def _step(symbols: frozenset[int], alphabet: Alphabet) -> str:
-    k = len(alphabet)
-    if len(symbols) == k:
-        return "any"
-    names = alphabet.names
-    if alphabet.kind == "events":
-        if len(symbols) == 1:
-            return names[next(iter(symbols))]
-        inside = [names[i] for i in sorted(symbols)]
-        outside = [names[i] for i in range(k) if i not in symbols]
-        if len(outside) < len(inside):
-            return "[" + " & ".join(f"!{name}" for name in outside) + "]"
-        return "[" + " | ".join(inside) + "]"
-    mask = np.zeros(k, dtype=bool)
+    """One step on ``symbols``: ``any``, a name, or ``[formula]``."""
+    mask = np.zeros(len(alphabet), dtype=bool)
     mask[sorted(symbols)] = True
-    terms = [" & ".join(cube) or "true" for cube in cubes(mask, names)]
-    if len(terms) == 1 and " " not in terms[0] and not terms[0].startswith("!"):
-        return terms[0]
-    return "[" + " | ".join(terms) + "]"
+    text = guard_text(alphabet, mask, nothing=None, true="any", spaced=True)
+    return text if text == "any" or text in alphabet.names else f"[{text}]"
 
 
 def _text(re: _Re, alphabet: Alphabet, level: int = 0) -> str:

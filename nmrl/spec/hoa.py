@@ -554,13 +554,7 @@ def hoa_text(dfa: DFA, *, name: str | None = None) -> str:
     delta = np.asarray(dfa.delta)
     n, k = delta.shape
     accepting = np.asarray(dfa.accepting)
-    # The states that reach an accepting one (backwards from them).
-    alive = accepting.copy()
-    changed = True
-    while changed:
-        grown = alive | alive[delta].any(axis=1)
-        changed = bool((grown != alive).any())
-        alive = grown
+    alive = dfa.live_states()
     alive[dfa.initial] = True
     kept = [q for q in range(n) if alive[q]]
     # Numbered from the initial state in the DFA's order.
